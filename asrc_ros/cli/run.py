@@ -1,0 +1,139 @@
+"""
+``asrc_run``: one closed-loop experiment without ROS, or every run of the paper (``--paper``).
+
+Examples
+--------
+::
+
+    asrc_run --params-file config/asrc1.yaml --json
+    asrc_run --params-file asrc1 --set varpi=0.3 --duration 30 --out runs/varpi03
+    asrc_run --paper --out runs/paper
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from ..core.config import apply_override, load_params
+from ..core.errors import AsrcError
+from ..core.experiment import ExperimentResult, run
+from .common import config_path, fail
+
+#: Table 3 of the paper and the runs it compares; values as published.
+PAPER_RUNS: tuple[tuple[str, str, tuple[str, ...], dict], ...] = (
+    ('ASRC1 varpi=0.5', 'asrc1', (), {'rms_ep_m': 0.053, 'rms_tau_nm': 89.78}),
+    ('ASRC1 varpi=0.3', 'asrc1', ('varpi=0.3',), {'rms_ep_m': 0.0421, 'rms_tau_nm': 75.46}),
+    ('ASRC1 varpi=0.1', 'asrc1', ('varpi=0.1',), {'rms_ep_m': 0.0362, 'rms_tau_nm': 67.13}),
+    ('ASRC2', 'asrc2', (), {}),
+    ('ASMC', 'asmc', (), {}),
+)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog='asrc_run',
+        description='Run the ASRC / ASMC / PID closed loop on the simulated Pioneer 3, '
+                    'without ROS, and print the paper\'s metrics.')
+    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                    help='ROS 2 parameter file (repeatable; later files win). A bare name '
+                         '(asrc1, asmc, pioneer3 ...) is looked up in the installed config/.')
+    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
+                    help='simulated seconds (default 60, the paper\'s run)')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
+                    help='override one parameter (repeatable), e.g. varpi=0.3 or '
+                         'asrc_simulator.payload_mass=0.0')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--out', metavar='DIR',
+                    help='write timeseries.csv (every signal) and metrics.json into DIR')
+    ap.add_argument('--paper', action='store_true',
+                    help='run every run of the paper (ASRC1, the varpi sweep, ASRC2, ASMC) and '
+                         'compare with Table 3')
+    return ap
+
+
+def _one(files: Sequence[str], overrides: Sequence[str], duration: float) -> ExperimentResult:
+    params = load_params([config_path(f) for f in files])
+    for text in overrides:
+        apply_override(params, text)
+    return run(params['asrc_controller'], params['asrc_simulator'], duration)
+
+
+def _table(rows: list[tuple[str, dict, dict]]) -> str:
+    head = (f"{'run':18s} {'RMS E_p [m]':>12s} {'paper':>7s} {'RMS |tau|':>10s} {'paper':>7s} "
+            f"{'max E_p [m]':>12s} {'RMS E_p truth':>14s}")
+    lines = [head, '-' * len(head)]
+    for name, m, paper in rows:
+        def ref(key: str) -> str:
+            return f"{paper[key]:7.4g}" if key in paper else f"{'-':>7s}"
+        lines.append(f"{name:18s} {m['rms_ep_m']:12.4f} {ref('rms_ep_m')} "
+                     f"{m['rms_tau_nm']:10.2f} {ref('rms_tau_nm')} {m['max_ep_m']:12.4f} "
+                     f"{m['rms_ep_truth_m']:14.4f}")
+    return '\n'.join(lines)
+
+
+def _summary(m: dict) -> str:
+    keys = ('controller', 'rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_ep_rates_m',
+            'rms_tau_nm', 'max_tau_nm', 'tau_ripple', 'chatter_hz', 'final_theta_hat_0',
+            'final_theta_hat_1', 'final_gamma', 'final_K', 'duration_s', 'samples')
+    width = max(len(k) for k in keys)
+    out = []
+    for k in keys:
+        if k in m:
+            v = m[k]
+            out.append(f'{k:{width}s}  {v:.6g}' if isinstance(v, float) else f'{k:{width}s}  {v}')
+    return '\n'.join(out)
+
+
+def _save(result: ExperimentResult, out: Path) -> None:
+    try:
+        result.save(out)
+    except OSError as exc:
+        raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``asrc_run``."""
+    args = _parser().parse_args(argv)
+    if not math.isfinite(args.duration) or args.duration <= 0.0:
+        return fail('asrc_run', f'--duration {args.duration:g}: must be a number of seconds > 0')
+    if not args.paper and not args.params_file:
+        return fail('asrc_run', 'give --params-file FILE (e.g. config/asrc1.yaml) or --paper')
+    try:
+        if args.paper:
+            rows = []
+            report = {}
+            for name, cfg, sets, paper in PAPER_RUNS:
+                t0 = time.perf_counter()
+                result = _one([*args.params_file, cfg], [*sets, *args.overrides], args.duration)
+                wall = time.perf_counter() - t0
+                if not args.json:
+                    print(f'{name:18s} done in {wall:.2f} s', file=sys.stderr)
+                rows.append((name, result.metrics, paper))
+                report[name] = {**result.metrics, 'paper': paper}
+                if args.out:
+                    _save(result, Path(args.out) / name.replace(' ', '_').replace('=', ''))
+            if args.json:
+                print(json.dumps(report, sort_keys=True))
+            else:
+                print(_table(rows))
+            return 0
+        result = _one(args.params_file, args.overrides, args.duration)
+        if args.out:
+            _save(result, Path(args.out))
+    except AsrcError as exc:
+        return fail('asrc_run', str(exc))
+    if args.json:
+        print(json.dumps(result.metrics, sort_keys=True))
+    else:
+        print(_summary(result.metrics))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

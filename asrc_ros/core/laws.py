@@ -1,0 +1,589 @@
+"""
+The control laws of the paper, ROS-free: ASRC (general and special case), ASMC and PID.
+
+Notation follows the paper (Roy, Basu Roy, Kar: *Theory and Application on Adaptive-Robust
+Control of Euler-Lagrange Systems with Linearly Parametrizable Uncertainty Bound*):
+
+- tracking error ``e = q - q^d``, its rate ``e_dot``, ``xi = [e; e_dot]``;
+- filtered error ``e_f = e_dot + Omega e``                                    eq. (r)
+- ASRC input ``tau = -e - G e_f - delta_tau`` with the boundary ``varpi``     eq. (input)
+- switching gain ``rho_hat = Y(xi)^T theta_hat + gamma``                      eq. (rho) / (rho1)
+- adaptive laws for ``theta_hat`` and ``gamma``          eqs. (gain 11), (gain 222), (gain 22)
+  or, for the special case C = 0,                        eqs. (gain 13), (gain 223), (gain 23)
+- ASMC baseline, switching gain ``K``                                         eq. (asmc 1)
+
+Usage, one call per sample::
+
+    law = AsrcLaw(AsrcParams())          # the paper's gains, special case (wheeled robot)
+    for k in range(n):
+        tau = law.step(e, e_dot, dt)     # e, e_dot: sequences of n floats; dt: sample period
+        law.state.theta_hat, law.state.gamma, law.state.rho_hat, law.state.branch
+
+The gains are integrated by forward Euler over ``dt`` after the input was computed from the
+gains of the sample (the input uses the gains the controller had when the sample arrived). The
+invariants ``theta_hat_i >= 0`` and ``gamma >= beta`` (eq. low bound) hold after *every* sample:
+a decreasing step that would cross a bound stops on it (``state.clipped``). A gain that sits on
+its bound then satisfies the growth condition ``{theta_hat_i <= 0} U {gamma <= beta}`` at the next
+sample, exactly as the law is written.
+
+The inner loop is plain Python arithmetic on float lists: for the 2-DOF robot this is several
+times faster than numpy on 2-element arrays (see ``bench/bench_core.py``). numpy is used only to
+validate matrices when a law is built.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from enum import IntEnum
+from typing import Literal, Sequence, Union
+
+import numpy as np
+
+from .errors import InputError, ParameterError
+
+__all__ = [
+    'Branch', 'GainMatrix', 'AsrcParams', 'AsrcState', 'AsrcLaw', 'AsmcParams', 'AsmcState',
+    'AsmcLaw', 'PidParams', 'PidState', 'PidLaw', 'Law', 'make_law',
+]
+
+GainMatrix = Union[float, Sequence[float], Sequence[Sequence[float]]]
+
+
+class Branch(IntEnum):
+    """Which branch of an adaptive law fired at a sample (published as an integer)."""
+
+    #: ASRC: ``||e_f|| < varpi``, gains held, eq. (gain 22)/(gain 23).
+    HOLD = 0
+    #: ASRC: growth condition true, gains increase; ASMC: ``||s|| > epsilon``.
+    GROW = 1
+    #: ASRC: the 'otherwise' branch, gains decrease; ASMC: ``||s|| < epsilon``.
+    DECAY = -1
+    #: ASMC: ``K <= beta``, ``K_dot = beta``.
+    FLOOR = 2
+    #: PID: no adaptive gain.
+    NONE = 3
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers
+
+def _matrix(name: str, value: GainMatrix, n: int) -> list[list[float]]:
+    """
+    Turn a scalar, a diagonal or a full matrix into a symmetric positive definite n x n matrix.
+
+    A scalar ``c`` means ``c I``; ``n`` numbers the diagonal; ``n*n`` numbers (flat, row-major,
+    as a ROS double array) or ``n`` rows of ``n`` numbers a full matrix.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, 'must be a number, a diagonal or an n x n matrix') \
+            from None
+    if arr.ndim == 0 or arr.size == 1:
+        mat = np.eye(n) * float(arr.reshape(-1)[0])
+    elif arr.ndim == 1 and arr.size == n:
+        mat = np.diag(arr)
+    elif arr.size == n * n and arr.ndim in (1, 2) and (arr.ndim == 1 or arr.shape == (n, n)):
+        mat = arr.reshape(n, n)
+    else:
+        raise ParameterError(
+            name, value, f'must have 1 (scalar), {n} (diagonal) or {n * n} (full) entries')
+    if not np.all(np.isfinite(mat)):
+        raise ParameterError(name, value, 'must be finite')
+    if not np.allclose(mat, mat.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(mat).max()))):
+        raise ParameterError(name, value, 'must be symmetric')
+    lam_min = float(np.linalg.eigvalsh(mat).min())
+    if lam_min <= 0.0:
+        raise ParameterError(
+            name, value, f'must be positive definite (smallest eigenvalue {lam_min:.6g} <= 0)')
+    return mat.tolist()
+
+
+def _positive(name: str, value: float) -> float:
+    value = _finite(name, value)
+    if value <= 0.0:
+        raise ParameterError(name, value, 'must be > 0')
+    return value
+
+
+def _finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ParameterError(name, value, 'must be a number')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(name, value, 'must be finite')
+    return value
+
+
+def _vector(name: str, value: float | Sequence[float], n: int, *, positive: bool,
+            nonnegative: bool = False) -> tuple[float, ...]:
+    """A scalar (broadcast) or exactly ``n`` finite numbers."""
+    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
+        items = [value] * n
+    else:
+        try:
+            items = list(value)  # type: ignore[arg-type]
+        except TypeError:
+            raise ParameterError(name, value, f'must be a number or {n} numbers') from None
+        if len(items) == 1:
+            items = items * n
+        if len(items) != n:
+            raise ParameterError(name, value, f'must have 1 or {n} entries, not {len(items)}')
+    out = []
+    for item in items:
+        x = _finite(name, item)
+        if positive and x <= 0.0:
+            raise ParameterError(name, value, 'every entry must be > 0')
+        if nonnegative and x < 0.0:
+            raise ParameterError(name, value, 'every entry must be >= 0')
+        out.append(x)
+    return tuple(out)
+
+
+def _read_errors(e: Sequence[float], e_dot: Sequence[float], dt: float,
+                 n: int) -> tuple[list[float], list[float]]:
+    """Validate one sample's inputs; return them as float lists."""
+    e = [float(x) for x in e]
+    e_dot = [float(x) for x in e_dot]
+    if len(e) != n or len(e_dot) != n:
+        raise InputError(f'e and e_dot must have {n} entries, got {len(e)} and {len(e_dot)}')
+    for x in e + e_dot:
+        if not math.isfinite(x):
+            raise InputError(f'e = {e}, e_dot = {e_dot}: every entry must be finite')
+    if not (dt > 0.0 and math.isfinite(dt)):
+        raise InputError(f'dt = {dt!r}: must be a finite number > 0')
+    return e, e_dot
+
+
+def _matvec(mat: list[list[float]], vec: list[float]) -> list[float]:
+    return [sum(m_ij * v_j for m_ij, v_j in zip(row, vec)) for row in mat]
+
+
+def _filtered_error(omega: list[list[float]], e: list[float],
+                    e_dot: list[float]) -> list[float]:
+    """e_f = e_dot + Omega e, eq. (r)."""
+    return [ed + oe for ed, oe in zip(e_dot, _matvec(omega, e))]
+
+
+def _norm(vec: list[float]) -> float:
+    return math.sqrt(sum(x * x for x in vec))
+
+
+# ---------------------------------------------------------------------------------------------
+# ASRC
+
+Structure = Literal['special', 'general']
+
+
+@dataclass(frozen=True)
+class AsrcParams:
+    """
+    Parameters of ASRC; the defaults are the paper's experiment (Section III-A).
+
+    Parameters
+    ----------
+    structure : {'special', 'general'}
+        ``'special'``: C(q, q_dot) = 0 (the reduced-order wheeled robot), ``Y = [1, ||xi||]``,
+        gamma decays with ``||xi||^3``, eqs. (rho1), (gain 13) - (init 1).
+        ``'general'``: C != 0, ``Y = [1, ||xi||, ||xi||^2]``, gamma decays with ``||xi||^4``,
+        eqs. (rho), (gain 11) - (init).
+    n : int
+        Degrees of freedom (2 for the robot's wheels).
+    G, Omega : scalar, diagonal or full matrix
+        Positive definite gains of eq. (input) and eq. (r).
+    varpi : float
+        Boundary of eq. (input), > 0.
+    theta_hat0 : float or sequence
+        ``theta_hat_i(t0) > 0``, eq. (init); 2 entries (special) or 3 (general), or one scalar.
+    gamma0 : float
+        ``gamma(t0) > beta``, eq. (init).
+    alpha : float or sequence
+        ``alpha_i > 0`` of eq. (gain 11)/(gain 13).
+    alpha3, beta, varsigma : float
+        Positive scalars of eq. (gain 222)/(gain 223).
+
+    """
+
+    structure: Structure = 'special'
+    n: int = 2
+    G: GainMatrix = 1.0
+    Omega: GainMatrix = 1.0
+    varpi: float = 0.5
+    theta_hat0: float | Sequence[float] = 20.0
+    gamma0: float = 20.0
+    alpha: float | Sequence[float] = 10.0
+    alpha3: float = 10.0
+    beta: float = 0.1
+    varsigma: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.structure not in ('special', 'general'):
+            raise ParameterError('structure', self.structure, "must be 'special' or 'general'")
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
+            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        n_theta = self.n_theta
+        set_ = object.__setattr__
+        set_(self, 'G', _matrix('G', self.G, self.n))
+        set_(self, 'Omega', _matrix('Omega', self.Omega, self.n))
+        set_(self, 'varpi', _positive('varpi', self.varpi))
+        set_(self, 'theta_hat0', _vector('theta_hat0', self.theta_hat0, n_theta, positive=True))
+        set_(self, 'alpha', _vector('alpha', self.alpha, n_theta, positive=True))
+        for name in ('alpha3', 'beta', 'varsigma'):
+            set_(self, name, _positive(name, getattr(self, name)))
+        gamma0 = _finite('gamma0', self.gamma0)
+        if gamma0 <= self.beta:
+            raise ParameterError('gamma0', gamma0, f'must be > beta = {self.beta:g} (eq. init)')
+        set_(self, 'gamma0', gamma0)
+
+    @property
+    def n_theta(self) -> int:
+        """Number of entries of ``theta_hat``: 2 (special case) or 3 (general)."""
+        return 2 if self.structure == 'special' else 3
+
+    @property
+    def xi_power(self) -> int:
+        """Power of ``||xi||`` in the decay of gamma: 3 (gain 223) or 4 (gain 222)."""
+        return 3 if self.structure == 'special' else 4
+
+
+@dataclass
+class AsrcState:
+    """ASRC's adaptive state and the signals of the last sample."""
+
+    theta_hat: list[float]
+    gamma: float
+    rho_hat: float = 0.0
+    e_f: list[float] = field(default_factory=list)
+    norm_e: float = 0.0
+    norm_e_f: float = 0.0
+    norm_xi: float = 0.0
+    e_dot_e: float = 0.0
+    branch: Branch = Branch.HOLD
+    #: the three parts of the growth condition: e^T e_dot > 0, any theta_hat_i <= 0, gamma <= beta
+    triggers: tuple[bool, bool, bool] = (False, False, False)
+    #: a decreasing step stopped on a bound of eq. (low bound)
+    clipped: bool = False
+
+
+class AsrcLaw:
+    """Adaptive Switching-gain based Robust Control, eqs. (input) - (init) / (init 1)."""
+
+    kind = 'asrc'
+
+    def __init__(self, params: AsrcParams | None = None) -> None:
+        self.params = params if params is not None else AsrcParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Restore the initial gains ``theta_hat(t0)``, ``gamma(t0)``."""
+        p = self.params
+        self.state = AsrcState(theta_hat=list(p.theta_hat0), gamma=p.gamma0)
+
+    def set_params(self, params: AsrcParams) -> None:
+        """Take new parameters from the next sample on, keeping the adaptive state."""
+        if params.structure != self.params.structure or params.n != self.params.n:
+            raise ParameterError('structure', params.structure,
+                                 'cannot change while running; build a new law')
+        self.params = params
+
+    def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
+        """
+        Compute the input of one sample and advance the gains by ``dt``.
+
+        Parameters
+        ----------
+        e, e_dot : sequence of float
+            Tracking error ``q - q^d`` and its rate.
+        dt : float
+            Sample period in seconds (> 0).
+
+        Returns
+        -------
+        list of float
+            ``tau``, one entry per degree of freedom.
+
+        """
+        p = self.params
+        s = self.state
+        e, e_dot = _read_errors(e, e_dot, dt, p.n)
+        e_f = _filtered_error(p.Omega, e, e_dot)                     # eq. (r)
+        norm_e_f = _norm(e_f)
+        norm_e = _norm(e)
+        norm_xi = math.sqrt(norm_e * norm_e + sum(x * x for x in e_dot))
+        theta_hat = s.theta_hat
+        gamma = s.gamma
+        # Y(xi) = [1, ||xi||(, ||xi||^2)]; rho_hat = Y^T theta_hat + gamma  eq. (rho1)/(rho)
+        y = [norm_xi ** i for i in range(p.n_theta)]
+        rho_hat = sum(t * yi for t, yi in zip(theta_hat, y)) + gamma
+        # delta_tau = rho_hat e_f / max(||e_f||, varpi)                      eq. (input)
+        scale = rho_hat / (norm_e_f if norm_e_f >= p.varpi else p.varpi)
+        g_e_f = _matvec(p.G, e_f)
+        tau = [-ei - gi - scale * fi for ei, gi, fi in zip(e, g_e_f, e_f)]  # eq. (input)
+
+        e_dot_e = sum(a * b for a, b in zip(e, e_dot))
+        triggers = (e_dot_e > 0.0, any(t <= 0.0 for t in theta_hat), gamma <= p.beta)
+        clipped = False
+        if norm_e_f >= p.varpi:
+            if any(triggers):                                         # eq. (gain 13)/(gain 11)
+                branch = Branch.GROW
+                theta_hat = [t + dt * a * yi * norm_e_f
+                             for t, a, yi in zip(theta_hat, p.alpha, y)]
+                gamma = gamma + dt * p.alpha3 * norm_e_f               # eq. (gain 223)/(222)
+            else:
+                branch = Branch.DECAY
+                new_theta = [t - dt * a * yi * norm_e_f
+                             for t, a, yi in zip(theta_hat, p.alpha, y)]
+                new_gamma = gamma - dt * p.varsigma * p.alpha3 * norm_xi ** p.xi_power
+                # eq. (low bound): a decreasing step stops on its bound
+                theta_hat = [t if t >= 0.0 else 0.0 for t in new_theta]
+                gamma = new_gamma if new_gamma >= p.beta else p.beta
+                clipped = theta_hat != new_theta or gamma != new_gamma
+        else:
+            branch = Branch.HOLD                                      # eq. (gain 23)/(gain 22)
+
+        s.theta_hat = theta_hat
+        s.gamma = gamma
+        s.rho_hat = rho_hat
+        s.e_f = e_f
+        s.norm_e = norm_e
+        s.norm_e_f = norm_e_f
+        s.norm_xi = norm_xi
+        s.e_dot_e = e_dot_e
+        s.branch = branch
+        s.triggers = triggers
+        s.clipped = clipped
+        return tau
+
+
+# ---------------------------------------------------------------------------------------------
+# ASMC
+
+@dataclass(frozen=True)
+class AsmcParams:
+    """
+    Parameters of the ASMC baseline, eq. (asmc 1); defaults are the paper's (Section III-A).
+
+    Parameters
+    ----------
+    n : int
+        Degrees of freedom.
+    Omega : scalar, diagonal or full matrix
+        Sliding surface ``s = e_f = e_dot + Omega e``.
+    K_bar : float
+        Adaptation rate ``K_bar > 0``.
+    K0 : float
+        ``K(t0) > asmc_beta``.
+    epsilon : float
+        Boundary ``epsilon > 0`` of both the input and the adaptive law.
+    asmc_beta : float
+        The law's lower threshold ``beta > 0`` (the paper does not give ASMC's value).
+
+    """
+
+    n: int = 2
+    Omega: GainMatrix = 1.0
+    K_bar: float = 10.0
+    K0: float = 35.0
+    epsilon: float = 0.5
+    asmc_beta: float = 0.1
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
+            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        set_ = object.__setattr__
+        set_(self, 'Omega', _matrix('Omega', self.Omega, self.n))
+        for name in ('K_bar', 'epsilon', 'asmc_beta'):
+            set_(self, name, _positive(name, getattr(self, name)))
+        k0 = _finite('K0', self.K0)
+        if k0 <= self.asmc_beta:
+            raise ParameterError('K0', k0, f'must be > asmc_beta = {self.asmc_beta:g}')
+        set_(self, 'K0', k0)
+
+
+@dataclass
+class AsmcState:
+    """ASMC's switching gain and the signals of the last sample."""
+
+    K: float
+    s: list[float] = field(default_factory=list)
+    norm_s: float = 0.0
+    norm_e: float = 0.0
+    norm_xi: float = 0.0
+    branch: Branch = Branch.DECAY
+    clipped: bool = False
+
+
+class AsmcLaw:
+    """
+    Adaptive sliding mode control: ``u = -K s / max(||s||, epsilon)`` with ``s = e_f``.
+
+    Gain law, eq. (asmc 1): ``K_dot = K_bar ||s|| sgn(||s|| - epsilon)`` while ``K > beta``,
+    ``K_dot = beta`` otherwise. A decreasing step stops on ``beta``, so ``K >= beta`` after every
+    sample, as in continuous time.
+    """
+
+    kind = 'asmc'
+
+    def __init__(self, params: AsmcParams | None = None) -> None:
+        self.params = params if params is not None else AsmcParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Restore ``K(t0)``."""
+        self.state = AsmcState(K=self.params.K0)
+
+    def set_params(self, params: AsmcParams) -> None:
+        """Take new parameters from the next sample on, keeping ``K``."""
+        if params.n != self.params.n:
+            raise ParameterError('n', params.n, 'cannot change while running')
+        self.params = params
+
+    def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
+        """Compute the input of one sample and advance ``K`` by ``dt``; see :meth:`AsrcLaw.step`."""
+        p = self.params
+        st = self.state
+        e, e_dot = _read_errors(e, e_dot, dt, p.n)
+        s = _filtered_error(p.Omega, e, e_dot)                        # s = e_f, eq. (r)
+        norm_s = _norm(s)
+        K = st.K
+        scale = K / (norm_s if norm_s >= p.epsilon else p.epsilon)
+        u = [-scale * si for si in s]
+        clipped = False
+        if K > p.asmc_beta:                                           # eq. (asmc 1)
+            sgn = (norm_s > p.epsilon) - (norm_s < p.epsilon)
+            branch = Branch.GROW if sgn >= 0 else Branch.DECAY
+            new_K = K + dt * p.K_bar * norm_s * sgn
+            if new_K < p.asmc_beta:
+                new_K, clipped = p.asmc_beta, True
+        else:
+            branch = Branch.FLOOR
+            new_K = K + dt * p.asmc_beta
+        st.K = new_K
+        st.s = s
+        st.norm_s = norm_s
+        st.norm_e = _norm(e)
+        st.norm_xi = math.sqrt(st.norm_e ** 2 + sum(x * x for x in e_dot))
+        st.branch = branch
+        st.clipped = clipped
+        return u
+
+
+# ---------------------------------------------------------------------------------------------
+# PID
+
+@dataclass(frozen=True)
+class PidParams:
+    """
+    Independent PID per joint: ``tau_i = -(kp_i e_i + ki_i int e_i + kd_i e_dot_i)``.
+
+    Anti-windup: the integral term ``ki_i int e_i`` is clamped to ``+-i_clamp_i``, and the integral
+    does not grow while the output is saturated at ``torque_limit`` in the direction it would
+    push (conditional integration). ``torque_limit = 0`` means no limit.
+    """
+
+    n: int = 2
+    kp: float | Sequence[float] = 150.0
+    ki: float | Sequence[float] = 30.0
+    kd: float | Sequence[float] = 60.0
+    i_clamp: float | Sequence[float] = 60.0
+    torque_limit: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
+            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        set_ = object.__setattr__
+        for name in ('kp', 'ki', 'kd', 'i_clamp'):
+            set_(self, name, _vector(name, getattr(self, name), self.n, positive=False,
+                                     nonnegative=True))
+        limit = _finite('torque_limit', self.torque_limit)
+        if limit < 0.0:
+            raise ParameterError('torque_limit', limit, 'must be >= 0 (0: no limit)')
+        set_(self, 'torque_limit', limit)
+
+
+@dataclass
+class PidState:
+    """PID's integral and the signals of the last sample."""
+
+    integral: list[float]
+    norm_e: float = 0.0
+    norm_xi: float = 0.0
+    saturated: bool = False
+    branch: Branch = Branch.NONE
+
+
+class PidLaw:
+    """Per-joint PID with a clamped, conditionally integrated integral term."""
+
+    kind = 'pid'
+
+    def __init__(self, params: PidParams | None = None) -> None:
+        self.params = params if params is not None else PidParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Clear the integral."""
+        self.state = PidState(integral=[0.0] * self.params.n)
+
+    def set_params(self, params: PidParams) -> None:
+        """Take new gains from the next sample on, keeping the integral."""
+        if params.n != self.params.n:
+            raise ParameterError('n', params.n, 'cannot change while running')
+        self.params = params
+
+    def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
+        """Compute the input of one sample and advance the integral; see :meth:`AsrcLaw.step`."""
+        p = self.params
+        st = self.state
+        e, e_dot = _read_errors(e, e_dot, dt, p.n)
+        tau = []
+        saturated = False
+        for i in range(p.n):
+            integral = st.integral[i] + dt * e[i]
+            if p.ki[i] > 0.0:
+                bound = p.i_clamp[i] / p.ki[i]
+                integral = min(max(integral, -bound), bound)
+            u = -(p.kp[i] * e[i] + p.ki[i] * integral + p.kd[i] * e_dot[i])
+            if p.torque_limit > 0.0 and abs(u) > p.torque_limit:
+                saturated = True
+                # conditional integration: keep the old integral if it pushes further out
+                if (u > 0.0) == (-e[i] > 0.0):
+                    integral = st.integral[i]
+                    u = -(p.kp[i] * e[i] + p.ki[i] * integral + p.kd[i] * e_dot[i])
+            st.integral[i] = integral
+            tau.append(u)
+        st.norm_e = _norm(e)
+        st.norm_xi = math.sqrt(st.norm_e ** 2 + sum(x * x for x in e_dot))
+        st.saturated = saturated
+        return tau
+
+
+Law = Union[AsrcLaw, AsmcLaw, PidLaw]
+
+_LAWS = {'asrc': (AsrcParams, AsrcLaw), 'asmc': (AsmcParams, AsmcLaw), 'pid': (PidParams, PidLaw)}
+
+
+def law_params(kind: str, values: dict) -> AsrcParams | AsmcParams | PidParams:
+    """
+    Build the validated parameters of law ``kind`` from a flat name -> value mapping.
+
+    Names that belong to other laws are ignored, so one parameter set (a ROS node's) serves
+    every law.
+    """
+    if kind not in _LAWS:
+        raise ParameterError('controller', kind, f'must be one of {sorted(_LAWS)}')
+    cls = _LAWS[kind][0]
+    names = {f.name for f in fields(cls)}
+    return cls(**{k: v for k, v in values.items() if k in names})
+
+
+def make_law(kind: str, values: dict | None = None) -> Law:
+    """Build law ``kind`` ('asrc', 'asmc', 'pid') from a flat parameter mapping."""
+    params = law_params(kind, values or {})
+    return _LAWS[kind][1](params)
+
+
+def with_changes(params, **changes):
+    """Return a copy of frozen parameters with ``changes`` applied and validated again."""
+    return replace(params, **changes)

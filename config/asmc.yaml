@@ -1,0 +1,14 @@
+# ASMC: the paper's baseline, eq. (asmc 1), with its gains (Section III-A): s = e_f,
+# K_bar = 10, K(t0) = 35, epsilon = 0.5. The paper gives no beta for ASMC; 0.1 as ASRC's.
+asrc_controller:
+  ros__parameters:
+    controller: asmc
+    Omega: [1.0]             # s = e_f = e_dot + e
+    K_bar: 10.0
+    K0: 35.0
+    epsilon: 0.5
+    asmc_beta: 0.1
+    trajectory: circle
+    circle_rates: [4.0, 3.0]
+    trajectory_offset: [0.3141592653589793, 0.3141592653589793]
+    rate_hz: 50.0

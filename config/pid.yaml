@@ -1,0 +1,13 @@
+# PID on each wheel, the practice the paper mentions. Tuned on the default plant profile for a
+# well-damped 20 ms loop; anti-windup clamps the integral term.
+asrc_controller:
+  ros__parameters:
+    controller: pid
+    kp: [150.0, 150.0]
+    ki: [30.0, 30.0]
+    kd: [60.0, 60.0]
+    i_clamp: [60.0, 60.0]
+    trajectory: circle
+    circle_rates: [4.0, 3.0]
+    trajectory_offset: [0.3141592653589793, 0.3141592653589793]
+    rate_hz: 50.0

@@ -1,0 +1,41 @@
+# Sourced by scripts/run and scripts/test: create or refresh .venv from the pinned requirements.
+# Idempotent: pip runs only when requirements.txt, setup.py, setup.cfg or the Python changed.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${ASRC_VENV:-$ROOT/.venv}"
+
+# DDS discovery stays on this machine unless the user says otherwise.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+
+pick_python() {
+  for py in python3.11 python3.12 python3.10 python3; do
+    if command -v "$py" >/dev/null 2>&1 &&
+       "$py" -c 'import sys; sys.exit(not (3, 10) <= sys.version_info[:2] <= (3, 12))'; then
+      echo "$py"; return 0
+    fi
+  done
+  echo "asrc_ros: error: need Python 3.10, 3.11 or 3.12 (the ROS 2 Jazzy wheels exist for these)" >&2
+  return 1
+}
+
+if [ ! -x "$VENV/bin/python" ]; then
+  PY="$(pick_python)"
+  echo "asrc_ros: creating $VENV with $("$PY" --version)" >&2
+  "$PY" -m venv "$VENV" || {
+    echo "asrc_ros: error: '$PY -m venv' failed; on Debian/Ubuntu: apt-get install python3-venv" >&2
+    exit 1
+  }
+fi
+
+STAMP="$VENV/.asrc_ros-stamp"
+WANT="$(cat "$ROOT/requirements.txt" "$ROOT/setup.py" "$ROOT/setup.cfg" | sha256sum | cut -d' ' -f1)-$("$VENV/bin/python" -VV | sha256sum | cut -c1-16)"
+if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ]; then
+  echo "asrc_ros: installing pinned requirements into $VENV" >&2
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$ROOT/requirements.txt"
+  "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
+    --no-build-isolation -e "$ROOT"
+  echo "$WANT" > "$STAMP"
+fi
+PYTHON="$VENV/bin/python"
+export PATH="$VENV/bin:$PATH"

@@ -1,0 +1,288 @@
+"""The control laws: known answers for every branch, the growth condition, invariants, errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from asrc_ros.core.errors import InputError, ParameterError
+from asrc_ros.core.laws import (AsmcLaw, AsmcParams, AsrcLaw, AsrcParams, Branch, PidLaw,
+                                PidParams, make_law)
+
+DT = 0.02
+
+
+def close(a, b, tol=1e-12):
+    np.testing.assert_allclose(a, b, rtol=tol, atol=tol)
+
+
+# ------------------------------------------------------------------------------ ASRC branches
+
+class TestAsrcGrow:
+    """e = (0.3, 0.4), e_dot = (0.3, 0): e^T e_dot = 0.09 > 0, ||e_f|| = sqrt(0.52) >= 0.5."""
+
+    e, e_dot = [0.3, 0.4], [0.3, 0.0]
+    norm_e_f = math.sqrt(0.6 ** 2 + 0.4 ** 2)            # e_f = e_dot + e = (0.6, 0.4)
+    norm_xi = math.sqrt(0.09 + 0.16 + 0.09)
+
+    def test_input(self):
+        law = AsrcLaw()
+        tau = law.step(self.e, self.e_dot, DT)
+        rho = 20 + 20 * self.norm_xi + 20                    # eq. (rho1)
+        unit = np.array([0.6, 0.4]) / self.norm_e_f
+        close(tau, -np.array(self.e) - np.array([0.6, 0.4]) - rho * unit)   # eq. (input)
+        close(law.state.rho_hat, rho)
+
+    def test_gains_grow(self):
+        law = AsrcLaw()
+        law.step(self.e, self.e_dot, DT)
+        s = law.state
+        assert s.branch is Branch.GROW
+        assert s.triggers == (True, False, False)
+        close(s.theta_hat, [20 + DT * 10 * self.norm_e_f,                       # eq. (gain 13)
+                            20 + DT * 10 * self.norm_xi * self.norm_e_f])
+        close(s.gamma, 20 + DT * 10 * self.norm_e_f)                             # eq. (gain 223)
+
+
+class TestAsrcDecay:
+    """e = (0.6, 0.4), e_dot = (-0.2, 0.1): e^T e_dot = -0.08, e_f = (0.4, 0.5), ||e_f|| >= 0.5."""
+
+    e, e_dot = [0.6, 0.4], [-0.2, 0.1]
+    norm_e_f = math.sqrt(0.41)
+    norm_xi = math.sqrt(0.57)
+
+    def test_special_case_decays_with_xi_cubed(self):
+        law = AsrcLaw()
+        law.step(self.e, self.e_dot, DT)
+        s = law.state
+        assert s.branch is Branch.DECAY and not s.clipped
+        close(s.theta_hat, [20 - DT * 10 * self.norm_e_f,
+                            20 - DT * 10 * self.norm_xi * self.norm_e_f])
+        close(s.gamma, 20 - DT * 10 * 10 * self.norm_xi ** 3)                    # eq. (gain 223)
+
+    def test_general_case_decays_with_xi_to_the_fourth(self):
+        law = AsrcLaw(AsrcParams(structure='general'))
+        tau = law.step(self.e, self.e_dot, DT)
+        s = law.state
+        rho = 20 + 20 * self.norm_xi + 20 * self.norm_xi ** 2 + 20               # eq. (rho)
+        close(tau, -np.array(self.e) - np.array([0.4, 0.5])
+              - rho * np.array([0.4, 0.5]) / self.norm_e_f)
+        close(s.theta_hat, [20 - DT * 10 * self.norm_e_f,                        # eq. (gain 11)
+                            20 - DT * 10 * self.norm_xi * self.norm_e_f,
+                            20 - DT * 10 * self.norm_xi ** 2 * self.norm_e_f])
+        close(s.gamma, 20 - DT * 10 * 10 * self.norm_xi ** 4)                    # eq. (gain 222)
+
+
+def test_inside_boundary_gains_hold_and_input_is_linear():
+    # e_f = (0.4, -0.1): ||e_f|| = 0.412 < varpi = 0.5, eq. (gain 23); delta_tau = rho e_f / varpi
+    law = AsrcLaw()
+    e, e_dot = [0.1, -0.2], [0.3, 0.1]
+    tau = law.step(e, e_dot, DT)
+    norm_xi = math.sqrt(0.01 + 0.04 + 0.09 + 0.01)
+    rho = 40 + 20 * norm_xi
+    close(tau, [-0.1 - 0.4 - rho * 0.4 / 0.5, 0.2 + 0.1 + rho * 0.1 / 0.5])
+    assert law.state.branch is Branch.HOLD
+    assert law.state.theta_hat == [20.0, 20.0] and law.state.gamma == 20.0
+
+
+@pytest.mark.parametrize('part', ['e_dot_e', 'theta', 'gamma'])
+def test_each_part_of_the_growth_condition_alone_triggers_growth(part):
+    law = AsrcLaw()
+    e, e_dot = TestAsrcDecay.e, TestAsrcDecay.e_dot          # e^T e_dot < 0: decay by default
+    if part == 'e_dot_e':
+        e_dot = [0.2, 0.1]                                   # e^T e_dot = 0.16 > 0
+    elif part == 'theta':
+        law.state.theta_hat = [20.0, 0.0]
+    else:
+        law.state.gamma = law.params.beta
+    before = list(law.state.theta_hat), law.state.gamma
+    law.step(e, e_dot, DT)
+    s = law.state
+    assert s.branch is Branch.GROW
+    assert s.triggers == (part == 'e_dot_e', part == 'theta', part == 'gamma')
+    assert all(a > b for a, b in zip(s.theta_hat, before[0]))
+    assert s.gamma > before[1]
+
+
+def test_decreasing_step_stops_on_the_bounds_then_regrows():
+    law = AsrcLaw()
+    law.state.theta_hat = [0.05, 20.0]        # a decay step of 0.128 would cross 0
+    law.state.gamma = 0.5                     # a decay step of 0.861 would cross beta
+    law.step(TestAsrcDecay.e, TestAsrcDecay.e_dot, DT)
+    s = law.state
+    assert s.clipped and s.branch is Branch.DECAY
+    assert s.theta_hat[0] == 0.0 and s.gamma == 0.1                       # eq. (low bound)
+    law.step(TestAsrcDecay.e, TestAsrcDecay.e_dot, DT)
+    assert law.state.branch is Branch.GROW
+    assert law.state.triggers == (False, True, True)
+
+
+def test_delta_tau_is_continuous_across_the_boundary():
+    law = AsrcLaw()
+    direction = np.array([0.6, 0.8])
+    taus = []
+    for scale in (1 - 1e-9, 1 + 1e-9):
+        law.reset()
+        e_f = 0.5 * scale * direction                         # e = 0, so e_f = e_dot
+        taus.append(np.array(law.step([0.0, 0.0], list(e_f), DT)))
+    assert np.max(np.abs(taus[0] - taus[1])) < 1e-6
+
+
+def test_full_gain_matrices():
+    G = [[2.0, 0.5], [0.5, 1.0]]
+    Om = [3.0, 2.0]                                          # diagonal
+    law = AsrcLaw(AsrcParams(G=G, Omega=Om, varpi=10.0))
+    e, e_dot = [0.1, -0.2], [0.05, 0.02]
+    tau = law.step(e, e_dot, DT)
+    e_f = np.array(e_dot) + np.diag(Om) @ e
+    xi = math.hypot(*e, *e_dot)
+    rho = 40 + 20 * xi
+    close(tau, -np.array(e) - np.array(G) @ e_f - rho * e_f / 10.0)
+
+
+def test_reset_restores_initial_gains():
+    law = AsrcLaw(AsrcParams(theta_hat0=[3.0, 4.0], gamma0=5.0))
+    for _ in range(10):
+        law.step([0.5, 0.5], [1.0, 1.0], DT)
+    assert law.state.theta_hat != [3.0, 4.0]
+    law.reset()
+    assert law.state.theta_hat == [3.0, 4.0] and law.state.gamma == 5.0
+
+
+# ------------------------------------------------------------------------------ invariants
+
+samples = st.lists(
+    st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(-20, 20), st.floats(-20, 20),
+              st.floats(1e-4, 0.1)),
+    min_size=1, max_size=60)
+
+
+@settings(max_examples=200, deadline=None)
+@given(samples, st.sampled_from(['special', 'general']), st.floats(0.01, 2.0),
+       st.floats(0.01, 50.0), st.floats(0.01, 100.0))
+def test_asrc_invariants_hold_after_every_sample(seq, structure, varpi, beta, varsigma):
+    law = AsrcLaw(AsrcParams(structure=structure, varpi=varpi, beta=beta, varsigma=varsigma,
+                             gamma0=beta + 1.0, theta_hat0=0.5))
+    for er, el, vr, vl, dt in seq:
+        tau = law.step([er, el], [vr, vl], dt)
+        s = law.state
+        assert all(t >= 0.0 for t in s.theta_hat)                 # eq. (low bound)
+        assert s.gamma >= beta
+        assert all(math.isfinite(x) for x in tau)
+        if s.branch is Branch.HOLD:
+            assert s.norm_e_f < varpi
+
+
+@settings(max_examples=200, deadline=None)
+@given(samples, st.floats(0.01, 5.0), st.floats(0.01, 50.0))
+def test_asmc_gain_never_below_beta(seq, epsilon, beta):
+    law = AsmcLaw(AsmcParams(epsilon=epsilon, asmc_beta=beta, K0=beta + 0.5, K_bar=100.0))
+    for er, el, vr, vl, dt in seq:
+        tau = law.step([er, el], [vr, vl], dt)
+        assert law.state.K >= beta
+        assert all(math.isfinite(x) for x in tau)
+
+
+# ------------------------------------------------------------------------------ ASMC
+
+def test_asmc_grows_outside_and_decays_inside_epsilon():
+    law = AsmcLaw()
+    u = law.step([0.3, 0.4], [0.3, 0.0], DT)                  # s = (0.6, 0.4), |s| > 0.5
+    ns = math.sqrt(0.52)
+    close(u, -35.0 * np.array([0.6, 0.4]) / ns)
+    close(law.state.K, 35.0 + DT * 10 * ns)                   # eq. (asmc 1)
+    assert law.state.branch is Branch.GROW
+    law.reset()
+    u = law.step([0.1, 0.0], [0.1, 0.1], DT)                  # s = (0.2, 0.1), |s| < 0.5
+    ns = math.sqrt(0.05)
+    close(u, -35.0 * np.array([0.2, 0.1]) / 0.5)
+    close(law.state.K, 35.0 - DT * 10 * ns)
+    assert law.state.branch is Branch.DECAY
+
+
+def test_asmc_floor_branch_grows_at_beta():
+    law = AsmcLaw()
+    law.state.K = 0.1                                         # K <= beta
+    law.step([0.1, 0.0], [0.1, 0.1], DT)
+    assert law.state.branch is Branch.FLOOR
+    close(law.state.K, 0.1 + DT * 0.1)
+    law.state.K = 0.11                                        # decay step 0.0447 would cross
+    law.step([0.1, 0.0], [0.1, 0.1], DT)
+    assert law.state.K == 0.1 and law.state.clipped
+
+
+# ------------------------------------------------------------------------------ PID
+
+def test_pid_known_answer_and_integral():
+    law = PidLaw(PidParams(kp=2.0, ki=1.0, kd=0.5, i_clamp=100.0))
+    tau = law.step([0.1, -0.2], [0.4, 0.0], 0.1)
+    close(tau, [-(0.2 + 0.01 + 0.2), -(-0.4 - 0.02)])
+    close(law.state.integral, [0.01, -0.02])
+
+
+def test_pid_anti_windup_clamps_the_integral_term():
+    law = PidLaw(PidParams(kp=0.0, ki=10.0, kd=0.0, i_clamp=5.0))
+    for _ in range(100):
+        tau = law.step([1.0, -1.0], [0.0, 0.0], 0.1)
+    close(tau, [-5.0, 5.0])
+
+
+def test_pid_conditional_integration_when_saturated():
+    law = PidLaw(PidParams(kp=100.0, ki=1.0, kd=0.0, i_clamp=1e9, torque_limit=10.0))
+    for _ in range(50):
+        law.step([1.0, 0.0], [0.0, 0.0], 0.1)                 # output -100: far past the limit
+    assert law.state.integral[0] == 0.0 and law.state.saturated
+
+
+# ------------------------------------------------------------------------------ errors
+
+@pytest.mark.parametrize('kwargs, name, fragment', [
+    ({'varpi': 0.0}, 'varpi', '> 0'),
+    ({'varpi': math.nan}, 'varpi', 'finite'),
+    ({'gamma0': 0.1}, 'gamma0', 'beta'),
+    ({'theta_hat0': [20.0, 0.0]}, 'theta_hat0', '> 0'),
+    ({'theta_hat0': [1.0, 2.0, 3.0]}, 'theta_hat0', '2 entries'),
+    ({'alpha': [-1.0]}, 'alpha', '> 0'),
+    ({'G': [[1.0, 2.0], [2.0, 1.0]]}, 'G', 'positive definite'),
+    ({'G': [[1.0, 0.3], [0.0, 1.0]]}, 'G', 'symmetric'),
+    ({'Omega': [1.0, 2.0, 3.0]}, 'Omega', 'entries'),
+    ({'structure': 'other'}, 'structure', 'special'),
+    ({'beta': 'x'}, 'beta', 'number'),
+])
+def test_asrc_bad_parameter_names_value_and_constraint(kwargs, name, fragment):
+    with pytest.raises(ParameterError) as info:
+        AsrcParams(**kwargs)
+    assert info.value.name == name
+    assert fragment in str(info.value)
+    assert str(info.value).startswith(f'{name} = ')
+
+
+def test_asmc_and_pid_bad_parameters():
+    with pytest.raises(ParameterError, match='K0'):
+        AsmcParams(K0=0.05)
+    with pytest.raises(ParameterError, match='epsilon'):
+        AsmcParams(epsilon=-1.0)
+    with pytest.raises(ParameterError, match='kp'):
+        PidParams(kp=[-1.0, 1.0])
+    with pytest.raises(ParameterError, match='controller'):
+        make_law('lqr')
+
+
+@pytest.mark.parametrize('law', [AsrcLaw(), AsmcLaw(), PidLaw()])
+def test_non_finite_or_malformed_samples_are_refused_and_state_kept(law):
+    before = repr(law.state)
+    for e, e_dot, dt in (([math.nan, 0.0], [0.0, 0.0], DT), ([0.0, 0.0], [math.inf, 0.0], DT),
+                         ([0.0], [0.0, 0.0], DT), ([0.0, 0.0], [0.0, 0.0], 0.0),
+                         ([0.0, 0.0], [0.0, 0.0], math.nan)):
+        with pytest.raises(InputError):
+            law.step(e, e_dot, dt)
+    assert repr(law.state) == before
+
+
+def test_make_law_ignores_other_laws_parameters():
+    law = make_law('asmc', {'K0': 40.0, 'varpi': 0.3, 'kp': [1.0]})
+    assert isinstance(law, AsmcLaw) and law.state.K == 40.0

@@ -1,0 +1,185 @@
+"""The simulated Pioneer 3: mass matrix, kinematics, friction, payload, encoders, integrator."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from asrc_ros.core import odometry
+from asrc_ros.core.errors import InputError, ParameterError
+from asrc_ros.core.plant import (DECK_HALF_LENGTH, Pioneer3, PlantParams, mass_matrix,
+                                 mass_properties)
+
+QUIET = dict(disturbance_amplitude=(0.0, 0.0), slip_ratio=0.0, slip_per_nm=0.0,
+             payload_mass=0.0)
+
+
+def paper_M(m, I_bar, I_w, d, phi):
+    """The 5 x 5 inertia matrix M(q) of eq. (sys w1)."""
+    s, c = math.sin(phi), math.cos(phi)
+    return np.array([[m, 0, m * d * s, 0, 0], [0, m, -m * d * c, 0, 0],
+                     [m * d * s, -m * d * c, I_bar, 0, 0], [0, 0, 0, I_w, 0],
+                     [0, 0, 0, 0, I_w]])
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(-DECK_HALF_LENGTH, DECK_HALF_LENGTH), st.floats(0.0, 20.0),
+       st.floats(-math.pi, math.pi))
+def test_mass_matrix_is_S_T_M_S_and_positive_definite(x, payload, phi):
+    p = PlantParams(payload_mass=payload)
+    mp = mass_properties(p, x)
+    k1, k2 = mass_matrix(mp.m, mp.I_bar, p.wheel_inertia, p.wheel_radius, p.track_width, mp.d)
+    S = odometry.s_matrix(phi, p.wheel_radius, p.track_width, mp.d)
+    M_R = S.T @ paper_M(mp.m, mp.I_bar, p.wheel_inertia, mp.d, phi) @ S     # eq. (new m)
+    np.testing.assert_allclose(M_R, [[k1, k2], [k2, k1]], rtol=1e-12, atol=1e-14)
+    assert np.linalg.eigvalsh(M_R).min() > 0.0
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-DECK_HALF_LENGTH, DECK_HALF_LENGTH), st.floats(-5, 5), st.floats(-5, 5))
+def test_mass_matrix_is_the_rigid_bodys_kinetic_energy(x, wr, wl):
+    # Robot and payload as two rigid bodies on the centre line; T = sum 1/2 m v^2 + 1/2 I w^2.
+    p = PlantParams()
+    r, b = p.wheel_radius, p.track_width
+    v, w = r * (wr + wl) / 2, r * (wr - wl) / b          # axle-midpoint speed, yaw rate
+    T = p.wheel_inertia * (wr ** 2 + wl ** 2) / 2
+    for m, xc, inertia in ((p.base_mass, p.cm_offset, p.base_inertia),
+                           (p.payload_mass, x, p.payload_inertia)):
+        T += m * (v ** 2 + (w * xc) ** 2) / 2 + inertia * w ** 2 / 2
+    mp = mass_properties(p, x)
+    k1, k2 = mass_matrix(mp.m, mp.I_bar, p.wheel_inertia, r, b, mp.d)
+    q_dot = np.array([wr, wl])
+    assert 0.5 * q_dot @ np.array([[k1, k2], [k2, k1]]) @ q_dot == pytest.approx(T, rel=1e-12,
+                                                                                 abs=1e-15)
+
+
+def test_equal_wheel_speeds_drive_a_straight_line():
+    plant = Pioneer3(PlantParams(**QUIET))
+    for _ in range(100):
+        plant.step([80.0, 80.0], 0.02)
+    pose = plant.pose
+    assert pose.x > 0.3
+    assert abs(pose.y) < 1e-12 and abs(pose.phi) < 1e-12
+
+
+def test_wheel_speeds_4_3_drive_the_papers_circle():
+    p = PlantParams(**QUIET, viscous_friction=0.0, coulomb_friction=0.0, stribeck_friction=0.0)
+    plant = Pioneer3(p)
+    plant.w = [4.0, 3.0]
+    xs, ys = [], []
+    for _ in range(400):                                      # 8 s, more than a lap
+        plant.step([0.0, 0.0], 0.02)
+        xs.append(plant.x)
+        ys.append(plant.y)
+    radius = p.track_width / 2 * (4.0 + 3.0) / (4.0 - 3.0)  # (b/2)(w_r + w_l)/(w_r - w_l)
+    assert radius == pytest.approx(1.3335)
+    center = np.array([0.0, radius])                          # starts at 0 heading +x, turns left
+    dist = np.hypot(np.array(xs) - center[0], np.array(ys) - center[1])
+    np.testing.assert_allclose(dist, radius, rtol=1e-10)
+    assert plant.w == [4.0, 3.0]
+
+
+def test_payload_schedule_and_positions():
+    p = PlantParams(payload_first_on=5.0, payload_on_time=5.0, payload_off_time=5.0,
+                    payload_positions=(0.1, -0.12, 0.0))
+    plant = Pioneer3(p)
+    seen = []
+    for k in range(2000):                                     # 40 s
+        seen.append((round(plant.t, 6), plant.payload_on, plant.payload_x, plant.mass.m))
+        plant.step([0.0, 0.0], 0.02)
+    on = {t for t, is_on, _, _ in seen if is_on}
+    # on during [5, 10), [15, 20), ...: 250 samples of 20 ms in each of the four windows
+    assert min(on) == 5.0 and 9.98 in on and 10.0 not in on and 15.0 in on
+    assert all(any(a <= t < a + 5.0 for a in (5.0, 15.0, 25.0, 35.0)) for t in on)
+    assert len(on) == 4 * 250
+    xs = [x for _, is_on, x, _ in seen if is_on]
+    assert xs[0] == 0.1 and -0.12 in xs and 0.0 in xs
+    masses = {m for *_, m in seen}
+    assert masses == {9.0, 12.5}
+    d_on = mass_properties(p, 0.1).d
+    assert d_on == pytest.approx((9.0 * 0.02 + 3.5 * 0.1) / 12.5)
+
+
+def test_encoder_quantization_and_velocity():
+    p = PlantParams()
+    plant = Pioneer3(p)
+    for _ in range(50):
+        plant.step([60.0, 40.0], 0.02)
+    (qr, ql), (wr, wl) = plant.measure()
+    res = 2 * math.pi / p.counts_per_rev
+    assert p.counts_per_rev == 500 * 4 * 38.3
+    for q_meas, q_true in ((qr, plant.q[0]), (ql, plant.q[1])):
+        assert 0.0 <= q_true - q_meas < res
+        assert (q_meas / res) == pytest.approx(round(q_meas / res), abs=1e-6)
+    counts0 = plant.counts
+    plant.step([60.0, 40.0], 0.02)
+    (_, _), (wr, wl) = plant.measure()
+    counts1 = plant.counts
+    assert wr == pytest.approx((counts1[0] - counts0[0]) * res / 0.02, rel=1e-12)
+    assert abs(wr - plant.w[0]) < 0.1
+
+
+def test_energy_decays_with_zero_torque():
+    plant = Pioneer3(PlantParams(**QUIET))
+    plant.w = [4.0, -2.0]
+    energy = []
+    for _ in range(500):
+        w = np.array(plant.w)
+        energy.append(0.5 * w @ np.array([[plant.k1, plant.k2], [plant.k2, plant.k1]]) @ w)
+        plant.step([0.0, 0.0], 0.02)
+    assert np.all(np.diff(energy) <= 0.0)
+    assert energy[-1] < 1e-6 * energy[0]
+
+
+def test_friction_fast_path_is_bit_identical():
+    plant = Pioneer3()
+    for w in np.linspace(-10.0, 10.0, 20001):
+        assert plant._friction_pair(w, -w) == (plant.friction(w), plant.friction(-w))
+
+
+def test_rk4_converges_at_fourth_order():
+    p = PlantParams(**QUIET)
+
+    def final(rate):
+        plant = Pioneer3(replace(p, integration_rate_hz=rate))
+        plant.w = [0.05, -0.03]
+        for k in range(25):
+            plant.step([30.0 * math.sin(k / 3.0), 20.0], 0.02)
+        return np.array(plant.q + plant.w)
+
+    ref = final(64000.0)
+    e1, e2 = np.abs(final(1000.0) - ref).max(), np.abs(final(2000.0) - ref).max()
+    assert e1 < 1e-7
+    assert 8.0 < e1 / e2 < 24.0                                  # 2^4 = 16
+
+
+def test_bad_plant_input_and_parameters():
+    plant = Pioneer3()
+    with pytest.raises(InputError, match='finite'):
+        plant.step([math.nan, 0.0], 0.02)
+    with pytest.raises(InputError, match='dt'):
+        plant.step([0.0, 0.0], -0.02)
+    with pytest.raises(ParameterError, match='integration_rate_hz'):
+        PlantParams(integration_rate_hz=500.0)
+    with pytest.raises(ParameterError, match='payload_positions'):
+        PlantParams(payload_positions=(0.1, 2.0))
+    with pytest.raises(ParameterError, match='wheel_radius'):
+        PlantParams(wheel_radius=0.0)
+    with pytest.raises(ParameterError, match='encoder_ppr'):
+        PlantParams(encoder_ppr=500.5)
+
+
+def test_slip_makes_ground_truth_lag_the_encoders():
+    plant = Pioneer3(PlantParams(disturbance_amplitude=(0.0, 0.0), payload_mass=0.0))
+    for _ in range(250):
+        plant.step([70.0, 70.0], 0.02)
+    odo = odometry.integrate(np.array([0.0, plant.q[0]]), np.array([0.0, plant.q[1]]),
+                             0.097, 0.381, 0.02)
+    truth = plant.pose
+    assert 0.0 < odo[-1, 0] - truth.x < 0.05 * odo[-1, 0]
+    assert all(0.005 <= s <= 0.2 for s in plant.slip)

@@ -1,0 +1,89 @@
+"""Trajectories and odometry: derivatives, the lawn mower's turns, online vs vectorized poses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from asrc_ros.core import odometry
+from asrc_ros.core.errors import ParameterError
+from asrc_ros.core.trajectories import Circle, LawnMower, Straight, make_trajectory
+
+
+def test_circle_is_the_papers():
+    q, q_dot, q_ddot = Circle().sample(2.0)
+    assert q == pytest.approx((8.0 + math.pi / 10, 6.0 + math.pi / 10))
+    assert q_dot == (4.0, 3.0) and q_ddot == (0.0, 0.0)
+
+
+def test_straight_has_equal_wheels():
+    q, q_dot, _ = Straight(rate=2.5).sample(4.0)
+    assert q[0] == q[1] and q_dot == (2.5, 2.5)
+
+
+@pytest.mark.parametrize('traj', [Circle(), Straight(), LawnMower()])
+def test_derivatives_match_finite_differences(traj):
+    h = 1e-5
+    for t in np.linspace(0.1, 35.0, 157):
+        q_m, qd_m, _ = traj.sample(t - h)
+        q_p, qd_p, _ = traj.sample(t + h)
+        _, q_dot, q_ddot = traj.sample(t)
+        np.testing.assert_allclose(q_dot, (np.subtract(q_p, q_m)) / (2 * h), atol=1e-5)
+        np.testing.assert_allclose(q_ddot, (np.subtract(qd_p, qd_m)) / (2 * h), atol=1e-3)
+
+
+def test_lawnmower_turns_by_180_degrees_alternately():
+    lm = LawnMower(leg_time=6.0, turn_time=3.0, ramp_time=0.5)
+    r, b = lm.wheel_radius, lm.track_width
+
+    def heading(t):
+        q, _, _ = lm.sample(t)
+        q0, _, _ = lm.sample(0.0)
+        return r * ((q[0] - q0[0]) - (q[1] - q0[1])) / b
+
+    assert heading(6.0) == pytest.approx(0.0, abs=1e-12)
+    assert heading(9.0) == pytest.approx(math.pi, rel=1e-12)          # left turn
+    assert heading(15.0) == pytest.approx(math.pi, rel=1e-12)
+    assert heading(18.0) == pytest.approx(0.0, abs=1e-12)             # right turn back
+    assert heading(18.0 + 9.0) == pytest.approx(math.pi, rel=1e-12)   # periodic
+
+
+def test_bad_trajectory_parameters():
+    with pytest.raises(ParameterError, match='trajectory'):
+        make_trajectory({'trajectory': 'spiral'})
+    with pytest.raises(ParameterError, match='lawnmower_ramp_time'):
+        LawnMower(turn_time=1.0, ramp_time=0.8)
+    with pytest.raises(ParameterError, match='circle_rates'):
+        Circle(rates=(1.0, 2.0, 3.0))
+
+
+def test_online_and_vectorized_odometry_agree():
+    rng = np.random.default_rng(1)
+    q = np.cumsum(rng.normal(0.05, 0.02, size=(500, 2)), axis=0)
+    poses = odometry.integrate(q[:, 0], q[:, 1], 0.097, 0.381, 0.02)
+    odo = odometry.Odometry(0.097, 0.381, 0.02)
+    online = [odo.pose]
+    for k in range(1, len(q)):
+        online.append(odo.update(q[k, 0] - q[k - 1, 0], q[k, 1] - q[k - 1, 1]))
+    np.testing.assert_allclose(poses, np.array(online), atol=1e-12)
+
+
+def test_odometry_follows_S_q_for_fine_steps():
+    # Euler through eq. (S) with a tiny step converges to the exact-arc odometry.
+    r, b, d = 0.097, 0.381, 0.02
+    t = np.linspace(0.0, 3.0, 60001)
+    wr, wl = 4.0 + np.sin(t), 3.0 - 0.5 * t
+    dt = t[1] - t[0]
+    qr = np.concatenate([[0.0], np.cumsum((wr[1:] + wr[:-1]) / 2 * dt)])
+    ql = np.concatenate([[0.0], np.cumsum((wl[1:] + wl[:-1]) / 2 * dt)])
+    exact = odometry.integrate(qr, ql, r, b, d)[-1]
+    # reference: RK-free fine Euler on the 3 pose rates of S(q)
+    x, y, phi = d, 0.0, 0.0
+    for k in range(len(t) - 1):
+        S = odometry.s_matrix(phi, r, b, d)
+        wk = np.array([wr[k] + wr[k + 1], wl[k] + wl[k + 1]]) / 2
+        rates = S[:3] @ wk
+        x, y, phi = x + dt * rates[0], y + dt * rates[1], phi + dt * rates[2]
+    np.testing.assert_allclose(exact, [x, y, phi], atol=2e-4)
