@@ -22,7 +22,7 @@ setup(
     description='ASRC and ASMC for a simulated Pioneer 3 on ROS 2 Jazzy',
     license='Apache-2.0',
     python_requires='>=3.10',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest', 'hypothesis']},
     entry_points={
         'console_scripts': [
             'asrc_run = asrc_ros.cli.run:main',

@@ -1,3 +1,9 @@
 """asrc_ros: Adaptive Switching-gain based Robust Control for a simulated Pioneer 3 on ROS 2."""
 
+import os
+
 __version__ = '0.1.0'
+
+# Every process of the project keeps DDS discovery on this machine unless the user chose
+# otherwise; rcl reads the variable when a context is initialized, so this must come first.
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
