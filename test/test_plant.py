@@ -138,8 +138,11 @@ def test_energy_decays_with_zero_torque():
 
 def test_friction_fast_path_is_bit_identical():
     plant = Pioneer3()
-    for w in np.linspace(-10.0, 10.0, 20001):
-        assert plant._friction_pair(w, -w) == (plant.friction(w), plant.friction(-w))
+    for payload_on in (False, True):
+        assert plant._w_sat < 1.0
+        for w in np.linspace(-10.0, 10.0, 20001):
+            assert plant._friction_fast(w) == plant.friction(w)
+        plant._switch_payload()
 
 
 def test_rk4_converges_at_fourth_order():

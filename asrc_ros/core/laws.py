@@ -34,21 +34,17 @@ validate matrices when a law is built.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import Literal, Sequence, Union
 
-import numpy as np
-
+from .checks import GainMatrix, matrix, number, vector
 from .errors import InputError, ParameterError
 
 __all__ = [
     'Branch', 'GainMatrix', 'AsrcParams', 'AsrcState', 'AsrcLaw', 'AsmcParams', 'AsmcState',
     'AsmcLaw', 'PidParams', 'PidState', 'PidLaw', 'Law', 'make_law',
 ]
-
-GainMatrix = Union[float, Sequence[float], Sequence[Sequence[float]]]
-
 
 class Branch(IntEnum):
     """Which branch of an adaptive law fired at a sample (published as an integer)."""
@@ -68,77 +64,10 @@ class Branch(IntEnum):
 # ---------------------------------------------------------------------------------------------
 # small helpers
 
-def _matrix(name: str, value: GainMatrix, n: int) -> list[list[float]]:
-    """
-    Turn a scalar, a diagonal or a full matrix into a symmetric positive definite n x n matrix.
-
-    A scalar ``c`` means ``c I``; ``n`` numbers the diagonal; ``n*n`` numbers (flat, row-major,
-    as a ROS double array) or ``n`` rows of ``n`` numbers a full matrix.
-    """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, 'must be a number, a diagonal or an n x n matrix') \
-            from None
-    if arr.ndim == 0 or arr.size == 1:
-        mat = np.eye(n) * float(arr.reshape(-1)[0])
-    elif arr.ndim == 1 and arr.size == n:
-        mat = np.diag(arr)
-    elif arr.size == n * n and arr.ndim in (1, 2) and (arr.ndim == 1 or arr.shape == (n, n)):
-        mat = arr.reshape(n, n)
-    else:
-        raise ParameterError(
-            name, value, f'must have 1 (scalar), {n} (diagonal) or {n * n} (full) entries')
-    if not np.all(np.isfinite(mat)):
-        raise ParameterError(name, value, 'must be finite')
-    if not np.allclose(mat, mat.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(mat).max()))):
-        raise ParameterError(name, value, 'must be symmetric')
-    lam_min = float(np.linalg.eigvalsh(mat).min())
-    if lam_min <= 0.0:
-        raise ParameterError(
-            name, value, f'must be positive definite (smallest eigenvalue {lam_min:.6g} <= 0)')
-    return mat.tolist()
-
-
-def _positive(name: str, value: float) -> float:
-    value = _finite(name, value)
-    if value <= 0.0:
-        raise ParameterError(name, value, 'must be > 0')
-    return value
-
-
-def _finite(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(name, value, 'must be a number')
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(name, value, 'must be finite')
-    return value
-
-
-def _vector(name: str, value: float | Sequence[float], n: int, *, positive: bool,
-            nonnegative: bool = False) -> tuple[float, ...]:
-    """A scalar (broadcast) or exactly ``n`` finite numbers."""
-    if isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool):
-        items = [value] * n
-    else:
-        try:
-            items = list(value)  # type: ignore[arg-type]
-        except TypeError:
-            raise ParameterError(name, value, f'must be a number or {n} numbers') from None
-        if len(items) == 1:
-            items = items * n
-        if len(items) != n:
-            raise ParameterError(name, value, f'must have 1 or {n} entries, not {len(items)}')
-    out = []
-    for item in items:
-        x = _finite(name, item)
-        if positive and x <= 0.0:
-            raise ParameterError(name, value, 'every entry must be > 0')
-        if nonnegative and x < 0.0:
-            raise ParameterError(name, value, 'every entry must be >= 0')
-        out.append(x)
-    return tuple(out)
+def _dof(n) -> int:
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError('n', n, 'must be an integer >= 1')
+    return n
 
 
 def _read_errors(e: Sequence[float], e_dot: Sequence[float], dt: float,
@@ -168,6 +97,30 @@ def _filtered_error(omega: list[list[float]], e: list[float],
 
 def _norm(vec: list[float]) -> float:
     return math.sqrt(sum(x * x for x in vec))
+
+
+class _LawBase:
+    """Construction and live parameter changes shared by the laws."""
+
+    kind = ''
+    _params_type: type = object
+    #: parameters that fix the shape of the adaptive state; they cannot change while running
+    _fixed: tuple[str, ...] = ('n',)
+
+    def __init__(self, params=None) -> None:
+        self.params = params if params is not None else self._params_type()
+        self.reset()
+
+    def reset(self) -> None:  # pragma: no cover - every law overrides it
+        raise NotImplementedError
+
+    def set_params(self, params) -> None:
+        """Take new parameters from the next sample on, keeping the adaptive state."""
+        for name in self._fixed:
+            if getattr(params, name) != getattr(self.params, name):
+                raise ParameterError(name, getattr(params, name),
+                                     'cannot change while running; build a new law')
+        self.params = params
 
 
 # ---------------------------------------------------------------------------------------------
@@ -220,18 +173,17 @@ class AsrcParams:
     def __post_init__(self) -> None:
         if self.structure not in ('special', 'general'):
             raise ParameterError('structure', self.structure, "must be 'special' or 'general'")
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        _dof(self.n)
         n_theta = self.n_theta
         set_ = object.__setattr__
-        set_(self, 'G', _matrix('G', self.G, self.n))
-        set_(self, 'Omega', _matrix('Omega', self.Omega, self.n))
-        set_(self, 'varpi', _positive('varpi', self.varpi))
-        set_(self, 'theta_hat0', _vector('theta_hat0', self.theta_hat0, n_theta, positive=True))
-        set_(self, 'alpha', _vector('alpha', self.alpha, n_theta, positive=True))
+        set_(self, 'G', matrix('G', self.G, self.n))
+        set_(self, 'Omega', matrix('Omega', self.Omega, self.n))
+        set_(self, 'varpi', number('varpi', self.varpi, positive=True))
+        set_(self, 'theta_hat0', vector('theta_hat0', self.theta_hat0, n_theta, positive=True))
+        set_(self, 'alpha', vector('alpha', self.alpha, n_theta, positive=True))
         for name in ('alpha3', 'beta', 'varsigma'):
-            set_(self, name, _positive(name, getattr(self, name)))
-        gamma0 = _finite('gamma0', self.gamma0)
+            set_(self, name, number(name, getattr(self, name), positive=True))
+        gamma0 = number('gamma0', self.gamma0)
         if gamma0 <= self.beta:
             raise ParameterError('gamma0', gamma0, f'must be > beta = {self.beta:g} (eq. init)')
         set_(self, 'gamma0', gamma0)
@@ -266,26 +218,18 @@ class AsrcState:
     clipped: bool = False
 
 
-class AsrcLaw:
+class AsrcLaw(_LawBase):
     """Adaptive Switching-gain based Robust Control, eqs. (input) - (init) / (init 1)."""
 
     kind = 'asrc'
-
-    def __init__(self, params: AsrcParams | None = None) -> None:
-        self.params = params if params is not None else AsrcParams()
-        self.reset()
+    _params_type = AsrcParams
+    _fixed = ('n', 'structure')
+    params: AsrcParams
 
     def reset(self) -> None:
         """Restore the initial gains ``theta_hat(t0)``, ``gamma(t0)``."""
         p = self.params
         self.state = AsrcState(theta_hat=list(p.theta_hat0), gamma=p.gamma0)
-
-    def set_params(self, params: AsrcParams) -> None:
-        """Take new parameters from the next sample on, keeping the adaptive state."""
-        if params.structure != self.params.structure or params.n != self.params.n:
-            raise ParameterError('structure', params.structure,
-                                 'cannot change while running; build a new law')
-        self.params = params
 
     def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
         """
@@ -389,13 +333,12 @@ class AsmcParams:
     asmc_beta: float = 0.1
 
     def __post_init__(self) -> None:
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        _dof(self.n)
         set_ = object.__setattr__
-        set_(self, 'Omega', _matrix('Omega', self.Omega, self.n))
+        set_(self, 'Omega', matrix('Omega', self.Omega, self.n))
         for name in ('K_bar', 'epsilon', 'asmc_beta'):
-            set_(self, name, _positive(name, getattr(self, name)))
-        k0 = _finite('K0', self.K0)
+            set_(self, name, number(name, getattr(self, name), positive=True))
+        k0 = number('K0', self.K0)
         if k0 <= self.asmc_beta:
             raise ParameterError('K0', k0, f'must be > asmc_beta = {self.asmc_beta:g}')
         set_(self, 'K0', k0)
@@ -414,7 +357,7 @@ class AsmcState:
     clipped: bool = False
 
 
-class AsmcLaw:
+class AsmcLaw(_LawBase):
     """
     Adaptive sliding mode control: ``u = -K s / max(||s||, epsilon)`` with ``s = e_f``.
 
@@ -424,20 +367,12 @@ class AsmcLaw:
     """
 
     kind = 'asmc'
-
-    def __init__(self, params: AsmcParams | None = None) -> None:
-        self.params = params if params is not None else AsmcParams()
-        self.reset()
+    _params_type = AsmcParams
+    params: AsmcParams
 
     def reset(self) -> None:
         """Restore ``K(t0)``."""
         self.state = AsmcState(K=self.params.K0)
-
-    def set_params(self, params: AsmcParams) -> None:
-        """Take new parameters from the next sample on, keeping ``K``."""
-        if params.n != self.params.n:
-            raise ParameterError('n', params.n, 'cannot change while running')
-        self.params = params
 
     def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
         """Compute the input of one sample and advance ``K`` by ``dt``; see :meth:`AsrcLaw.step`."""
@@ -490,13 +425,11 @@ class PidParams:
     torque_limit: float = 0.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise ParameterError('n', self.n, 'must be an integer >= 1')
+        _dof(self.n)
         set_ = object.__setattr__
         for name in ('kp', 'ki', 'kd', 'i_clamp'):
-            set_(self, name, _vector(name, getattr(self, name), self.n, positive=False,
-                                     nonnegative=True))
-        limit = _finite('torque_limit', self.torque_limit)
+            set_(self, name, vector(name, getattr(self, name), self.n, nonnegative=True))
+        limit = number('torque_limit', self.torque_limit)
         if limit < 0.0:
             raise ParameterError('torque_limit', limit, 'must be >= 0 (0: no limit)')
         set_(self, 'torque_limit', limit)
@@ -513,24 +446,16 @@ class PidState:
     branch: Branch = Branch.NONE
 
 
-class PidLaw:
+class PidLaw(_LawBase):
     """Per-joint PID with a clamped, conditionally integrated integral term."""
 
     kind = 'pid'
-
-    def __init__(self, params: PidParams | None = None) -> None:
-        self.params = params if params is not None else PidParams()
-        self.reset()
+    _params_type = PidParams
+    params: PidParams
 
     def reset(self) -> None:
         """Clear the integral."""
         self.state = PidState(integral=[0.0] * self.params.n)
-
-    def set_params(self, params: PidParams) -> None:
-        """Take new gains from the next sample on, keeping the integral."""
-        if params.n != self.params.n:
-            raise ParameterError('n', params.n, 'cannot change while running')
-        self.params = params
 
     def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
         """Compute the input of one sample and advance the integral; see :meth:`AsrcLaw.step`."""
@@ -584,6 +509,3 @@ def make_law(kind: str, values: dict | None = None) -> Law:
     return _LAWS[kind][1](params)
 
 
-def with_changes(params, **changes):
-    """Return a copy of frozen parameters with ``changes`` applied and validated again."""
-    return replace(params, **changes)

@@ -44,6 +44,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple, Sequence
 
+from .checks import number as _num
+from .checks import vector
 from .errors import InputError, ParameterError
 from .odometry import Pose, arc_factor
 
@@ -51,39 +53,6 @@ __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass
 
 #: a payload further than this from the axle midpoint is off the Pioneer's deck [m]
 DECK_HALF_LENGTH = 0.3
-
-
-def _num(name: str, value, *, positive: bool = False, nonnegative: bool = False,
-         at_most: float | None = None, integer: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, value, 'must be a number')
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(name, value, 'must be finite')
-    if positive and value <= 0.0:
-        raise ParameterError(name, value, 'must be > 0')
-    if nonnegative and value < 0.0:
-        raise ParameterError(name, value, 'must be >= 0')
-    if at_most is not None and value > at_most:
-        raise ParameterError(name, value, f'must be <= {at_most:g}')
-    if integer and value != int(value):
-        raise ParameterError(name, value, 'must be a whole number')
-    return value
-
-
-def _floats(name: str, value, n: int | None = None) -> tuple[float, ...]:
-    try:
-        items = [value] if isinstance(value, (int, float)) else list(value)
-    except TypeError:
-        raise ParameterError(name, value, 'must be a list of numbers') from None
-    if n is not None:
-        if len(items) == 1:
-            items = items * n
-        if len(items) != n:
-            raise ParameterError(name, value, f'must have 1 or {n} entries')
-    if not items:
-        raise ParameterError(name, value, 'must not be empty')
-    return tuple(_num(name, v) for v in items)
 
 
 @dataclass(frozen=True)
@@ -137,13 +106,10 @@ class PlantParams:
         set_(self, 'slip_ratio', _num('slip_ratio', self.slip_ratio, nonnegative=True,
                                       at_most=self.slip_max))
         set_(self, 'disturbance_amplitude',
-             _floats('disturbance_amplitude', self.disturbance_amplitude, 2))
+             vector('disturbance_amplitude', self.disturbance_amplitude, 2))
         set_(self, 'disturbance_frequency',
-             _floats('disturbance_frequency', self.disturbance_frequency, 2))
-        if min(self.disturbance_frequency) < 0.0:
-            raise ParameterError('disturbance_frequency', self.disturbance_frequency,
-                                 'every entry must be >= 0')
-        set_(self, 'payload_positions', _floats('payload_positions', self.payload_positions))
+             vector('disturbance_frequency', self.disturbance_frequency, 2, nonnegative=True))
+        set_(self, 'payload_positions', vector('payload_positions', self.payload_positions, None))
         for x in self.payload_positions:
             if abs(x) > DECK_HALF_LENGTH:
                 raise ParameterError('payload_positions', self.payload_positions,
@@ -329,29 +295,10 @@ class Pioneer3:
         coulomb = self._coulomb + self._fs * math.exp(-(w * self._inv_vs) ** 2)
         return self._cv * w + coulomb * math.tanh(w * self._inv_ve)
 
-    def _friction_pair(self, wr: float, wl: float) -> tuple[float, float]:
-        """
-        :meth:`friction` of both wheels, bit for bit, with exact shortcuts for speed.
-
-        Beyond ``_w_sat`` the ``tanh`` is exactly 1.0 and the ``exp`` exactly 0.0 in double
-        precision, so the formula reduces to ``c_v w + sign(w) F_c``.
-        """
+    def _friction_fast(self, w: float) -> float:
+        """:meth:`friction` with the shortcut :meth:`step` uses; equal to it bit for bit."""
         cv, fc, sat = self._cv, self._coulomb, self._w_sat
-        if wr > sat:
-            fr = cv * wr + fc
-        elif wr < -sat:
-            fr = cv * wr - fc
-        else:
-            fr = cv * wr + (fc + self._fs * math.exp(-(wr * self._inv_vs) ** 2)) \
-                * math.tanh(wr * self._inv_ve)
-        if wl > sat:
-            fl = cv * wl + fc
-        elif wl < -sat:
-            fl = cv * wl - fc
-        else:
-            fl = cv * wl + (fc + self._fs * math.exp(-(wl * self._inv_vs) ** 2)) \
-                * math.tanh(wl * self._inv_ve)
-        return fr, fl
+        return cv * w + fc if w > sat else (cv * w - fc if w < -sat else self.friction(w))
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
@@ -391,7 +338,7 @@ class Pioneer3:
         self.slip = [slip_r, slip_l]
         gr, gl = 1.0 - slip_r, 1.0 - slip_l
         r, b = p.wheel_radius, p.track_width
-        fric = self._friction_pair
+        fric = self.friction
         cv = self._cv
         a_r, a_l = p.disturbance_amplitude
         om_r, om_l = 2.0 * math.pi * p.disturbance_frequency[0], \
@@ -420,50 +367,27 @@ class Pioneer3:
             te = t0 + (i + 1) * h
             pr4, pl4 = u_r - a_r * sin(om_r * te), u_l - a_l * cos(om_l * te)
             # classical RK4 on the wheel rates: w_dot = M_R^-1 (u - f(w) - d_s)   eq. (sys w2)
-            # Fast path: beyond the friction's saturation f is exactly c_v w +- F_c, inlined;
-            # taken only if every stage stays there (checked below), else the general step.
-            sr = fc if wr > sat else (-fc if wr < -sat else 0.0)
-            sl = fc if wl > sat else (-fc if wl < -sat else 0.0)
-            fast = sr != 0.0 and sl != 0.0
-            if fast:
-                fr, fl = cv * wr + sr, cv * wl + sl
-                ar1 = m11 * (pr1 - fr) + m12 * (pl1 - fl)
-                al1 = m12 * (pr1 - fr) + m11 * (pl1 - fl)
-                wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-                fr, fl = cv * wr2 + sr, cv * wl2 + sl
-                ar2 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-                al2 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
-                wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-                fr, fl = cv * wr3 + sr, cv * wl3 + sl
-                ar3 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-                al3 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
-                wr4, wl4 = wr + h * ar3, wl + h * al3
-                fr, fl = cv * wr4 + sr, cv * wl4 + sl
-                ar4 = m11 * (pr4 - fr) + m12 * (pl4 - fl)
-                al4 = m12 * (pr4 - fr) + m11 * (pl4 - fl)
-                if sr > 0.0:
-                    fast = wr2 > sat and wr3 > sat and wr4 > sat
-                else:
-                    fast = wr2 < -sat and wr3 < -sat and wr4 < -sat
-                if fast:
-                    fast = (wl2 > sat and wl3 > sat and wl4 > sat) if sl > 0.0 else \
-                        (wl2 < -sat and wl3 < -sat and wl4 < -sat)
-            if not fast:
-                fr, fl = fric(wr, wl)
-                ar1 = m11 * (pr1 - fr) + m12 * (pl1 - fl)
-                al1 = m12 * (pr1 - fr) + m11 * (pl1 - fl)
-                wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-                fr, fl = fric(wr2, wl2)
-                ar2 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-                al2 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
-                wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-                fr, fl = fric(wr3, wl3)
-                ar3 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-                al3 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
-                wr4, wl4 = wr + h * ar3, wl + h * al3
-                fr, fl = fric(wr4, wl4)
-                ar4 = m11 * (pr4 - fr) + m12 * (pl4 - fl)
-                al4 = m12 * (pr4 - fr) + m11 * (pl4 - fl)
+            # f(w) inline: beyond +-sat it is exactly c_v w +- F_c (see _w_sat), else the full
+            # formula; either way bit for bit the friction() of the model.
+            fr = cv * wr + fc if wr > sat else (cv * wr - fc if wr < -sat else fric(wr))
+            fl = cv * wl + fc if wl > sat else (cv * wl - fc if wl < -sat else fric(wl))
+            ar1 = m11 * (pr1 - fr) + m12 * (pl1 - fl)
+            al1 = m12 * (pr1 - fr) + m11 * (pl1 - fl)
+            wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
+            fr = cv * wr2 + fc if wr2 > sat else (cv * wr2 - fc if wr2 < -sat else fric(wr2))
+            fl = cv * wl2 + fc if wl2 > sat else (cv * wl2 - fc if wl2 < -sat else fric(wl2))
+            ar2 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
+            al2 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
+            wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
+            fr = cv * wr3 + fc if wr3 > sat else (cv * wr3 - fc if wr3 < -sat else fric(wr3))
+            fl = cv * wl3 + fc if wl3 > sat else (cv * wl3 - fc if wl3 < -sat else fric(wl3))
+            ar3 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
+            al3 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
+            wr4, wl4 = wr + h * ar3, wl + h * al3
+            fr = cv * wr4 + fc if wr4 > sat else (cv * wr4 - fc if wr4 < -sat else fric(wr4))
+            fl = cv * wl4 + fc if wl4 > sat else (cv * wl4 - fc if wl4 < -sat else fric(wl4))
+            ar4 = m11 * (pr4 - fr) + m12 * (pl4 - fl)
+            al4 = m12 * (pr4 - fr) + m11 * (pl4 - fl)
             dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
             dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
             wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)

@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .checks import number as _num
+from .checks import vector
 from .errors import ParameterError
 
 __all__ = ['Circle', 'Straight', 'LawnMower', 'Trajectory', 'make_trajectory']
@@ -24,27 +26,10 @@ __all__ = ['Circle', 'Straight', 'LawnMower', 'Trajectory', 'make_trajectory']
 Sample = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
 
-def _num(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, value, 'must be a number')
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(name, value, 'must be finite')
-    if positive and value <= 0.0:
-        raise ParameterError(name, value, 'must be > 0')
-    if nonnegative and value < 0.0:
-        raise ParameterError(name, value, 'must be >= 0')
-    return value
-
-
 def _pair(name: str, value) -> tuple[float, float]:
-    try:
-        items = list(value)
-    except TypeError:
-        items = [value, value]
-    if len(items) != 2:
-        raise ParameterError(name, value, 'must have 2 entries [right, left]')
-    return (_num(name, items[0]), _num(name, items[1]))
+    """[right, left]; one number means both."""
+    right, left = vector(name, value, 2)
+    return right, left
 
 
 @dataclass(frozen=True)
