@@ -30,7 +30,7 @@ fi
 
 STAMP="$VENV/.asrc_ros-stamp"
 WANT="$(cat "$ROOT/requirements.txt" "$ROOT/setup.py" "$ROOT/setup.cfg" | sha256sum | cut -d' ' -f1)-$("$VENV/bin/python" -VV | sha256sum | cut -c1-16)"
-if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ]; then
+if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ] || [ ! -x "$VENV/bin/asrc_run" ]; then
   echo "asrc_ros: installing pinned requirements into $VENV" >&2
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$ROOT/requirements.txt"
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \

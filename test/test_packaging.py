@@ -45,8 +45,12 @@ def test_colcon_build_installs_an_ament_package(tmp_path):
 
 
 def test_pip_install_puts_data_files_under_the_prefix(tmp_path):
+    had_dev_install = (BIN / 'asrc_run').exists()
+    # --ignore-installed: never uninstall the environment's own (editable) copy first
     run([sys.executable, '-m', 'pip', 'install', '--quiet', '--no-deps', '--no-build-isolation',
+         '--ignore-installed',
          '--prefix', str(tmp_path / 'prefix'), str(ROOT)], cwd=tmp_path)
     prefix = tmp_path / 'prefix'
     check_layout(prefix)
     assert (prefix / 'bin' / 'asrc_run').is_file()
+    assert (BIN / 'asrc_run').exists() == had_dev_install     # the environment's copy survives
