@@ -129,7 +129,7 @@ def closed_loop(plant, ctrl: Controller, n: int) -> list:
     taus = []
     for k in range(n):
         q, q_dot = plant.measure()
-        tau = ctrl.compute(k * T, q, q_dot, T)
+        tau = ctrl.compute(k * T, q, q_dot)
         taus.append(tau)
         plant.step(tau, T)
     return taus

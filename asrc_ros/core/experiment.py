@@ -25,50 +25,112 @@ import numpy as np
 
 from . import odometry
 from .errors import ParameterError
-from .laws import AsmcLaw, AsrcLaw, Law, PidLaw, make_law
+from .laws import AsmcLaw, AsrcLaw, Law, make_law
 from .plant import Pioneer3, PlantParams
 from .trajectories import Trajectory, make_trajectory
 
-__all__ = ['Controller', 'ExperimentResult', 'run', 'metrics_of']
+__all__ = ['Controller', 'CONTROLLER_SIGNALS', 'PLANT_SIGNALS', 'plant_record',
+           'ExperimentResult', 'run', 'metrics_of']
+
+
+#: signals of every controller sample, in the order of :meth:`Controller.record`
+CONTROLLER_SIGNALS: tuple[str, ...] = (
+    't', 'qd_r', 'qd_l', 'qd_dot_r', 'qd_dot_l', 'q_r', 'q_l', 'q_dot_r', 'q_dot_l',
+    'e_r', 'e_l', 'e_dot_r', 'e_dot_l', 'e_f_r', 'e_f_l', 'norm_e', 'norm_e_f', 'norm_xi',
+    'tau_r', 'tau_l', 'norm_tau', 'theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma',
+    'rho_hat', 'K', 'branch', 'trigger_e_dot_e', 'trigger_theta', 'trigger_gamma', 'clipped',
+)
 
 
 class Controller:
     """
     The law, the trajectory and the torque limit of one controller, as the node holds them.
 
-    ``compute(t, q, q_dot, dt)`` is one sample: errors from the measured wheel state and the
-    desired trajectory at ``t``, then the (limited) torque.
+    ``compute(t, q, q_dot)`` is one sample: errors from the measured wheel state and the
+    desired trajectory at ``t``, then the (limited) torque, the law advancing by the nominal
+    period ``1 / rate_hz``. ``record()`` then gives that sample's signals
+    (:data:`CONTROLLER_SIGNALS`; the adaptive gains are the ones the input was computed with,
+    before the update).
     """
 
     def __init__(self, values: dict[str, Any], *, wheel_radius: float = 0.097,
                  track_width: float = 0.381) -> None:
         kind = values.get('controller', 'asrc')
-        law_values = dict(values)
-        limit = float(values.get('torque_limit', 0.0))
-        if not (limit >= 0.0 and math.isfinite(limit)):
+        limit = values.get('torque_limit', 0.0)
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)) \
+                or not (limit >= 0.0 and math.isfinite(limit)):
             raise ParameterError('torque_limit', limit, 'must be a finite number >= 0')
-        rate = float(values.get('rate_hz', 50.0))
-        if not (rate > 0.0 and math.isfinite(rate)):
+        rate = values.get('rate_hz', 50.0)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) \
+                or not (rate > 0.0 and math.isfinite(rate)):
             raise ParameterError('rate_hz', rate, 'must be a finite number > 0')
         self.period = 1.0 / rate
-        self.torque_limit = limit
-        self.law: Law = make_law(kind, law_values)
+        self.torque_limit = float(limit)
+        self.law: Law = make_law(kind, dict(values))
         self.trajectory: Trajectory = make_trajectory(values, wheel_radius=wheel_radius,
                                                       track_width=track_width)
-        self.e = [0.0, 0.0]
-        self.e_dot = [0.0, 0.0]
-        self.desired = ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+        nan = math.nan
+        self._record = [nan] * len(CONTROLLER_SIGNALS)
 
-    def compute(self, t: float, q, q_dot, dt: float) -> list[float]:
+    def update_from(self, other: 'Controller') -> None:
+        """Take ``other``'s parameters from the next sample on, keeping the adaptive state."""
+        self.law.set_params(other.law.params)
+        self.trajectory = other.trajectory
+        self.torque_limit = other.torque_limit
+
+    def compute(self, t: float, q, q_dot) -> list[float]:
         """One sample at time ``t`` from measured wheel angles ``q`` and rates ``q_dot``."""
-        self.desired = qd, qd_dot, _ = self.trajectory.sample(t)
-        self.e = [q[0] - qd[0], q[1] - qd[1]]
-        self.e_dot = [q_dot[0] - qd_dot[0], q_dot[1] - qd_dot[1]]
-        tau = self.law.step(self.e, self.e_dot, dt)
+        qd, qd_dot, _ = self.trajectory.sample(t)
+        e = [q[0] - qd[0], q[1] - qd[1]]
+        e_dot = [q_dot[0] - qd_dot[0], q_dot[1] - qd_dot[1]]
+        law = self.law
+        st = law.state
+        nan = math.nan
+        if isinstance(law, AsrcLaw):
+            th = st.theta_hat
+            gains, k_gain = (th[0], th[1], th[2] if len(th) > 2 else nan, st.gamma), nan
+        elif isinstance(law, AsmcLaw):
+            gains, k_gain = (nan, nan, nan, nan), st.K
+        else:
+            gains, k_gain = (nan, nan, nan, nan), nan
+        tau = law.step(e, e_dot, self.period)
         lim = self.torque_limit
         if lim > 0.0:
             tau = [min(max(x, -lim), lim) for x in tau]
+        st = law.state
+        if isinstance(law, AsrcLaw):
+            e_f, rho, trig, clipped = st.e_f, st.rho_hat, st.triggers, st.clipped
+        else:
+            om = law.params.Omega if isinstance(law, AsmcLaw) else ((1.0, 0.0), (0.0, 1.0))
+            e_f = [e_dot[0] + om[0][0] * e[0] + om[0][1] * e[1],
+                   e_dot[1] + om[1][0] * e[0] + om[1][1] * e[1]]
+            rho, trig, clipped = nan, (False, False, False), getattr(st, 'clipped', False)
+        self._record = [
+            t, qd[0], qd[1], qd_dot[0], qd_dot[1], q[0], q[1], q_dot[0], q_dot[1],
+            e[0], e[1], e_dot[0], e_dot[1], e_f[0], e_f[1], st.norm_e,
+            math.hypot(e_f[0], e_f[1]), st.norm_xi, tau[0], tau[1], math.hypot(tau[0], tau[1]),
+            *gains, rho, k_gain, float(int(st.branch)), float(trig[0]), float(trig[1]), float(trig[2]),
+            float(clipped)]
         return tau
+
+    def record(self) -> list[float]:
+        """The signals of the last sample, in the order of :data:`CONTROLLER_SIGNALS`."""
+        return self._record
+
+
+#: signals of the plant recorded with every sample
+PLANT_SIGNALS: tuple[str, ...] = (
+    'q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
+    'phi_truth', 'payload_on', 'payload_x', 'mass', 'slip_r', 'slip_l')
+
+
+def plant_record(plant: Pioneer3) -> list[float]:
+    """The plant's signals (:data:`PLANT_SIGNALS`) at its current time."""
+    pose = plant.pose
+    px = plant.payload_x
+    return [plant.q[0], plant.q[1], plant.w[0], plant.w[1], pose.x, pose.y, pose.phi,
+            float(plant.payload_on), px if px is not None else math.nan, plant.mass.m,
+            plant.slip[0], plant.slip[1]]
 
 
 @dataclass
@@ -180,90 +242,17 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
     plant = Pioneer3(plant_params)
     period = ctrl.period
     n = max(1, int(round(duration / period)))
-    law = ctrl.law
-    n_theta = len(getattr(law.state, 'theta_hat', ()))
-    cols: dict[str, list] = {name: [] for name in (
-        't', 'qd_r', 'qd_l', 'qd_dot_r', 'qd_dot_l', 'q_r', 'q_l', 'q_dot_r', 'q_dot_l',
-        'q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'e_r', 'e_l', 'e_dot_r',
-        'e_dot_l', 'e_f_r', 'e_f_l', 'norm_e', 'norm_e_f', 'norm_xi', 'tau_r', 'tau_l',
-        'norm_tau', 'theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'rho_hat', 'K',
-        'branch', 'clipped', 'payload_on', 'payload_x', 'mass', 'x_truth', 'y_truth',
-        'phi_truth', 'slip_r', 'slip_l')}
-    nan = math.nan
-    is_asrc = isinstance(law, AsrcLaw)
-    is_asmc = isinstance(law, AsmcLaw)
-    omega = law.params.Omega if not isinstance(law, PidLaw) else [[1.0, 0.0], [0.0, 1.0]]
-    append = {k: v.append for k, v in cols.items()}
+    rows = []
     for k in range(n):
-        t = k * period
         q, q_dot = plant.measure()
-        # the gains the law used for this sample are the ones before its update
-        st = law.state
-        if is_asrc:
-            th = st.theta_hat
-            append['theta_hat_0'](th[0])
-            append['theta_hat_1'](th[1])
-            append['theta_hat_2'](th[2] if n_theta > 2 else nan)
-            append['gamma'](st.gamma)
-            append['K'](nan)
-        elif is_asmc:
-            for name in ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma'):
-                append[name](nan)
-            append['K'](st.K)
-        else:
-            for name in ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K'):
-                append[name](nan)
-        tau = ctrl.compute(t, q, q_dot, period)
-        st = law.state
-        (qd, qd_dot, _) = ctrl.desired
-        e, e_dot = ctrl.e, ctrl.e_dot
-        if is_asrc:
-            e_f = st.e_f
-            append['rho_hat'](st.rho_hat)
-            append['norm_e_f'](st.norm_e_f)
-        else:
-            e_f = [e_dot[0] + omega[0][0] * e[0] + omega[0][1] * e[1],
-                   e_dot[1] + omega[1][0] * e[0] + omega[1][1] * e[1]]
-            append['rho_hat'](nan)
-            append['norm_e_f'](math.hypot(e_f[0], e_f[1]))
-        append['t'](t)
-        append['qd_r'](qd[0])
-        append['qd_l'](qd[1])
-        append['qd_dot_r'](qd_dot[0])
-        append['qd_dot_l'](qd_dot[1])
-        append['q_r'](q[0])
-        append['q_l'](q[1])
-        append['q_dot_r'](q_dot[0])
-        append['q_dot_l'](q_dot[1])
-        append['q_true_r'](plant.q[0])
-        append['q_true_l'](plant.q[1])
-        append['q_dot_true_r'](plant.w[0])
-        append['q_dot_true_l'](plant.w[1])
-        append['e_r'](e[0])
-        append['e_l'](e[1])
-        append['e_dot_r'](e_dot[0])
-        append['e_dot_l'](e_dot[1])
-        append['e_f_r'](e_f[0])
-        append['e_f_l'](e_f[1])
-        append['norm_e'](st.norm_e)
-        append['norm_xi'](st.norm_xi)
-        append['tau_r'](tau[0])
-        append['tau_l'](tau[1])
-        append['norm_tau'](math.hypot(tau[0], tau[1]))
-        append['branch'](int(st.branch))
-        append['clipped'](float(getattr(st, 'clipped', False)))
-        pose = plant.pose
-        append['x_truth'](pose.x)
-        append['y_truth'](pose.y)
-        append['phi_truth'](pose.phi)
-        append['payload_on'](float(plant.payload_on))
-        px = plant.payload_x
-        append['payload_x'](px if px is not None else nan)
-        append['mass'](plant.mass.m)
+        before = plant_record(plant)
+        tau = ctrl.compute(k * period, q, q_dot)
         plant.step(tau, period)
-        append['slip_r'](plant.slip[0])
-        append['slip_l'](plant.slip[1])
-    signals = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+        before[-2:] = plant.slip                 # the slip of the period that tau drove
+        rows.append(ctrl.record() + before)
+    names = CONTROLLER_SIGNALS + PLANT_SIGNALS
+    table = np.array(rows, dtype=float)
+    signals = {name: table[:, i] for i, name in enumerate(names)}
     metrics = metrics_of(signals, plant_params)
-    metrics['controller'] = law.kind  # type: ignore[assignment]
+    metrics['controller'] = ctrl.law.kind  # type: ignore[assignment]
     return ExperimentResult(signals=signals, metrics=metrics)

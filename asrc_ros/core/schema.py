@@ -85,7 +85,8 @@ CONTROLLER: tuple[ParamSpec, ...] = (
     _d(PidParams, 'i_clamp', 'double_array', 'PID anti-windup: |ki * integral| <= i_clamp.'),
     ParamSpec('torque_limit', 0.0, 'double',
               'Symmetric limit on each commanded torque (paper units); 0: no limit.'),
-    ParamSpec('rate_hz', 50.0, 'double', 'Control rate [Hz]; the paper samples at 20 ms.'),
+    ParamSpec('rate_hz', 50.0, 'double', 'Control rate [Hz]; the paper samples at 20 ms.',
+              read_only=True),
     ParamSpec('trajectory', 'circle', 'string', 'Desired wheel trajectory.',
               choices=('circle', 'lawnmower', 'straight')),
     ParamSpec('trajectory_offset', [math.pi / 10, math.pi / 10], 'double_array',
@@ -97,6 +98,17 @@ CONTROLLER: tuple[ParamSpec, ...] = (
     ParamSpec('lawnmower_leg_time', 6.0, 'double', 'Lawn mower: straight leg [s].'),
     ParamSpec('lawnmower_turn_time', 3.0, 'double', 'Lawn mower: 180-degree turn [s].'),
     ParamSpec('lawnmower_ramp_time', 0.5, 'double', 'Lawn mower: smoothed edge [s].'),
+    # ROS node only (asrc_run ignores them)
+    ParamSpec('right_wheel_joint', 'right_wheel_joint', 'string',
+              'JointState name of the right wheel.', read_only=True),
+    ParamSpec('left_wheel_joint', 'left_wheel_joint', 'string',
+              'JointState name of the left wheel.', read_only=True),
+    ParamSpec('publish_on', 'joint_state', 'string',
+              'joint_state: one command per arriving JointState (lowest latency, lockstep); '
+              'timer: commands from a timer at rate_hz on the node clock.',
+              read_only=True, choices=('joint_state', 'timer')),
+    ParamSpec('sensor_timeout', 0.1, 'double',
+              'No valid JointState for this long [s] -> zero torque until data returns.'),
 )
 
 _SIM_DOC = {
@@ -143,6 +155,33 @@ SIMULATOR: tuple[ParamSpec, ...] = tuple(
        read_only=f.name in ('wheel_radius', 'track_width', 'encoder_ppr', 'encoder_quadrature',
                             'gear_ratio', 'integration_rate_hz'))
     for f in fields(PlantParams)
+) + (
+    # ROS node only (asrc_run ignores them)
+    ParamSpec('rate_hz', 50.0, 'double', 'JointState rate and plant step [Hz].',
+              read_only=True),
+    ParamSpec('command_timeout', 0.2, 'double',
+              'No command for this long [s] -> zero torque (as p2os cmd_vel_timeout).'),
+    ParamSpec('lockstep', False, 'bool',
+              'Advance one period only when the command for it has arrived (or '
+              'lockstep_timeout): deterministic, as fast as both processes allow.',
+              read_only=True),
+    ParamSpec('lockstep_timeout', 1.0, 'double',
+              'Lockstep: wall seconds to wait for a command before applying zero torque.'),
+    ParamSpec('publish_clock', False, 'bool',
+              'Publish /clock from simulated time (implied by lockstep).', read_only=True),
+    ParamSpec('wait_for_subscribers', 1, 'integer',
+              'Start stepping once /joint_states has this many subscribers.', read_only=True),
+    ParamSpec('duration', 0.0, 'double',
+              'Stop stepping after this much simulated time [s]; 0: run until stopped.',
+              read_only=True),
+    ParamSpec('right_wheel_joint', 'right_wheel_joint', 'string',
+              'JointState name of the right wheel.', read_only=True),
+    ParamSpec('left_wheel_joint', 'left_wheel_joint', 'string',
+              'JointState name of the left wheel.', read_only=True),
+    ParamSpec('odom_frame', 'odom', 'string', 'Frame of the odometry and paths.',
+              read_only=True),
+    ParamSpec('base_frame', 'base_link', 'string', 'Child frame of the odometry.',
+              read_only=True),
 )
 
 #: node name -> its parameters; the node names are the YAML keys and the executables.

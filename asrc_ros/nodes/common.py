@@ -1,0 +1,102 @@
+"""Helpers shared by the ROS 2 nodes: parameters from the schema, time, spinning."""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..core.schema import ParamSpec
+
+__all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
+           'reject', 'accept', 'check_spec_value']
+
+
+def declare_schema(node: Node, specs: Sequence[ParamSpec]) -> None:
+    """Declare every parameter of ``specs`` with its default and a descriptor."""
+    for spec in specs:
+        extra = f"one of {list(spec.choices)}" if spec.choices else ''
+        node.declare_parameter(spec.name, spec.default, ParameterDescriptor(
+            description=spec.description, read_only=spec.read_only,
+            additional_constraints=extra))
+
+
+def schema_values(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Name -> current value of every schema parameter (arrays as lists)."""
+    out = {}
+    for spec in specs:
+        value = node.get_parameter(spec.name).value
+        out[spec.name] = list(value) if isinstance(value, (list, tuple)) or \
+            type(value).__name__ == 'array' else value
+    return out
+
+
+def check_spec_value(spec: ParamSpec, value: Any) -> str | None:
+    """A reason if ``value`` breaks what every parameter of this kind needs, else None."""
+    if spec.kind == 'double' and isinstance(value, float) and not math.isfinite(value):
+        return f'{spec.name} = {value}: must be finite'
+    if spec.kind == 'double_array':
+        bad = [v for v in value if not math.isfinite(v)]
+        if bad:
+            return f'{spec.name} = {list(value)}: every entry must be finite'
+        if not len(value):
+            return f'{spec.name} = []: must not be empty'
+    if spec.choices and value not in spec.choices:
+        return f'{spec.name} = {value!r}: must be one of {list(spec.choices)}'
+    return None
+
+
+def reject(reason: str) -> SetParametersResult:
+    """A refused parameter change with its reason."""
+    return SetParametersResult(successful=False, reason=reason)
+
+
+def accept() -> SetParametersResult:
+    """An accepted parameter change."""
+    return SetParametersResult(successful=True)
+
+
+def stamp_to_sec(stamp) -> float:
+    """builtin_interfaces/Time -> seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def sec_to_stamp(t: float, msg) -> None:
+    """Write ``t`` seconds into the builtin_interfaces/Time ``msg``."""
+    ns = int(round(t * 1e9))
+    msg.sec, msg.nanosec = divmod(ns, 1_000_000_000)
+
+
+def spin_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """The Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, RuntimeError) as exc:
+        # bad parameters at start-up: one line, not a traceback
+        print(f'{getattr(node, "name", "asrc_ros")}: error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def parameter_value(param: Parameter) -> Any:
+    """A Parameter's value, arrays as lists."""
+    value = param.value
+    if isinstance(value, tuple) or type(value).__name__ == 'array':
+        return list(value)
+    return value
