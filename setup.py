@@ -26,6 +26,9 @@ setup(
     entry_points={
         'console_scripts': [
             'asrc_run = asrc_ros.cli.run:main',
+            'asrc_experiment = asrc_ros.cli.experiment:main',
+            'asrc_controller = asrc_ros.nodes.controller:main',
+            'asrc_simulator = asrc_ros.nodes.simulator:main',
         ],
     },
 )

@@ -105,7 +105,7 @@ class _LawBase:
     kind = ''
     _params_type: type = object
     #: parameters that fix the shape of the adaptive state; they cannot change while running
-    _fixed: tuple[str, ...] = ('n',)
+    FIXED: tuple[str, ...] = ('n',)
 
     def __init__(self, params=None) -> None:
         self.params = params if params is not None else self._params_type()
@@ -116,7 +116,7 @@ class _LawBase:
 
     def set_params(self, params) -> None:
         """Take new parameters from the next sample on, keeping the adaptive state."""
-        for name in self._fixed:
+        for name in self.FIXED:
             if getattr(params, name) != getattr(self.params, name):
                 raise ParameterError(name, getattr(params, name),
                                      'cannot change while running; build a new law')
@@ -223,7 +223,7 @@ class AsrcLaw(_LawBase):
 
     kind = 'asrc'
     _params_type = AsrcParams
-    _fixed = ('n', 'structure')
+    FIXED = ('n', 'structure')
     params: AsrcParams
 
     def reset(self) -> None:

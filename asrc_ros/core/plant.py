@@ -192,6 +192,27 @@ class Pioneer3:
         self._pose0 = pose0
         self.reset()
 
+    def set_params(self, params: PlantParams) -> None:
+        """
+        Take a new profile from now on, keeping the state (time, wheels, pose, payload).
+
+        The encoder and the integration rate cannot change while running.
+        """
+        for name in ('encoder_ppr', 'encoder_quadrature', 'gear_ratio', 'integration_rate_hz'):
+            if getattr(params, name) != getattr(self.params, name):
+                raise ParameterError(name, getattr(params, name), 'cannot change while running')
+        self.params = params
+        self._derive()
+        self._set_mass(self.payload_x)
+
+    def _derive(self) -> None:
+        p = self.params
+        self._step = 1.0 / p.integration_rate_hz
+        self._cv = p.viscous_friction
+        self._fs = p.stribeck_friction
+        self._inv_vs = 1.0 / p.stribeck_velocity
+        self._inv_ve = 1.0 / p.friction_smoothing_velocity
+
     def reset(self) -> None:
         """Back to rest at ``t = 0``, wheels at 0, no payload."""
         p = self.params
@@ -205,11 +226,7 @@ class Pioneer3:
         self._meas_t = 0.0
         self._meas_counts = self.counts
         self._meas_w = [0.0, 0.0]
-        self._step = 1.0 / p.integration_rate_hz
-        self._cv = p.viscous_friction
-        self._fs = p.stribeck_friction
-        self._inv_vs = 1.0 / p.stribeck_velocity
-        self._inv_ve = 1.0 / p.friction_smoothing_velocity
+        self._derive()
         self._payload_index = -1     # how many times the payload has been put on, minus one
         self._payload_on = False
         self._set_mass(None)

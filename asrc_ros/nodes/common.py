@@ -73,7 +73,7 @@ def sec_to_stamp(t: float, msg) -> None:
     msg.sec, msg.nanosec = divmod(ns, 1_000_000_000)
 
 
-def spin_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """The Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up."""
     rclpy.init(args=args)
     node = None
@@ -85,7 +85,7 @@ def spin_node(factory: Callable[[], Node], args: Sequence[str] | None = None) ->
         pass
     except (ValueError, RuntimeError) as exc:
         # bad parameters at start-up: one line, not a traceback
-        print(f'{getattr(node, "name", "asrc_ros")}: error: {exc}', file=sys.stderr)
+        print(f'{name}: error: {exc}', file=sys.stderr)
         code = 2
     finally:
         if node is not None:

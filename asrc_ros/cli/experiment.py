@@ -1,0 +1,250 @@
+"""
+``asrc_experiment``: one closed-loop run through the ROS 2 nodes, as separate OS processes.
+
+Starts ``asrc_simulator`` and ``asrc_controller`` with the same merged parameter file, records
+their topics from this process, stops them cleanly (SIGINT to each child, then wait), and
+reports the paper's metrics as ``asrc_run`` does. Lockstep by default (deterministic, as fast
+as the processes allow); ``--wall`` runs the simulator free at its rate on the wall clock.
+
+Examples
+--------
+::
+
+    asrc_experiment --params-file asrc1 --json
+    asrc_experiment --params-file asmc --wall --duration 10
+    asrc_experiment --paper
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import yaml
+
+from ..core.config import apply_override, load_params
+from ..core.errors import AsrcError
+from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, metrics_of
+from ..core.plant import PlantParams
+from .common import config_path, fail
+from .run import PAPER_RUNS, _summary, _table
+
+__all__ = ['main', 'run_ros']
+
+
+def _write_params(params: dict, path: Path) -> None:
+    doc = {node: {'ros__parameters': values} for node, values in params.items()}
+    path.write_text(yaml.safe_dump(doc, sort_keys=True))
+
+
+def _spawn(module: str, params_file: Path, extra: Sequence[str], env: dict,
+           log) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(params_file)]
+    for item in extra:
+        cmd += ['-p', item]
+    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+
+
+def _stop(procs: Sequence[subprocess.Popen], timeout: float = 10.0) -> None:
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout
+    for proc in procs:
+        try:
+            proc.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def run_ros(params: dict, duration: float, *, lockstep: bool = True,
+            progress=None, stall_timeout: float = 20.0) -> ExperimentResult:
+    """
+    Run one experiment through the nodes and return its signals and metrics.
+
+    Parameters
+    ----------
+    params : dict
+        node -> flat parameters, as :func:`asrc_ros.core.config.load_params` returns.
+    duration : float
+        Simulated seconds.
+    lockstep : bool
+        Lockstep (default) or free-running on the wall clock.
+    progress : callable, optional
+        Called with the fraction done, now and then.
+    stall_timeout : float
+        Wall seconds without a new sample before the run is abandoned.
+
+    """
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from ..nodes.common import stamp_to_sec
+
+    rate = params['asrc_controller']['rate_hz']
+    period = 1.0 / rate
+    n = max(1, int(round(duration / period)))
+    sim = dict(params['asrc_simulator'], rate_hz=rate, lockstep=lockstep, duration=n * period,
+               wait_for_subscribers=2)
+    PlantParams.from_values(sim)                        # fail here, not in a child
+    from ..core.experiment import Controller
+    Controller(params['asrc_controller'])
+
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    with tempfile.TemporaryDirectory(prefix='asrc_experiment_') as tmp:
+        pfile = Path(tmp) / 'params.yaml'
+        _write_params({'asrc_controller': params['asrc_controller'], 'asrc_simulator': sim},
+                      pfile)
+        rclpy.init()
+        node = rclpy.create_node('asrc_experiment')
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        states: dict[float, list[float]] = {}
+        truth: dict[float, tuple] = {}
+        subs = [node.create_subscription(
+            JointState, 'asrc_controller/state',
+            lambda m: states.__setitem__(stamp_to_sec(m.header.stamp), list(m.position)), qos)]
+
+        def on_truth(m):
+            p = m.pose.pose
+            phi = 2.0 * math.atan2(p.orientation.z, p.orientation.w)
+            truth[stamp_to_sec(m.header.stamp)] = (p.position.x, p.position.y, phi)
+        subs.append(node.create_subscription(Odometry, 'ground_truth', on_truth, qos))
+        log = open(Path(tmp) / 'nodes.log', 'w+')
+        procs = [_spawn('asrc_ros.nodes.simulator', pfile, [], env, log),
+                 _spawn('asrc_ros.nodes.controller', pfile, [], env, log)]
+        try:
+            # The simulator starts once this node subscribes joint_states too; do that only
+            # when both recorded publishers are matched, so no sample is lost.
+            deadline = time.monotonic() + stall_timeout
+            while any(sub.get_publisher_count() < 1 for sub in subs):
+                rclpy.spin_once(node, timeout_sec=0.05)
+                if time.monotonic() > deadline:
+                    raise AsrcError(f'the nodes did not appear within {stall_timeout:g} s')
+                for proc in procs:
+                    if proc.poll() is not None:
+                        log.seek(0)
+                        raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: '
+                                        + ' | '.join(log.read().strip().splitlines()[-3:]))
+            node.create_subscription(JointState, 'joint_states', lambda m: None, qos)
+            last_count, last_change = 0, time.monotonic()
+            while len(states) < n:
+                rclpy.spin_once(node, timeout_sec=0.05)
+                if len(states) != last_count:
+                    last_count, last_change = len(states), time.monotonic()
+                    if progress is not None and last_count % max(1, n // 20) == 0:
+                        progress(last_count / n)
+                for proc in procs:
+                    if proc.poll() is not None:
+                        log.seek(0)
+                        tail = log.read().strip().splitlines()[-3:]
+                        raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: '
+                                        + ' | '.join(tail))
+                if time.monotonic() - last_change > stall_timeout:
+                    raise AsrcError(f'no sample for {stall_timeout:g} s after {last_count} of '
+                                    f'{n}; are the nodes discovering each other?')
+            for _ in range(20):                        # the last ground truth may trail
+                if len(truth) >= n:
+                    break
+                rclpy.spin_once(node, timeout_sec=0.05)
+        finally:
+            _stop(procs)
+            node.destroy_node()
+            rclpy.try_shutdown()
+            log.close()
+
+    stamps = sorted(states)[:n]
+    table = np.array([states[s][:len(CONTROLLER_SIGNALS)] for s in stamps], dtype=float)
+    signals = {name: table[:, i] for i, name in enumerate(CONTROLLER_SIGNALS)}
+    pose = np.array([truth.get(s, (math.nan,) * 3) for s in stamps], dtype=float)
+    signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
+    metrics = metrics_of(signals, PlantParams.from_values(sim))
+    metrics['controller'] = params['asrc_controller']['controller']  # type: ignore[assignment]
+    return ExperimentResult(signals=signals, metrics=metrics)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog='asrc_experiment',
+        description='Run the controller and the simulated Pioneer 3 as ROS 2 nodes (separate '
+                    'processes, real DDS), record the run and print the paper\'s metrics.')
+    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                    help='ROS 2 parameter file (repeatable); bare names are shipped configs')
+    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
+                    help='simulated seconds (default 60)')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides')
+    ap.add_argument('--wall', action='store_true',
+                    help='free-running on the wall clock instead of lockstep')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--out', metavar='DIR', help='write timeseries.csv and metrics.json')
+    ap.add_argument('--paper', action='store_true', help='every run of the paper, as asrc_run')
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``asrc_experiment``."""
+    args = _parser().parse_args(argv)
+    if not math.isfinite(args.duration) or args.duration <= 0.0:
+        return fail('asrc_experiment', f'--duration {args.duration:g}: must be a number of '
+                                       'seconds > 0')
+    if not args.paper and not args.params_file:
+        return fail('asrc_experiment', 'give --params-file FILE (e.g. asrc1) or --paper')
+
+    def progress(name):
+        def show(frac):
+            if not args.json:
+                print(f'\r{name:18s} {100 * frac:5.1f} %', end='', file=sys.stderr, flush=True)
+        return show
+
+    runs = PAPER_RUNS if args.paper else (('run', None, (), {}),)
+    rows, report = [], {}
+    try:
+        for name, cfg, sets, paper in runs:
+            files = [*args.params_file] + ([cfg] if cfg else [])
+            params = load_params([config_path(f) for f in files])
+            for text in (*sets, *args.overrides):
+                apply_override(params, text)
+            t0 = time.perf_counter()
+            result = run_ros(params, args.duration, lockstep=not args.wall,
+                             progress=progress(name))
+            if not args.json:
+                print(f'\r{name:18s} done in {time.perf_counter() - t0:.1f} s', file=sys.stderr)
+            rows.append((name, result.metrics, paper))
+            report[name] = {**result.metrics, 'paper': paper} if args.paper else result.metrics
+            if args.out:
+                out = Path(args.out) / name.replace(' ', '_').replace('=', '') if args.paper \
+                    else Path(args.out)
+                try:
+                    result.save(out)
+                except OSError as exc:
+                    raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
+    except AsrcError as exc:
+        print(file=sys.stderr)
+        return fail('asrc_experiment', str(exc))
+    except KeyboardInterrupt:
+        return fail('asrc_experiment', 'interrupted', 130)
+    if args.json:
+        print(json.dumps(report if args.paper else report['run'], sort_keys=True))
+    elif args.paper:
+        print(_table(rows))
+    else:
+        print(_summary(rows[0][1]))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

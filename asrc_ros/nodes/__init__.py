@@ -1,0 +1,1 @@
+"""The ROS 2 nodes of asrc_ros: thin wrappers over asrc_ros.core."""

@@ -1,0 +1,266 @@
+"""
+``asrc_simulator``: the simulated Pioneer 3 of :mod:`asrc_ros.core.plant` as a ROS 2 node.
+
+Subscribes ``wheel_torques`` (std_msgs/Float64MultiArray ``[tau_r, tau_l]``), holds the last
+command for each period (zero after ``command_timeout``), and publishes at ``rate_hz``:
+
+- ``joint_states`` (sensor_msgs/JointState): encoder angles, encoder rates, applied torques;
+- ``odom`` (nav_msgs/Odometry): encoder odometry through eq. (S), as the robot reports it;
+- ``ground_truth`` (nav_msgs/Odometry): where the robot really is (slip included);
+- ``~/payload`` (sensor_msgs/JointState: ``payload_on``, ``payload_mass``, ``payload_x``);
+- ``path/odom`` and ``path/ground_truth`` (nav_msgs/Path, at 1 Hz, one pose per 0.1 s);
+- ``/clock`` (rosgraph_msgs/Clock) in lockstep or with ``publish_clock``.
+
+Free-running (default): a timer at ``rate_hz`` on the node clock steps the plant with the last
+command. Lockstep (``lockstep: true``): after publishing the JointState of ``t_k`` the node
+waits for the command that answers it (matched on the stamp in the command's layout label),
+steps to ``t_k+1`` and publishes again, so a run is deterministic and as fast as the two
+processes allow; after ``lockstep_timeout`` wall seconds without an answer it applies zero.
+Stamps are simulated time in lockstep and with ``publish_clock``, the node clock otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from ..core.errors import AsrcError
+from ..core.odometry import Odometry as WheelOdometry
+from ..core.plant import Pioneer3, PlantParams
+from ..core.schema import SIMULATOR
+from .common import (accept, check_spec_value, declare_schema, parameter_value, reject,
+                     schema_values, sec_to_stamp, spin_node)
+
+__all__ = ['AsrcSimulator', 'main']
+
+
+def _yaw_quaternion(msg, phi: float) -> None:
+    msg.x = msg.y = 0.0
+    msg.z, msg.w = math.sin(phi / 2.0), math.cos(phi / 2.0)
+
+
+class AsrcSimulator(Node):
+    """The simulator node; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__('asrc_simulator')
+        declare_schema(self, SIMULATOR)
+        self._specs = {s.name: s for s in SIMULATOR}
+        self._values = v = schema_values(self, SIMULATOR)
+        for name in ('rate_hz', 'command_timeout', 'lockstep_timeout'):
+            if not (v[name] > 0.0 and math.isfinite(v[name])):
+                raise ValueError(f'{name} = {v[name]}: must be a finite number > 0')
+        if v['duration'] < 0.0 or v['wait_for_subscribers'] < 0:
+            raise ValueError('duration and wait_for_subscribers must be >= 0')
+        self._plant = Pioneer3(PlantParams.from_values(v))     # raises on a bad profile
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        p = self._plant.params
+        self._odo = WheelOdometry(p.wheel_radius, p.track_width, p.cm_offset)
+        self._q_last = (0.0, 0.0)
+
+        self._period = 1.0 / v['rate_hz']
+        self._lockstep = bool(v['lockstep'])
+        self._sim_stamps = self._lockstep or bool(v['publish_clock'])
+        self._n_max = int(round(v['duration'] / self._period)) if v['duration'] > 0 else None
+        self._k = 0
+        self._cmd = (0.0, 0.0)
+        self._cmd_wall = -math.inf            # wall time the held command arrived
+        self._awaiting: str | None = None     # lockstep: stamp label the next command answers
+        self._published_wall = 0.0
+        self.missed_commands = 0
+        self._started = False
+        self._done = False
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._js_pub = self.create_publisher(JointState, 'joint_states', qos)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', qos)
+        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', qos)
+        self._payload_pub = self.create_publisher(JointState, '~/payload', qos)
+        self._path_pubs = (self.create_publisher(Path, 'path/odom', qos),
+                           self.create_publisher(Path, 'path/ground_truth', qos))
+        self._clock_pub = self.create_publisher(Clock, '/clock', qos) if self._sim_stamps \
+            else None
+        self._cmd_sub = self.create_subscription(Float64MultiArray, 'wheel_torques',
+                                                 self._on_command, qos)
+
+        joints = [v['right_wheel_joint'], v['left_wheel_joint']]
+        self._js = JointState(name=joints)
+        self._payload_msg = JointState(name=['payload_on', 'payload_mass', 'payload_x'])
+        self._odom_msg = Odometry()
+        self._truth_msg = Odometry()
+        for msg in (self._odom_msg, self._truth_msg):
+            msg.header.frame_id = v['odom_frame']
+            msg.child_frame_id = v['base_frame']
+        self._paths = (Path(), Path())
+        for path in self._paths:
+            path.header.frame_id = v['odom_frame']
+
+        self._start_timer = self.create_timer(0.01, self._maybe_start)
+        if self._lockstep:
+            self._step_timer = self.create_timer(0.05, self._lockstep_watchdog)
+        else:
+            self._step_timer = self.create_timer(self._period, self._tick)
+        self.create_timer(1.0, self._publish_paths)
+        self.get_logger().info(
+            f"Pioneer 3 at {v['rate_hz']:g} Hz, {'lockstep' if self._lockstep else 'free-running'}"
+            f", waiting for {v['wait_for_subscribers']} subscriber(s) on joint_states")
+
+    # -- parameters ---------------------------------------------------------------------
+
+    def _on_set_parameters(self, params):
+        candidate = dict(self._values)
+        for param in params:
+            spec = self._specs.get(param.name)
+            if spec is None:
+                continue
+            value = parameter_value(param)
+            reason = check_spec_value(spec, value)
+            if reason:
+                return reject(reason)
+            candidate[param.name] = value
+        for name in ('command_timeout', 'lockstep_timeout'):
+            if not candidate[name] > 0.0:
+                return reject(f'{name} = {candidate[name]}: must be > 0')
+        try:
+            self._plant.set_params(PlantParams.from_values(candidate))
+        except AsrcError as exc:
+            return reject(str(exc))
+        self._values = candidate
+        return accept()
+
+    # -- stepping -----------------------------------------------------------------------
+
+    def _maybe_start(self) -> None:
+        if self._started:
+            return
+        if self._js_pub.get_subscription_count() < self._values['wait_for_subscribers']:
+            return
+        if self._lockstep and self._cmd_sub.get_publisher_count() < 1:
+            return                              # the first command must not be lost
+        self._started = True
+        self._start_timer.cancel()
+        self._publish()
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        data = list(msg.data)
+        if len(data) != 2 or not all(math.isfinite(x) for x in data):
+            self.get_logger().warn(f'ignoring wheel_torques {data}: need 2 finite numbers',
+                                   throttle_duration_sec=2.0)
+            return
+        if self._lockstep:
+            label = msg.layout.dim[0].label if msg.layout.dim else ''
+            if self._awaiting is None or label != self._awaiting:
+                return                          # not the answer to the JointState out there
+            self._cmd = (data[0], data[1])
+            self._advance(self._cmd)
+        else:
+            self._cmd = (data[0], data[1])
+            self._cmd_wall = time.monotonic()
+
+    def _tick(self) -> None:
+        if not self._started or self._done:
+            return
+        if time.monotonic() - self._cmd_wall > self._values['command_timeout']:
+            if self._cmd_wall > -math.inf:
+                self.get_logger().warn(
+                    f"no wheel_torques for {self._values['command_timeout']:g} s: zero torque",
+                    throttle_duration_sec=2.0)
+            cmd = (0.0, 0.0)
+        else:
+            cmd = self._cmd
+        self._advance(cmd)
+
+    def _lockstep_watchdog(self) -> None:
+        if self._awaiting is None or self._done:
+            return
+        if time.monotonic() - self._published_wall > self._values['lockstep_timeout']:
+            self.missed_commands += 1
+            self.get_logger().warn(f'lockstep: no command for t = {self._awaiting[6:]} s '
+                                   f"within {self._values['lockstep_timeout']:g} s: zero torque",
+                                   throttle_duration_sec=2.0)
+            self._advance((0.0, 0.0))
+
+    def _advance(self, cmd) -> None:
+        self._awaiting = None
+        self._plant.step(cmd, self._period)
+        self._k += 1
+        if self._n_max is not None and self._k >= self._n_max:
+            self._done = True
+            self.get_logger().info(f'duration reached: {self._k} periods simulated')
+            return
+        self._publish()
+
+    # -- output -------------------------------------------------------------------------
+
+    def _publish(self) -> None:
+        plant = self._plant
+        t_sim = self._k * self._period
+        if self._sim_stamps:
+            stamp = self._js.header.stamp
+            sec_to_stamp(t_sim, stamp)
+            clock = Clock()
+            sec_to_stamp(t_sim, clock.clock)
+            self._clock_pub.publish(clock)
+        else:
+            stamp = self.get_clock().now().to_msg()
+        q, w = plant.measure()
+        js = self._js
+        js.header.stamp = stamp
+        js.position = [q[0], q[1]]
+        js.velocity = [w[0], w[1]]
+        js.effort = list(plant.tau_applied)
+        if self._lockstep:
+            self._awaiting = f'wheel {stamp.sec}.{stamp.nanosec:09d}'
+            self._published_wall = time.monotonic()
+        self._js_pub.publish(js)
+
+        pose_odo = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
+        self._q_last = q
+        r, b = plant.params.wheel_radius, plant.params.track_width
+        for msg, pose, (wr, wl), pub in ((self._odom_msg, pose_odo, w, self._odom_pub),
+                                         (self._truth_msg, plant.pose, plant.w,
+                                          self._truth_pub)):
+            msg.header.stamp = stamp
+            msg.pose.pose.position.x, msg.pose.pose.position.y = pose.x, pose.y
+            _yaw_quaternion(msg.pose.pose.orientation, pose.phi)
+            msg.twist.twist.linear.x = 0.5 * r * (wr + wl)
+            msg.twist.twist.angular.z = r * (wr - wl) / b
+            pub.publish(msg)
+        pm = self._payload_msg
+        pm.header.stamp = stamp
+        x = plant.payload_x
+        pm.position = [float(plant.payload_on), plant.mass.m - plant.params.base_mass,
+                       x if x is not None else math.nan]
+        self._payload_pub.publish(pm)
+        if self._k % max(1, int(round(0.1 / self._period))) == 0:
+            for path, msg in zip(self._paths, (self._odom_msg, self._truth_msg)):
+                ps = PoseStamped()
+                ps.header = msg.header
+                ps.pose = msg.pose.pose
+                path.poses.append(ps)
+                if len(path.poses) > 6000:
+                    del path.poses[:1000]
+
+    def _publish_paths(self) -> None:
+        for path, pub in zip(self._paths, self._path_pubs):
+            if path.poses:
+                path.header.stamp = path.poses[-1].header.stamp
+                pub.publish(path)
+
+
+def main(args=None) -> int:
+    """Entry point of ``asrc_simulator`` (``ros2 run asrc_ros asrc_simulator``)."""
+    return spin_node('asrc_simulator', AsrcSimulator, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
