@@ -1,20 +1,29 @@
 """ament_python / pip build of asrc_ros."""
 
+import sys
 from glob import glob
 
 from setuptools import find_packages, setup
 
 PACKAGE = 'asrc_ros'
 
+DATA_FILES = [
+    ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+    (f'share/{PACKAGE}', ['package.xml']),
+    (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+    (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
+]
+# A wheel (pip) puts console scripts in bin/, where `ros2 run` does not look; ship small
+# wrappers in lib/asrc_ros/ too. colcon installs the console scripts there itself
+# (setup.cfg), so it must not get the wrappers as well.
+if any(cmd in sys.argv for cmd in ('bdist_wheel', 'editable_wheel')):
+    DATA_FILES.append((f'lib/{PACKAGE}', glob('resource/exec/*')))
+
 setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench']),
-    data_files=[
-        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
-        (f'share/{PACKAGE}', ['package.xml']),
-        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
-    ],
+    data_files=DATA_FILES,
     install_requires=['setuptools', 'numpy', 'PyYAML'],
     zip_safe=True,
     maintainer='asrc_ros developers',

@@ -11,11 +11,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator')
 BIN = Path(sys.executable).parent
 
 
 def run(cmd, **kw):
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, **kw)
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300,
+                          stdin=subprocess.DEVNULL, **kw)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return proc
 
@@ -36,9 +38,11 @@ def test_colcon_build_installs_an_ament_package(tmp_path):
          '--install-base', str(tmp_path / 'install')], cwd=tmp_path, env=env)
     prefix = tmp_path / 'install' / 'asrc_ros'
     check_layout(prefix)
-    exe = prefix / 'lib' / 'asrc_ros' / 'asrc_run'           # where `ros2 run` looks
-    assert exe.is_file() and os.access(exe, os.X_OK)
+    for name in EXECUTABLES:
+        exe = prefix / 'lib' / 'asrc_ros' / name               # where `ros2 run` looks
+        assert exe.is_file() and os.access(exe, os.X_OK), name
     site = next(prefix.glob('lib/python3*/site-packages'))
+    exe = prefix / 'lib' / 'asrc_ros' / 'asrc_run'
     proc = run([str(exe), '--params-file', 'asrc1', '--duration', '1', '--json'], cwd=tmp_path,
                env=dict(env, PYTHONPATH=str(site), AMENT_PREFIX_PATH=str(prefix)))
     assert '"rms_ep_m"' in proc.stdout
@@ -54,3 +58,11 @@ def test_pip_install_puts_data_files_under_the_prefix(tmp_path):
     check_layout(prefix)
     assert (prefix / 'bin' / 'asrc_run').is_file()
     assert (BIN / 'asrc_run').exists() == had_dev_install     # the environment's copy survives
+    for name in EXECUTABLES:                                  # `ros2 run` finds them here
+        exe = prefix / 'lib' / 'asrc_ros' / name
+        assert exe.is_file() and os.access(exe, os.X_OK), name
+    site = next(prefix.glob('lib/python3*/site-packages'))
+    env = dict(os.environ, PYTHONPATH=str(site), PATH=f'{BIN}{os.pathsep}{os.environ["PATH"]}')
+    proc = run([str(prefix / 'lib' / 'asrc_ros' / 'asrc_run'), '--params-file', 'asrc1',
+                '--duration', '1', '--json'], cwd=tmp_path, env=env)
+    assert '"rms_ep_m"' in proc.stdout

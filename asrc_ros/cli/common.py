@@ -11,8 +11,14 @@ __all__ = ['config_dirs', 'config_path', 'fail']
 
 def config_dirs() -> list[Path]:
     """Where shipped parameter files live: the source tree, then the install prefixes."""
-    dirs = [Path(__file__).resolve().parents[2] / 'config',
+    here = Path(__file__).resolve()
+    dirs = [here.parents[2] / 'config',                        # the source tree
             Path(sys.prefix) / 'share' / 'asrc_ros' / 'config']
+    # the prefix this copy is installed under: <prefix>/lib/pythonX.Y/site-packages/asrc_ros
+    for parent in here.parents:
+        if parent.name == 'lib':
+            dirs.append(parent.parent / 'share' / 'asrc_ros' / 'config')
+            break
     for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
         if prefix:
             dirs.append(Path(prefix) / 'share' / 'asrc_ros' / 'config')

@@ -74,24 +74,55 @@ def sec_to_stamp(t: float, msg) -> None:
 
 
 def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """The Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up."""
-    rclpy.init(args=args)
+    """
+    The Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up.
+
+    Besides the ROS arguments, a node takes ``--executor single|events``: rclpy's
+    SingleThreadedExecutor (default) or the experimental EventsExecutor (lower latency).
+    """
+    import argparse
+
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv if args is None else args)
+    ap = argparse.ArgumentParser(prog=name, description=f'the {name} node of asrc_ros; ROS '
+                                 'arguments go after --ros-args')
+    ap.add_argument('--executor', choices=('single', 'events'), default='single')
+    opts = ap.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
     node = None
-    code = 0
     try:
-        node = factory()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, RuntimeError) as exc:
-        # bad parameters at start-up: one line, not a traceback
-        print(f'{name}: error: {exc}', file=sys.stderr)
-        code = 2
+        try:
+            node = factory()
+        except (ValueError, RuntimeError) as exc:
+            # a bad parameter at start-up: one line, not a traceback
+            print(f'{name}: error: {exc}', file=sys.stderr)
+            return 2
+        if opts.executor == 'events':
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+        else:
+            from rclpy.executors import SingleThreadedExecutor
+            executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once in a loop, not spin(): the EventsExecutor's spin() does not return when
+        # SIGINT/SIGTERM shut the context down
+        while rclpy.ok():
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                break
+            except Exception:
+                if rclpy.ok():
+                    raise
+                break                       # the context went down under us: a normal stop
+        return 0
+    except KeyboardInterrupt:
+        return 0
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
 
 
 def parameter_value(param: Parameter) -> Any:

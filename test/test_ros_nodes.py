@@ -1,0 +1,317 @@
+"""The ROS 2 nodes over real DDS, each in its own process and its own domain."""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from asrc_ros.cli.experiment import run_ros
+from asrc_ros.core.config import load_params
+from asrc_ros.core.experiment import run
+from asrc_ros.core.schema import CONTROLLER
+from asrc_ros.nodes.controller import STATE_NAMES
+
+from rosutil import RosSession
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+DISCOVERY = 10.0          # seconds: discovery usually takes < 0.1 s, sometimes 2.5 s
+
+
+@pytest.fixture
+def ros():
+    session = RosSession()
+    yield session
+    session.close()
+
+
+def matched(pub, subs) -> bool:
+    """Both directions of discovery are done: nothing published now is lost."""
+    return pub.get_subscription_count() > 0 and all(s.get_publisher_count() > 0 for s in subs)
+
+
+def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint',
+                                                              'left_wheel_joint')):
+    msg = JointState(name=list(names), position=list(q), velocity=list(w))
+    ns = int(round(t * 1e9))
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+# ------------------------------------------------------------------------ lockstep closed loop
+
+def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch):
+    session = RosSession()          # only for a private domain id
+    session.close()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(session.domain))
+    params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / 'asrc1.yaml'])
+    ros_result = run_ros(params, 10.0)
+    ref = run(params['asrc_controller'], params['asrc_simulator'], 10.0)
+    assert len(ros_result.signals['t']) == len(ref.signals['t']) == 500
+    for name in ('t', 'q_r', 'q_l', 'q_dot_r', 'q_dot_l', 'tau_r', 'tau_l', 'theta_hat_0',
+                 'theta_hat_1', 'gamma', 'rho_hat', 'branch', 'x_truth', 'y_truth'):
+        np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,
+                                   atol=1e-9, err_msg=name)
+    assert ros_result.metrics['rms_ep_m'] == pytest.approx(ref.metrics['rms_ep_m'], abs=1e-9)
+
+
+# ------------------------------------------------------------------------ parameters
+
+def _valid_and_invalid(spec):
+    """A value the core accepts and one it must refuse, for each parameter kind."""
+    d = spec.default
+    if spec.kind == 'double':
+        bad = math.nan
+        good = {'gamma0': 25.0, 'K0': 40.0, 'beta': 0.2, 'asmc_beta': 0.2,
+                'torque_limit': 500.0}.get(spec.name, d * 1.25 if d else 1.0)
+        return good, bad
+    if spec.kind == 'double_array':
+        good = [x * 1.25 if x else 1.0 for x in d]
+        return good, [math.nan] * len(d)
+    if spec.kind == 'string':
+        good = next((c for c in spec.choices if c != d), d) if spec.choices else d
+        return good, 'no-such-choice' if spec.choices else None
+    raise AssertionError(spec)
+
+
+def test_every_parameter_accepts_and_rejects_over_the_parameter_services(ros):
+    ros.launch('asrc_ros.nodes.controller')
+    client = AsyncParameterClient(ros.node, 'asrc_controller')
+    ros.spin_until(client.services_are_ready, DISCOVERY, 'the parameter services')
+
+    def set_one(name, value):
+        return ros.wait_future(client.set_parameters([Parameter(name, value=value)])).results[0]
+
+    for spec in CONTROLLER:
+        good, bad = _valid_and_invalid(spec)
+        if spec.read_only:
+            res = set_one(spec.name, good if good != spec.default else spec.default)
+            assert not res.successful, spec.name
+            continue
+        res = set_one(spec.name, good)
+        assert res.successful, (spec.name, good, res.reason)
+        got = ros.wait_future(client.get_parameters([spec.name])).values[0]
+        value = Parameter.from_parameter_msg(
+            type('P', (), {'name': spec.name, 'value': got})()).value
+        assert (list(value) if spec.kind == 'double_array' else value) == pytest.approx(good)
+        if bad is not None:
+            res = set_one(spec.name, bad)
+            assert not res.successful and spec.name in res.reason, (spec.name, res.reason)
+        # back to the default so later parameters are judged against the paper's set
+        assert set_one(spec.name, spec.default).successful, spec.name
+
+
+def test_rejections_name_the_constraint_and_multi_set_is_atomic(ros):
+    ros.launch('asrc_ros.nodes.controller')
+    client = AsyncParameterClient(ros.node, 'asrc_controller')
+    ros.spin_until(client.services_are_ready, DISCOVERY, 'the parameter services')
+
+    def set_atomic(**values):
+        params = [Parameter(k, value=v) for k, v in values.items()]
+        return ros.wait_future(client.set_parameters_atomically(params))
+
+    res = ros.wait_future(client.set_parameters([Parameter('varpi', value=-1.0)])).results[0]
+    assert not res.successful and res.reason == 'varpi = -1.0: must be > 0'
+    res = ros.wait_future(client.set_parameters([Parameter('gamma0', value=0.05)])).results[0]
+    assert not res.successful and 'must be > beta = 0.1 (eq. init)' in res.reason
+    res = ros.wait_future(client.set_parameters([Parameter('varpi', value='wide')])).results[0]
+    assert not res.successful and 'type' in res.reason.lower()
+    res = ros.wait_future(client.set_parameters([Parameter('G', value=[1.0, 2.0, 2.0, 1.0])]))
+    assert not res.results[0].successful and 'positive definite' in res.results[0].reason
+    # beta = 25 alone breaks gamma0 = 20 > beta; with gamma0 = 30 in the same atomic set it holds
+    assert not set_atomic(beta=25.0).result.successful
+    assert set_atomic(beta=25.0, gamma0=30.0).result.successful
+    # one bad value in an atomic set: nothing changes
+    assert not set_atomic(varpi=0.2, alpha3=-1.0).result.successful
+    values = ros.wait_future(client.get_parameters(['varpi', 'beta', 'gamma0', 'alpha3'])).values
+    assert [v.double_value for v in values] == [0.5, 25.0, 30.0, 10.0]
+    assert all(v.type == ParameterType.PARAMETER_DOUBLE for v in values)
+
+
+# ------------------------------------------------------------------------ bad input, services
+
+def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
+    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    torques, states = [], []
+    subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
+                                         lambda m: torques.append(list(m.data)), QOS),
+            ros.node.create_subscription(JointState, 'asrc_controller/state',
+                                         lambda m: states.append(dict(zip(m.name, m.position))),
+                                         QOS)]
+    ros.spin_until(lambda: matched(pub, subs), DISCOVERY, 'the controller')
+    t = 1.0
+    bad = [
+        joint_state(t + 0.02, q=(math.nan, 0.0)),                              # NaN
+        joint_state(t + 0.04, names=('right_wheel_joint', 'caster')),          # missing joint
+        JointState(name=['right_wheel_joint', 'left_wheel_joint'], position=[0.0]),  # lengths
+        joint_state(t - 0.5),                                                  # backwards
+    ]
+    good = [
+        joint_state(t),
+        joint_state(t + 0.06, q=(0.0, 0.1), w=(0.0, 0.0),
+                    names=('left_wheel_joint', 'right_wheel_joint')),          # reordered: fine
+        JointState(name=['right_wheel_joint', 'left_wheel_joint', 'caster'],
+                   position=[0.02, 0.01, 5.0]),                                # no velocity
+    ]
+    good[2].header.stamp.sec, good[2].header.stamp.nanosec = 1, 80_000_000
+    for msg in (good[0], *bad[:2], good[1], bad[2], good[2], bad[3]):
+        pub.publish(msg)
+        ros.spin_for(0.05)
+    ros.spin_until(lambda: len(states) >= 3 and states[-1]['rejected_samples'] >= 3, 5.0,
+                   'the state of 3 good samples')
+    assert len(states) == 3
+    assert all(math.isfinite(x) for tau in torques for x in tau)
+    # reordered joints were read by name: q_r = 0.1 rad, the right wheel
+    assert states[1]['q_r'] == pytest.approx(0.1) and states[1]['q_l'] == 0.0
+    # the sample without velocities was differenced: (0.02 - 0.1) / 0.02 s
+    assert states[2]['q_dot_r'] == pytest.approx(-4.0)
+    ros.spin_for(0.2)
+    assert states[-1]['rejected_samples'] == 3
+    assert list(STATE_NAMES) == list(states[0])
+
+
+def test_sensor_silence_gives_zero_torque_and_commanding_resumes(ros):
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 0.2}})
+    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    torques = []
+    sub = ros.node.create_subscription(
+        Float64MultiArray, 'wheel_torques',
+        lambda m: torques.append((time.monotonic(), list(m.data))), QOS)
+    ros.spin_until(lambda: matched(pub, [sub]), DISCOVERY, 'the controller')
+    for k in range(10):
+        pub.publish(joint_state(0.02 * k))
+        ros.spin_for(0.02)
+    ros.spin_until(lambda: torques and torques[-1][1] != [0.0, 0.0], 5.0, 'a command')
+    silent_since = time.monotonic()
+    ros.spin_until(lambda: torques[-1][1] == [0.0, 0.0] and torques[-1][0] > silent_since,
+                   2.0, 'zero torque after silence')
+    assert torques[-1][0] - silent_since < 0.2 + 0.2
+    pub.publish(joint_state(0.5))
+    ros.spin_until(lambda: torques[-1][1] != [0.0, 0.0], 2.0, 'commanding again')
+
+
+def test_reset_and_enable_services(ros):
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
+    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    torques, states = [], []
+    subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
+                                         lambda m: torques.append(list(m.data)), QOS),
+            ros.node.create_subscription(JointState, 'asrc_controller/state',
+                                         lambda m: states.append(dict(zip(m.name, m.position))),
+                                         QOS)]
+    reset = ros.node.create_client(Trigger, 'asrc_controller/reset')
+    enable = ros.node.create_client(SetBool, 'asrc_controller/enable')
+    ros.spin_until(lambda: matched(pub, subs) and reset.service_is_ready()
+                   and enable.service_is_ready(), DISCOVERY, 'the controller')
+    for k in range(5):                         # a large error: the gains grow
+        pub.publish(joint_state(0.02 * k, w=(-5.0, -5.0)))
+        ros.spin_for(0.03)
+    ros.spin_until(lambda: len(states) >= 5, 5.0, 'five samples')
+    assert states[-1]['gamma'] > 20.0
+    assert ros.wait_future(reset.call_async(Trigger.Request())).success
+    pub.publish(joint_state(0.2, w=(-5.0, -5.0)))
+    ros.spin_until(lambda: len(states) >= 6, 5.0, 'a sample after reset')
+    assert states[-1]['gamma'] == 20.0 and states[-1]['theta_hat_0'] == 20.0
+    assert ros.wait_future(enable.call_async(SetBool.Request(data=False))).success
+    pub.publish(joint_state(0.22, w=(-5.0, -5.0)))
+    ros.spin_for(0.3)
+    assert torques[-1] == [0.0, 0.0]
+    assert ros.wait_future(enable.call_async(SetBool.Request(data=True))).success
+    pub.publish(joint_state(0.24, w=(-5.0, -5.0)))
+    ros.spin_until(lambda: torques[-1] != [0.0, 0.0], 2.0, 'commanding again')
+
+
+# ------------------------------------------------------------------------ wall clock
+
+def test_wall_clock_loop_holds_50_hz_and_the_simulator_times_out_a_dead_controller(ros):
+    sim = {'asrc_simulator': {'command_timeout': 0.2}}
+    ros.launch('asrc_ros.nodes.simulator', sim)
+    ctrl = ros.launch('asrc_ros.nodes.controller')
+    arrivals, efforts = [], []
+
+    def on_js(m):
+        arrivals.append(time.monotonic())
+        efforts.append((time.monotonic(), list(m.effort)))
+    ros.node.create_subscription(JointState, 'joint_states', on_js, QOS)
+    ros.spin_until(lambda: len(efforts) > 10 and any(e != [0.0, 0.0] for _, e in efforts),
+                   DISCOVERY, 'the loop commanding')
+    start = len(arrivals)
+    ros.spin_for(2.0)
+    periods = np.diff(arrivals[start:])
+    assert len(periods) > 80
+    assert np.mean(periods) == pytest.approx(0.02, abs=0.002)
+    assert np.percentile(np.abs(periods - 0.02), 99) < 0.015      # loose: a shared CI machine
+    ctrl.send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    ros.spin_until(lambda: efforts[-1][1] == [0.0, 0.0] and efforts[-1][0] > killed, 3.0,
+                   'zero torque after the controller died')
+    first_zero = next(t for t, e in efforts if t > killed and e == [0.0, 0.0])
+    assert first_zero - killed < 0.2 + 0.1
+
+
+# ------------------------------------------------------------------------ command line
+
+def _cli(args, domain):
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    return subprocess.run([sys.executable, '-m', *args], capture_output=True, text=True,
+                          timeout=120, env=env, stdin=subprocess.DEVNULL)
+
+
+def test_asrc_experiment_matches_asrc_run_and_refuses_bad_input():
+    import json
+    domain = RosSession.next_domain()
+    ros = _cli(['asrc_ros.cli.experiment', '--params-file', 'asmc', '--duration', '2',
+                '--json'], domain)
+    assert ros.returncode == 0, ros.stderr
+    ref = _cli(['asrc_ros.cli.run', '--params-file', 'asmc', '--duration', '2', '--json'],
+               domain)
+    got, want = json.loads(ros.stdout), json.loads(ref.stdout)
+    assert got.keys() == want.keys()
+    for key, value in want.items():
+        assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
+                            else value), key
+    bad = _cli(['asrc_ros.cli.experiment', '--params-file', 'asrc1', '--set', 'varpi=-1',
+                '--duration', '1'], domain)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines()[-1] == \
+        'asrc_experiment: error: varpi = -1.0: must be > 0'
+
+
+@pytest.mark.parametrize('module, arg, message', [
+    ('asrc_ros.nodes.controller', 'varpi:=-1.0', 'asrc_controller: error: varpi = -1.0: must '
+                                                 'be > 0'),
+    ('asrc_ros.nodes.simulator', 'payload_mass:=-3.5', 'asrc_simulator: error: payload_mass = '
+                                                       '-3.5: must be >= 0'),
+])
+def test_a_node_with_a_bad_start_up_parameter_says_so_in_one_line(module, arg, message):
+    proc = _cli([module, '--ros-args', '-p', arg], RosSession.next_domain())
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == message
+
+
+def test_launch_file_compiles_and_builds_when_launch_is_installed():
+    import py_compile
+    path = Path(__file__).resolve().parents[1] / 'launch' / 'asrc_sim.launch.py'
+    py_compile.compile(str(path), doraise=True)
+    pytest.importorskip('launch_ros', reason='launch_ros is not pip-installable here')
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('asrc_sim_launch', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert len(module.generate_launch_description().entities) == 5
