@@ -1,0 +1,254 @@
+"""
+Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
+
+- ``latency``: JointState published -> the torque computed from it received, p50 / p99, for
+  ``asrc_controller`` with the SingleThreadedExecutor and with the EventsExecutor, beside a bare
+  rclpy echo between two processes with the same messages (``echo_node.py``), in one run;
+- ``jitter``: period jitter of the free-running simulator's 50 Hz JointStates, p99 / max,
+  over ``--jitter-seconds`` (default 600, the issue's 10 minutes);
+- ``maxrate``: the highest control rate at which fewer than 0.1 % of periods miss their
+  command (the command answering a JointState arrives before the next one is due);
+- ``lockstep``: wall time and real-time factor of the 60 s paper run through both nodes.
+
+Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID are set here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_DOMAIN_ID', '77')
+
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def spawn(args):
+    return subprocess.Popen([sys.executable, *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+
+
+def stop(proc):
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+class Driver:
+    """Stands in for the simulator: publishes JointStates at a rate, times the answers."""
+
+    def __init__(self):
+        self.node = rclpy.create_node('asrc_bench_driver')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.pub = self.node.create_publisher(JointState, 'joint_states', QOS)
+        self.sent: dict[str, int] = {}
+        self.latency_ns: list[int] = []
+        self.answered: set[str] = set()
+        self.sub = self.node.create_subscription(Float64MultiArray, 'wheel_torques',
+                                                 self._on_answer, QOS)
+        self.msg = JointState(name=['right_wheel_joint', 'left_wheel_joint'],
+                              position=[0.0, 0.0], velocity=[0.0, 0.0])
+        self.k = 0                           # stamps keep increasing across runs
+
+    def _on_answer(self, msg):
+        now = time.perf_counter_ns()
+        label = msg.layout.dim[0].label if msg.layout.dim else ''
+        sent = self.sent.get(label)
+        if sent is not None and label not in self.answered:
+            self.answered.add(label)
+            self.latency_ns.append(now - sent)
+
+    def wait_matched(self, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while self.pub.get_subscription_count() < 1 or self.sub.get_publisher_count() < 1:
+            self.executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise SystemExit('bench: the node under test did not appear')
+        for _ in range(20):
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def run(self, rate: float, n: int):
+        """Publish ``n`` JointStates at ``rate``; return latencies and the missed fraction."""
+        self.sent.clear()
+        self.answered.clear()
+        self.latency_ns.clear()
+        period = 1.0 / rate
+        t_next = time.perf_counter()
+        missed = 0
+        prev_label = None
+        for _ in range(n):
+            self.k += 1
+            while True:                      # spin until the next period is due
+                left = t_next - time.perf_counter()
+                if left <= 0:
+                    break
+                self.executor.spin_once(timeout_sec=min(left, 0.002))
+            if prev_label is not None and prev_label not in self.answered:
+                missed += 1
+            t = self.k * 0.02                # stamps step as the 50 Hz simulator's would
+            ns = int(round(t * 1e9))
+            self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(ns, 10 ** 9)
+            self.msg.position = [4.0 * t, 3.0 * t]
+            self.msg.velocity = [4.0, 3.0]
+            label = f'wheel {self.msg.header.stamp.sec}.{self.msg.header.stamp.nanosec:09d}'
+            self.sent[label] = time.perf_counter_ns()
+            self.pub.publish(self.msg)
+            prev_label = label
+            t_next += period
+        end = time.perf_counter() + 0.2
+        while time.perf_counter() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+        return np.array(self.latency_ns) / 1e3, missed / max(1, n - 1)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def latency(args):
+    driver = Driver()
+    rows = []
+    setups = [('rclpy echo (floor), single', ['bench/echo_node.py', '--executor', 'single']),
+              ('rclpy echo (floor), events', ['bench/echo_node.py', '--executor', 'events']),
+              ('asrc_controller, single', ['-m', 'asrc_ros.nodes.controller', '--executor',
+                                           'single', '--ros-args', '-p', 'sensor_timeout:=5.0']),
+              ('asrc_controller, events', ['-m', 'asrc_ros.nodes.controller', '--executor',
+                                           'events', '--ros-args', '-p', 'sensor_timeout:=5.0'])]
+    for name, cmd in setups:
+        proc = spawn(cmd)
+        try:
+            driver.wait_matched()
+            driver.run(50.0, 50)                        # warm up
+            lat, _ = driver.run(50.0, args.samples)
+        finally:
+            stop(proc)
+        rows.append((name, np.percentile(lat, 50), np.percentile(lat, 99), len(lat)))
+        time.sleep(0.5)
+    driver.close()
+    print(f'closed-loop latency, JointState published -> its torque received, 50 Hz, '
+          f'{args.samples} samples each')
+    for name, p50, p99, count in rows:
+        print(f'  {name:30s} p50 {p50:7.0f} us   p99 {p99:7.0f} us   ({count} answers)')
+    floor = {r[0].split(', ')[1]: r[1] for r in rows[:2]}
+    for name, p50, _, _ in rows[2:]:
+        ex = name.split(', ')[1]
+        print(f'  {name:30s} p50 / echo p50 ({ex}) = {p50 / floor[ex]:.2f}')
+
+
+def jitter(args):
+    proc = spawn(['-m', 'asrc_ros.nodes.simulator'])
+    ctrl = spawn(['-m', 'asrc_ros.nodes.controller'])
+    node = rclpy.create_node('asrc_bench_jitter')
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    arrivals: list[int] = []
+    stamps: list[float] = []
+
+    def on_js(m):
+        arrivals.append(time.perf_counter_ns())
+        stamps.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9)
+    node.create_subscription(JointState, 'joint_states', on_js, QOS)
+    try:
+        deadline = time.monotonic() + 20
+        while len(arrivals) < 50 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        start = len(arrivals)
+        end = time.monotonic() + args.jitter_seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        stop(ctrl)
+        stop(proc)
+        ex.shutdown()
+        node.destroy_node()
+    stamp_periods = np.diff(stamps[start:])
+    arrival_periods = np.diff(arrivals[start:]) / 1e9
+    for what, periods in (('simulator stamps (its timer)', stamp_periods),
+                          ('arrival at a subscriber', arrival_periods)):
+        dev = np.abs(periods - 0.02) * 1e3
+        print(f'50 Hz period jitter, {what}, {args.jitter_seconds:g} s, {len(periods)} periods: '
+              f'mean {periods.mean() * 1e3:.3f} ms, |dev| p99 {np.percentile(dev, 99):.3f} ms,'
+              f' max {dev.max():.3f} ms')
+
+
+def maxrate(args):
+    driver = Driver()
+    proc = spawn(['-m', 'asrc_ros.nodes.controller', '--executor', 'events', '--ros-args', '-p',
+                  'sensor_timeout:=5.0'])
+    best = None
+    try:
+        driver.wait_matched()
+        for rate in (50, 100, 200, 300, 500, 700, 1000, 1500, 2000):
+            n = int(rate * args.rate_seconds)
+            _, missed = driver.run(float(rate), n)
+            print(f'  {rate:5d} Hz: {100 * missed:6.2f} % of {n} periods missed their command')
+            if missed < 0.001:
+                best = rate
+            else:
+                break
+    finally:
+        stop(proc)
+        driver.close()
+    print(f'highest control rate with < 0.1 % missed periods: {best} Hz '
+          '(controller with the EventsExecutor)')
+
+
+def lockstep(args):
+    from asrc_ros.cli.experiment import run_ros
+    from asrc_ros.core.config import load_params
+    params = load_params([ROOT / 'config' / 'pioneer3.yaml', ROOT / 'config' / 'asrc1.yaml'])
+    walls = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        run_ros(params, 60.0)
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
+    print(f'lockstep 60 s paper run (ASRC1) through both nodes: {wall:.2f} s wall, '
+          f'{60.0 / wall:.1f}x real time (best of {args.repeat}, start-up included)')
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument('parts', nargs='*', default=['latency', 'maxrate', 'lockstep', 'jitter'],
+                    choices=['latency', 'jitter', 'maxrate', 'lockstep'])
+    ap.add_argument('--samples', type=int, default=1000, help='latency samples per setup')
+    ap.add_argument('--jitter-seconds', type=float, default=600.0)
+    ap.add_argument('--rate-seconds', type=float, default=5.0, help='seconds per rate tried')
+    ap.add_argument('--repeat', type=int, default=3, help='lockstep runs (best of)')
+    args = ap.parse_args()
+    os.chdir(ROOT)
+    rclpy.init()
+    try:
+        for part in args.parts:
+            if part == 'lockstep':
+                rclpy.shutdown()                 # run_ros owns the default context
+                lockstep(args)
+                rclpy.init()
+            else:
+                globals()[part](args)
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
