@@ -42,6 +42,19 @@ def matched(pub, subs) -> bool:
     return pub.get_subscription_count() > 0 and all(s.get_publisher_count() > 0 for s in subs)
 
 
+def controller_probe(ros):
+    """A controller with a long sensor timeout, a JointState publisher and its outputs."""
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
+    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    torques, states = [], []
+    subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
+                                         lambda m: torques.append(list(m.data)), QOS),
+            ros.node.create_subscription(JointState, 'asrc_controller/state',
+                                         lambda m: states.append(dict(zip(m.name, m.position))),
+                                         QOS)]
+    return pub, torques, states, subs
+
+
 def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint',
                                                               'left_wheel_joint')):
     msg = JointState(name=list(names), position=list(q), velocity=list(w))
@@ -143,14 +156,7 @@ def test_rejections_name_the_constraint_and_multi_set_is_atomic(ros):
 # ------------------------------------------------------------------------ bad input, services
 
 def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
-    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
-    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
-    torques, states = [], []
-    subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
-                                         lambda m: torques.append(list(m.data)), QOS),
-            ros.node.create_subscription(JointState, 'asrc_controller/state',
-                                         lambda m: states.append(dict(zip(m.name, m.position))),
-                                         QOS)]
+    pub, torques, states, subs = controller_probe(ros)
     ros.spin_until(lambda: matched(pub, subs), DISCOVERY, 'the controller')
     t = 1.0
     bad = [
@@ -204,14 +210,7 @@ def test_sensor_silence_gives_zero_torque_and_commanding_resumes(ros):
 
 
 def test_reset_and_enable_services(ros):
-    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
-    pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
-    torques, states = [], []
-    subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
-                                         lambda m: torques.append(list(m.data)), QOS),
-            ros.node.create_subscription(JointState, 'asrc_controller/state',
-                                         lambda m: states.append(dict(zip(m.name, m.position))),
-                                         QOS)]
+    pub, torques, states, subs = controller_probe(ros)
     reset = ros.node.create_client(Trigger, 'asrc_controller/reset')
     enable = ros.node.create_client(SetBool, 'asrc_controller/enable')
     ros.spin_until(lambda: matched(pub, subs) and reset.service_is_ready()
@@ -315,3 +314,22 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert len(module.generate_launch_description().entities) == 5
+
+
+def test_simulator_parameters_live(ros):
+    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 5}})
+    client = AsyncParameterClient(ros.node, 'asrc_simulator')
+    ros.spin_until(client.services_are_ready, DISCOVERY, 'the parameter services')
+
+    def set_one(name, value):
+        return ros.wait_future(client.set_parameters([Parameter(name, value=value)])).results[0]
+
+    assert set_one('payload_mass', 5.0).successful
+    assert set_one('disturbance_amplitude', [0.01, 0.02]).successful
+    res = set_one('payload_positions', [0.1, 2.0])
+    assert not res.successful and 'on the deck' in res.reason
+    res = set_one('slip_ratio', 0.5)                     # above slip_max = 0.2
+    assert not res.successful and 'slip_ratio' in res.reason
+    assert not set_one('encoder_ppr', 1000).successful   # read-only
+    values = ros.wait_future(client.get_parameters(['payload_mass', 'slip_ratio'])).values
+    assert [v.double_value for v in values] == [5.0, 0.005]

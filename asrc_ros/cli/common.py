@@ -6,7 +6,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ['config_dirs', 'config_path', 'fail']
+__all__ = ['config_dirs', 'config_path', 'fail', 'add_run_arguments']
 
 
 def config_dirs() -> list[Path]:
@@ -39,6 +39,24 @@ def config_path(name: str) -> Path:
         if (d / file).is_file():
             return d / file
     return path
+
+
+def add_run_arguments(ap) -> None:
+    """The options ``asrc_run`` and ``asrc_experiment`` share."""
+    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                    help='ROS 2 parameter file (repeatable; later files win). A bare name '
+                         '(asrc1, asmc, pioneer3 ...) is looked up in the installed config/.')
+    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
+                    help='simulated seconds (default 60, the paper\'s run)')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
+                    help='override one parameter (repeatable), e.g. varpi=0.3 or '
+                         'asrc_simulator.payload_mass=0.0')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--out', metavar='DIR',
+                    help='write timeseries.csv (every signal) and metrics.json into DIR')
+    ap.add_argument('--paper', action='store_true',
+                    help='run every run of the paper (ASRC1, the varpi sweep, ASRC2, ASMC) and '
+                         'compare with Table 3')
 
 
 def fail(prog: str, message: str, code: int = 2) -> int:

@@ -36,7 +36,7 @@ from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
 from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, metrics_of
 from ..core.plant import PlantParams
-from .common import config_path, fail
+from .common import add_run_arguments, config_path, fail
 from .run import PAPER_RUNS, _summary, _table
 
 __all__ = ['main', 'run_ros']
@@ -182,16 +182,9 @@ def _parser() -> argparse.ArgumentParser:
         prog='asrc_experiment',
         description='Run the controller and the simulated Pioneer 3 as ROS 2 nodes (separate '
                     'processes, real DDS), record the run and print the paper\'s metrics.')
-    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
-                    help='ROS 2 parameter file (repeatable); bare names are shipped configs')
-    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
-                    help='simulated seconds (default 60)')
-    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides')
+    add_run_arguments(ap)
     ap.add_argument('--wall', action='store_true',
                     help='free-running on the wall clock instead of lockstep')
-    ap.add_argument('--json', action='store_true', help='print one JSON object')
-    ap.add_argument('--out', metavar='DIR', help='write timeseries.csv and metrics.json')
-    ap.add_argument('--paper', action='store_true', help='every run of the paper, as asrc_run')
     return ap
 
 

@@ -23,7 +23,7 @@ from typing import Sequence
 from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
 from ..core.experiment import ExperimentResult, run
-from .common import config_path, fail
+from .common import add_run_arguments, config_path, fail
 
 #: Table 3 of the paper and the runs it compares; values as published.
 PAPER_RUNS: tuple[tuple[str, str, tuple[str, ...], dict], ...] = (
@@ -40,20 +40,7 @@ def _parser() -> argparse.ArgumentParser:
         prog='asrc_run',
         description='Run the ASRC / ASMC / PID closed loop on the simulated Pioneer 3, '
                     'without ROS, and print the paper\'s metrics.')
-    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
-                    help='ROS 2 parameter file (repeatable; later files win). A bare name '
-                         '(asrc1, asmc, pioneer3 ...) is looked up in the installed config/.')
-    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
-                    help='simulated seconds (default 60, the paper\'s run)')
-    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
-                    help='override one parameter (repeatable), e.g. varpi=0.3 or '
-                         'asrc_simulator.payload_mass=0.0')
-    ap.add_argument('--json', action='store_true', help='print one JSON object')
-    ap.add_argument('--out', metavar='DIR',
-                    help='write timeseries.csv (every signal) and metrics.json into DIR')
-    ap.add_argument('--paper', action='store_true',
-                    help='run every run of the paper (ASRC1, the varpi sweep, ASRC2, ASMC) and '
-                         'compare with Table 3')
+    add_run_arguments(ap)
     return ap
 
 

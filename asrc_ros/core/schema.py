@@ -180,6 +180,8 @@ SIMULATOR: tuple[ParamSpec, ...] = tuple(
               'JointState name of the left wheel.', read_only=True),
     ParamSpec('odom_frame', 'odom', 'string', 'Frame of the odometry and paths.',
               read_only=True),
+    ParamSpec('path_length', 600, 'integer',
+              'Poses kept in each nav_msgs/Path (one per 0.1 s); 0: no paths.', read_only=True),
     ParamSpec('base_frame', 'base_link', 'string', 'Child frame of the odometry.',
               read_only=True),
 )

@@ -15,7 +15,7 @@ from rclpy.parameter import Parameter
 from ..core.schema import ParamSpec
 
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
-           'reject', 'accept', 'check_spec_value']
+           'reject', 'accept', 'check_spec_value', 'merge_parameters', 'parameter_value']
 
 
 def declare_schema(node: Node, specs: Sequence[ParamSpec]) -> None:
@@ -50,6 +50,26 @@ def check_spec_value(spec: ParamSpec, value: Any) -> str | None:
     if spec.choices and value not in spec.choices:
         return f'{spec.name} = {value!r}: must be one of {list(spec.choices)}'
     return None
+
+
+def merge_parameters(specs: dict[str, ParamSpec], values: dict[str, Any],
+                     params) -> tuple[dict[str, Any], str | None]:
+    """
+    The node's values with a proposed change applied, or the reason it breaks a parameter.
+
+    Only names in ``specs`` are merged (``use_sim_time`` and the like pass through).
+    """
+    candidate = dict(values)
+    for param in params:
+        spec = specs.get(param.name)
+        if spec is None:
+            continue
+        value = parameter_value(param)
+        reason = check_spec_value(spec, value)
+        if reason:
+            return candidate, reason
+        candidate[param.name] = value
+    return candidate, None
 
 
 def reject(reason: str) -> SetParametersResult:

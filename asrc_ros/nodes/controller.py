@@ -29,8 +29,8 @@ from std_srvs.srv import SetBool, Trigger
 from ..core.errors import AsrcError
 from ..core.experiment import CONTROLLER_SIGNALS, Controller
 from ..core.schema import CONTROLLER
-from .common import (accept, check_spec_value, declare_schema, parameter_value, reject,
-                     schema_values, spin_node, stamp_to_sec)
+from .common import (accept, declare_schema, merge_parameters, reject, schema_values,
+                     spin_node, stamp_to_sec)
 
 __all__ = ['AsrcController', 'main', 'STATE_NAMES']
 
@@ -91,16 +91,9 @@ class AsrcController(Node):
     # -- parameters ---------------------------------------------------------------------
 
     def _on_set_parameters(self, params):
-        candidate = dict(self._values)
-        for param in params:
-            spec = self._specs.get(param.name)
-            if spec is None:
-                continue                                  # use_sim_time and the like
-            value = parameter_value(param)
-            reason = check_spec_value(spec, value)
-            if reason:
-                return reject(reason)
-            candidate[param.name] = value
+        candidate, reason = merge_parameters(self._specs, self._values, params)
+        if reason:
+            return reject(reason)
         try:
             new = Controller(candidate)
             if new.law.kind != self._ctrl.law.kind:

@@ -8,7 +8,9 @@ command for each period (zero after ``command_timeout``), and publishes at ``rat
 - ``odom`` (nav_msgs/Odometry): encoder odometry through eq. (S), as the robot reports it;
 - ``ground_truth`` (nav_msgs/Odometry): where the robot really is (slip included);
 - ``~/payload`` (sensor_msgs/JointState: ``payload_on``, ``payload_mass``, ``payload_x``);
-- ``path/odom`` and ``path/ground_truth`` (nav_msgs/Path, at 1 Hz, one pose per 0.1 s);
+- ``path/odom``, ``path/ground_truth`` and ``path/desired`` (nav_msgs/Path, at 1 Hz, one pose
+  per 0.1 s, the last ``path_length``; the desired path integrates the controller's
+  ``asrc_controller/desired`` wheel angles through eq. (S), as the metrics do);
 - ``/clock`` (rosgraph_msgs/Clock) in lockstep or with ``publish_clock``.
 
 Free-running (default): a timer at ``rate_hz`` on the node clock steps the plant with the last
@@ -25,6 +27,7 @@ import math
 import sys
 import time
 
+from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
@@ -37,8 +40,8 @@ from ..core.errors import AsrcError
 from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import Pioneer3, PlantParams
 from ..core.schema import SIMULATOR
-from .common import (accept, check_spec_value, declare_schema, parameter_value, reject,
-                     schema_values, sec_to_stamp, spin_node)
+from .common import (accept, declare_schema, merge_parameters, reject, schema_values,
+                     sec_to_stamp, spin_node)
 
 __all__ = ['AsrcSimulator', 'main']
 
@@ -86,7 +89,12 @@ class AsrcSimulator(Node):
         self._truth_pub = self.create_publisher(Odometry, 'ground_truth', qos)
         self._payload_pub = self.create_publisher(JointState, '~/payload', qos)
         self._path_pubs = (self.create_publisher(Path, 'path/odom', qos),
-                           self.create_publisher(Path, 'path/ground_truth', qos))
+                           self.create_publisher(Path, 'path/ground_truth', qos),
+                           self.create_publisher(Path, 'path/desired', qos))
+        self._odo_des = WheelOdometry(p.wheel_radius, p.track_width, p.cm_offset)
+        self._qd_last = (0.0, 0.0)                 # the desired robot starts where q = 0
+        self._n_des = 0
+        self.create_subscription(JointState, 'asrc_controller/desired', self._on_desired, qos)
         self._clock_pub = self.create_publisher(Clock, '/clock', qos) if self._sim_stamps \
             else None
         self._cmd_sub = self.create_subscription(Float64MultiArray, 'wheel_torques',
@@ -100,16 +108,17 @@ class AsrcSimulator(Node):
         for msg in (self._odom_msg, self._truth_msg):
             msg.header.frame_id = v['odom_frame']
             msg.child_frame_id = v['base_frame']
-        self._paths = (Path(), Path())
+        self._paths = (Path(), Path(), Path())
         for path in self._paths:
             path.header.frame_id = v['odom_frame']
+        self._path_length = int(v['path_length'])
+        self._path_every = max(1, int(round(0.1 / self._period)))
 
         self._start_timer = self.create_timer(0.01, self._maybe_start)
         if self._lockstep:
             self._step_timer = self.create_timer(0.05, self._lockstep_watchdog)
         else:
             self._step_timer = self.create_timer(self._period, self._tick)
-        self.create_timer(1.0, self._publish_paths)
         self.get_logger().info(
             f"Pioneer 3 at {v['rate_hz']:g} Hz, {'lockstep' if self._lockstep else 'free-running'}"
             f", waiting for {v['wait_for_subscribers']} subscriber(s) on joint_states")
@@ -117,16 +126,9 @@ class AsrcSimulator(Node):
     # -- parameters ---------------------------------------------------------------------
 
     def _on_set_parameters(self, params):
-        candidate = dict(self._values)
-        for param in params:
-            spec = self._specs.get(param.name)
-            if spec is None:
-                continue
-            value = parameter_value(param)
-            reason = check_spec_value(spec, value)
-            if reason:
-                return reject(reason)
-            candidate[param.name] = value
+        candidate, reason = merge_parameters(self._specs, self._values, params)
+        if reason:
+            return reject(reason)
         for name in ('command_timeout', 'lockstep_timeout'):
             if not candidate[name] > 0.0:
                 return reject(f'{name} = {candidate[name]}: must be > 0')
@@ -241,20 +243,38 @@ class AsrcSimulator(Node):
         pm.position = [float(plant.payload_on), plant.mass.m - plant.params.base_mass,
                        x if x is not None else math.nan]
         self._payload_pub.publish(pm)
-        if self._k % max(1, int(round(0.1 / self._period))) == 0:
+        if self._path_length and self._k % self._path_every == 0:
             for path, msg in zip(self._paths, (self._odom_msg, self._truth_msg)):
-                ps = PoseStamped()
-                ps.header = msg.header
-                ps.pose = msg.pose.pose
-                path.poses.append(ps)
-                if len(path.poses) > 6000:
-                    del path.poses[:1000]
+                self._append(path, msg.header, msg.pose.pose)
+        # Paths go out once a second, from this callback after the JointState: the next
+        # period is not delayed (a 600-pose Path takes ~2.6 ms to publish), which a separate
+        # timer landing on a due period would do.
+        if self._path_length and self._k % max(1, int(round(1.0 / self._period))) == 0:
+            for path, pub in zip(self._paths, self._path_pubs):
+                if path.poses:
+                    path.header.stamp = path.poses[-1].header.stamp
+                    pub.publish(path)
 
-    def _publish_paths(self) -> None:
-        for path, pub in zip(self._paths, self._path_pubs):
-            if path.poses:
-                path.header.stamp = path.poses[-1].header.stamp
-                pub.publish(path)
+    def _append(self, path: Path, header, pose) -> None:
+        ps = PoseStamped()
+        ps.header = header
+        ps.pose = pose
+        path.poses.append(ps)
+        if len(path.poses) > self._path_length:
+            del path.poses[:len(path.poses) - self._path_length]
+
+    def _on_desired(self, msg: JointState) -> None:
+        if len(msg.position) != 2 or not all(math.isfinite(x) for x in msg.position):
+            return
+        qd = (msg.position[0], msg.position[1])
+        pose = self._odo_des.update(qd[0] - self._qd_last[0], qd[1] - self._qd_last[1])
+        self._qd_last = qd
+        self._n_des += 1
+        if self._path_length and self._n_des % self._path_every == 0:
+            p = PoseMsg()
+            p.position.x, p.position.y = pose.x, pose.y
+            _yaw_quaternion(p.orientation, pose.phi)
+            self._append(self._paths[2], msg.header, p)
 
 
 def main(args=None) -> int:
