@@ -170,9 +170,8 @@ def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams) -> dict[str, 
     encoder-measured wheel motion, as the paper; ``E_p_truth`` against the ground-truth pose.
 
     ``E_p_rates`` is the other reading of the paper: both poses integrated from the same start
-    pose by the rates alone, so the initial offset is never recovered; its floor is the
-    distance the offset rolls (``r_w pi/10 = 3.05 cm`` for the paper's circle) whatever the
-    controller does.
+    pose by the rates alone, so the initial offset is built in: perfect wheel tracking gives
+    ``E_p_rates -> r_w pi/10 = 3.05 cm`` on the paper's circle, and a lag cancels part of it.
     """
     r, b, d = plant.wheel_radius, plant.track_width, plant.cm_offset
     des = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d, q_start=(0.0, 0.0))
