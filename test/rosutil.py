@@ -69,9 +69,24 @@ class RosSession:
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.01)
 
-    def wait_future(self, future, timeout: float = 10.0, what: str = 'a service reply'):
-        self.spin_until(future.done, timeout, what)
-        return future.result()
+    def call(self, make_future, what: str = 'a service reply', attempts: int = 4,
+             timeout: float = 3.0):
+        """
+        A service call, sent again if no reply comes within ``timeout``.
+
+        Fast DDS drops a reply whose response writer has not yet matched the client ("failed
+        to send response (timeout): client will not receive response"), which happens right
+        after discovery; a second request, once matching is complete, is answered.
+        """
+        for _ in range(attempts):
+            future = make_future()
+            deadline = time.monotonic() + timeout
+            while not future.done() and time.monotonic() < deadline:
+                self.executor.spin_once(timeout_sec=0.02)
+            if future.done():
+                return future.result()
+            future.cancel()
+        raise AssertionError(f'no reply to {what} after {attempts} attempts')
 
     def close(self) -> None:
         for proc in self.procs:

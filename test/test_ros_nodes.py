@@ -55,6 +55,25 @@ def controller_probe(ros):
     return pub, torques, states, subs
 
 
+def handshake(ros, pub, states, t: float = 0.0) -> float:
+    """
+    Send valid samples until the controller's state comes back; return the next free stamp.
+
+    Our side seeing a match does not mean the other side does yet (a state published before its
+    writer matched our reader is lost), so a round trip is the proof both directions are up.
+    """
+    deadline = time.monotonic() + DISCOVERY
+    while not states:
+        if time.monotonic() > deadline:
+            raise AssertionError('no state back from the controller')
+        pub.publish(joint_state(t))
+        t += 0.02
+        ros.spin_for(0.05)
+    ros.spin_for(0.1)
+    states.clear()
+    return t + 1.0
+
+
 def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint',
                                                               'left_wheel_joint')):
     msg = JointState(name=list(names), position=list(q), velocity=list(w))
@@ -105,7 +124,7 @@ def test_every_parameter_accepts_and_rejects_over_the_parameter_services(ros):
     ros.spin_until(client.services_are_ready, DISCOVERY, 'the parameter services')
 
     def set_one(name, value):
-        return ros.wait_future(client.set_parameters([Parameter(name, value=value)])).results[0]
+        return ros.call(lambda: client.set_parameters([Parameter(name, value=value)])).results[0]
 
     for spec in CONTROLLER:
         good, bad = _valid_and_invalid(spec)
@@ -115,7 +134,7 @@ def test_every_parameter_accepts_and_rejects_over_the_parameter_services(ros):
             continue
         res = set_one(spec.name, good)
         assert res.successful, (spec.name, good, res.reason)
-        got = ros.wait_future(client.get_parameters([spec.name])).values[0]
+        got = ros.call(lambda: client.get_parameters([spec.name])).values[0]
         value = Parameter.from_parameter_msg(
             type('P', (), {'name': spec.name, 'value': got})()).value
         assert (list(value) if spec.kind == 'double_array' else value) == pytest.approx(good)
@@ -133,22 +152,22 @@ def test_rejections_name_the_constraint_and_multi_set_is_atomic(ros):
 
     def set_atomic(**values):
         params = [Parameter(k, value=v) for k, v in values.items()]
-        return ros.wait_future(client.set_parameters_atomically(params))
+        return ros.call(lambda: client.set_parameters_atomically(params))
 
-    res = ros.wait_future(client.set_parameters([Parameter('varpi', value=-1.0)])).results[0]
+    res = ros.call(lambda: client.set_parameters([Parameter('varpi', value=-1.0)])).results[0]
     assert not res.successful and res.reason == 'varpi = -1.0: must be > 0'
-    res = ros.wait_future(client.set_parameters([Parameter('gamma0', value=0.05)])).results[0]
+    res = ros.call(lambda: client.set_parameters([Parameter('gamma0', value=0.05)])).results[0]
     assert not res.successful and 'must be > beta = 0.1 (eq. init)' in res.reason
-    res = ros.wait_future(client.set_parameters([Parameter('varpi', value='wide')])).results[0]
+    res = ros.call(lambda: client.set_parameters([Parameter('varpi', value='wide')])).results[0]
     assert not res.successful and 'type' in res.reason.lower()
-    res = ros.wait_future(client.set_parameters([Parameter('G', value=[1.0, 2.0, 2.0, 1.0])]))
+    res = ros.call(lambda: client.set_parameters([Parameter('G', value=[1.0, 2.0, 2.0, 1.0])]))
     assert not res.results[0].successful and 'positive definite' in res.results[0].reason
     # beta = 25 alone breaks gamma0 = 20 > beta; with gamma0 = 30 in the same atomic set it holds
     assert not set_atomic(beta=25.0).result.successful
     assert set_atomic(beta=25.0, gamma0=30.0).result.successful
     # one bad value in an atomic set: nothing changes
     assert not set_atomic(varpi=0.2, alpha3=-1.0).result.successful
-    values = ros.wait_future(client.get_parameters(['varpi', 'beta', 'gamma0', 'alpha3'])).values
+    values = ros.call(lambda: client.get_parameters(['varpi', 'beta', 'gamma0', 'alpha3'])).values
     assert [v.double_value for v in values] == [0.5, 25.0, 30.0, 10.0]
     assert all(v.type == ParameterType.PARAMETER_DOUBLE for v in values)
 
@@ -158,7 +177,7 @@ def test_rejections_name_the_constraint_and_multi_set_is_atomic(ros):
 def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
     pub, torques, states, subs = controller_probe(ros)
     ros.spin_until(lambda: matched(pub, subs), DISCOVERY, 'the controller')
-    t = 1.0
+    t = handshake(ros, pub, states)
     bad = [
         joint_state(t + 0.02, q=(math.nan, 0.0)),                              # NaN
         joint_state(t + 0.04, names=('right_wheel_joint', 'caster')),          # missing joint
@@ -172,11 +191,13 @@ def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
         JointState(name=['right_wheel_joint', 'left_wheel_joint', 'caster'],
                    position=[0.02, 0.01, 5.0]),                                # no velocity
     ]
-    good[2].header.stamp.sec, good[2].header.stamp.nanosec = 1, 80_000_000
+    ns = int(round((t + 0.08) * 1e9))
+    good[2].header.stamp.sec, good[2].header.stamp.nanosec = divmod(ns, 1_000_000_000)
     for msg in (good[0], *bad[:2], good[1], bad[2], good[2], bad[3]):
         pub.publish(msg)
         ros.spin_for(0.05)
-    ros.spin_until(lambda: len(states) >= 3 and states[-1]['rejected_samples'] >= 3, 5.0,
+    ros.spin_until(lambda: len(states) >= 3 and
+                   states[-1]["rejected_samples"] >= 3, 5.0,
                    'the state of 3 good samples')
     assert len(states) == 3
     assert all(math.isfinite(x) for tau in torques for x in tau)
@@ -185,7 +206,7 @@ def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
     # the sample without velocities was differenced: (0.02 - 0.1) / 0.02 s
     assert states[2]['q_dot_r'] == pytest.approx(-4.0)
     ros.spin_for(0.2)
-    assert states[-1]['rejected_samples'] == 3
+    assert states[-1]["rejected_samples"] == 3
     assert list(STATE_NAMES) == list(states[0])
 
 
@@ -215,21 +236,22 @@ def test_reset_and_enable_services(ros):
     enable = ros.node.create_client(SetBool, 'asrc_controller/enable')
     ros.spin_until(lambda: matched(pub, subs) and reset.service_is_ready()
                    and enable.service_is_ready(), DISCOVERY, 'the controller')
+    t = handshake(ros, pub, states)
     for k in range(5):                         # a large error: the gains grow
-        pub.publish(joint_state(0.02 * k, w=(-5.0, -5.0)))
+        pub.publish(joint_state(t + 0.02 * k, w=(-5.0, -5.0)))
         ros.spin_for(0.03)
     ros.spin_until(lambda: len(states) >= 5, 5.0, 'five samples')
     assert states[-1]['gamma'] > 20.0
-    assert ros.wait_future(reset.call_async(Trigger.Request())).success
-    pub.publish(joint_state(0.2, w=(-5.0, -5.0)))
+    assert ros.call(lambda: reset.call_async(Trigger.Request())).success
+    pub.publish(joint_state(t + 0.2, w=(-5.0, -5.0)))
     ros.spin_until(lambda: len(states) >= 6, 5.0, 'a sample after reset')
     assert states[-1]['gamma'] == 20.0 and states[-1]['theta_hat_0'] == 20.0
-    assert ros.wait_future(enable.call_async(SetBool.Request(data=False))).success
-    pub.publish(joint_state(0.22, w=(-5.0, -5.0)))
+    assert ros.call(lambda: enable.call_async(SetBool.Request(data=False))).success
+    pub.publish(joint_state(t + 0.22, w=(-5.0, -5.0)))
     ros.spin_for(0.3)
     assert torques[-1] == [0.0, 0.0]
-    assert ros.wait_future(enable.call_async(SetBool.Request(data=True))).success
-    pub.publish(joint_state(0.24, w=(-5.0, -5.0)))
+    assert ros.call(lambda: enable.call_async(SetBool.Request(data=True))).success
+    pub.publish(joint_state(t + 0.24, w=(-5.0, -5.0)))
     ros.spin_until(lambda: torques[-1] != [0.0, 0.0], 2.0, 'commanding again')
 
 
@@ -322,7 +344,7 @@ def test_simulator_parameters_live(ros):
     ros.spin_until(client.services_are_ready, DISCOVERY, 'the parameter services')
 
     def set_one(name, value):
-        return ros.wait_future(client.set_parameters([Parameter(name, value=value)])).results[0]
+        return ros.call(lambda: client.set_parameters([Parameter(name, value=value)])).results[0]
 
     assert set_one('payload_mass', 5.0).successful
     assert set_one('disturbance_amplitude', [0.01, 0.02]).successful
@@ -331,5 +353,5 @@ def test_simulator_parameters_live(ros):
     res = set_one('slip_ratio', 0.5)                     # above slip_max = 0.2
     assert not res.successful and 'slip_ratio' in res.reason
     assert not set_one('encoder_ppr', 1000).successful   # read-only
-    values = ros.wait_future(client.get_parameters(['payload_mass', 'slip_ratio'])).values
+    values = ros.call(lambda: client.get_parameters(['payload_mass', 'slip_ratio'])).values
     assert [v.double_value for v in values] == [5.0, 0.005]

@@ -18,7 +18,6 @@ Examples
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import signal
@@ -32,12 +31,11 @@ from typing import Sequence
 import numpy as np
 import yaml
 
-from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
 from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, metrics_of
 from ..core.plant import PlantParams
-from .common import add_run_arguments, config_path, fail
-from .run import PAPER_RUNS, _summary, _table
+from .common import add_run_arguments
+from .run import drive
 
 __all__ = ['main', 'run_ros']
 
@@ -93,7 +91,7 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    from ..nodes.common import stamp_to_sec
+    from ..nodes.common import HISTORY_QOS, stamp_to_sec
 
     rate = params['asrc_controller']['rate_hz']
     period = 1.0 / rate
@@ -117,13 +115,14 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
         truth: dict[float, tuple] = {}
         subs = [node.create_subscription(
             JointState, 'asrc_controller/state',
-            lambda m: states.__setitem__(stamp_to_sec(m.header.stamp), list(m.position)), qos)]
+            lambda m: states.__setitem__(stamp_to_sec(m.header.stamp), list(m.position)),
+            HISTORY_QOS)]
 
         def on_truth(m):
             p = m.pose.pose
             phi = 2.0 * math.atan2(p.orientation.z, p.orientation.w)
             truth[stamp_to_sec(m.header.stamp)] = (p.position.x, p.position.y, phi)
-        subs.append(node.create_subscription(Odometry, 'ground_truth', on_truth, qos))
+        subs.append(node.create_subscription(Odometry, 'ground_truth', on_truth, HISTORY_QOS))
         log = open(Path(tmp) / 'nodes.log', 'w+')
         procs = [_spawn('asrc_ros.nodes.simulator', pfile, [], env, log),
                  _spawn('asrc_ros.nodes.controller', pfile, [], env, log)]
@@ -191,52 +190,9 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``asrc_experiment``."""
     args = _parser().parse_args(argv)
-    if not math.isfinite(args.duration) or args.duration <= 0.0:
-        return fail('asrc_experiment', f'--duration {args.duration:g}: must be a number of '
-                                       'seconds > 0')
-    if not args.paper and not args.params_file:
-        return fail('asrc_experiment', 'give --params-file FILE (e.g. asrc1) or --paper')
-
-    def progress(name):
-        def show(frac):
-            if not args.json:
-                print(f'\r{name:18s} {100 * frac:5.1f} %', end='', file=sys.stderr, flush=True)
-        return show
-
-    runs = PAPER_RUNS if args.paper else (('run', None, (), {}),)
-    rows, report = [], {}
-    try:
-        for name, cfg, sets, paper in runs:
-            files = [*args.params_file] + ([cfg] if cfg else [])
-            params = load_params([config_path(f) for f in files])
-            for text in (*sets, *args.overrides):
-                apply_override(params, text)
-            t0 = time.perf_counter()
-            result = run_ros(params, args.duration, lockstep=not args.wall,
-                             progress=progress(name))
-            if not args.json:
-                print(f'\r{name:18s} done in {time.perf_counter() - t0:.1f} s', file=sys.stderr)
-            rows.append((name, result.metrics, paper))
-            report[name] = {**result.metrics, 'paper': paper} if args.paper else result.metrics
-            if args.out:
-                out = Path(args.out) / name.replace(' ', '_').replace('=', '') if args.paper \
-                    else Path(args.out)
-                try:
-                    result.save(out)
-                except OSError as exc:
-                    raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
-    except AsrcError as exc:
-        print(file=sys.stderr)
-        return fail('asrc_experiment', str(exc))
-    except KeyboardInterrupt:
-        return fail('asrc_experiment', 'interrupted', 130)
-    if args.json:
-        print(json.dumps(report if args.paper else report['run'], sort_keys=True))
-    elif args.paper:
-        print(_table(rows))
-    else:
-        print(_summary(rows[0][1]))
-    return 0
+    return drive('asrc_experiment', args,
+                 lambda params, duration, progress: run_ros(
+                     params, duration, lockstep=not args.wall, progress=progress))
 
 
 if __name__ == '__main__':

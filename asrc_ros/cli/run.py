@@ -18,7 +18,7 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
@@ -42,13 +42,6 @@ def _parser() -> argparse.ArgumentParser:
                     'without ROS, and print the paper\'s metrics.')
     add_run_arguments(ap)
     return ap
-
-
-def _one(files: Sequence[str], overrides: Sequence[str], duration: float) -> ExperimentResult:
-    params = load_params([config_path(f) for f in files])
-    for text in overrides:
-        apply_override(params, text)
-    return run(params['asrc_controller'], params['asrc_simulator'], duration)
 
 
 def _table(rows: list[tuple[str, dict, dict]]) -> str:
@@ -84,42 +77,58 @@ def _save(result: ExperimentResult, out: Path) -> None:
         raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
 
 
+Runner = Callable[[dict, float, Callable[[float], None]], ExperimentResult]
+
+
+def drive(prog: str, args: argparse.Namespace, runner: Runner) -> int:
+    """
+    Run one experiment, or every paper run with ``--paper``, and print the results.
+
+    Shared by ``asrc_run`` (``runner`` = the in-process loop) and ``asrc_experiment`` (the
+    ROS nodes). ``runner(params, duration, progress)`` returns an :class:`ExperimentResult`.
+    """
+    if not math.isfinite(args.duration) or args.duration <= 0.0:
+        return fail(prog, f'--duration {args.duration:g}: must be a number of seconds > 0')
+    if not args.paper and not args.params_file:
+        return fail(prog, 'give --params-file FILE (e.g. config/asrc1.yaml) or --paper')
+    runs = PAPER_RUNS if args.paper else (('run', None, (), {}),)
+    rows, report = [], {}
+    try:
+        for name, cfg, sets, paper in runs:
+            params = load_params([config_path(f)
+                                  for f in (*args.params_file, *([cfg] if cfg else []))])
+            for text in (*sets, *args.overrides):
+                apply_override(params, text)
+
+            def progress(frac: float, name: str = name) -> None:
+                if not args.json and sys.stderr.isatty():
+                    print(f'\r{name:18s} {100 * frac:5.1f} %', end='', file=sys.stderr,
+                          flush=True)
+            t0 = time.perf_counter()
+            result = runner(params, args.duration, progress)
+            if args.paper and not args.json:
+                print(f'\r{name:18s} done in {time.perf_counter() - t0:.2f} s', file=sys.stderr)
+            rows.append((name, result.metrics, paper))
+            report[name] = {**result.metrics, 'paper': paper}
+            if args.out:
+                _save(result, Path(args.out) / name.replace(' ', '_').replace('=', '')
+                      if args.paper else Path(args.out))
+    except AsrcError as exc:
+        return fail(prog, str(exc))
+    except KeyboardInterrupt:
+        return fail(prog, 'interrupted', 130)
+    if args.json:
+        print(json.dumps(report if args.paper else rows[0][1], sort_keys=True))
+    else:
+        print(_table(rows) if args.paper else _summary(rows[0][1]))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``asrc_run``."""
-    args = _parser().parse_args(argv)
-    if not math.isfinite(args.duration) or args.duration <= 0.0:
-        return fail('asrc_run', f'--duration {args.duration:g}: must be a number of seconds > 0')
-    if not args.paper and not args.params_file:
-        return fail('asrc_run', 'give --params-file FILE (e.g. config/asrc1.yaml) or --paper')
-    try:
-        if args.paper:
-            rows = []
-            report = {}
-            for name, cfg, sets, paper in PAPER_RUNS:
-                t0 = time.perf_counter()
-                result = _one([*args.params_file, cfg], [*sets, *args.overrides], args.duration)
-                wall = time.perf_counter() - t0
-                if not args.json:
-                    print(f'{name:18s} done in {wall:.2f} s', file=sys.stderr)
-                rows.append((name, result.metrics, paper))
-                report[name] = {**result.metrics, 'paper': paper}
-                if args.out:
-                    _save(result, Path(args.out) / name.replace(' ', '_').replace('=', ''))
-            if args.json:
-                print(json.dumps(report, sort_keys=True))
-            else:
-                print(_table(rows))
-            return 0
-        result = _one(args.params_file, args.overrides, args.duration)
-        if args.out:
-            _save(result, Path(args.out))
-    except AsrcError as exc:
-        return fail('asrc_run', str(exc))
-    if args.json:
-        print(json.dumps(result.metrics, sort_keys=True))
-    else:
-        print(_summary(result.metrics))
-    return 0
+    return drive('asrc_run', _parser().parse_args(argv),
+                 lambda params, duration, progress: run(
+                     params['asrc_controller'], params['asrc_simulator'], duration))
 
 
 if __name__ == '__main__':

@@ -47,7 +47,7 @@ from typing import NamedTuple, Sequence
 from .checks import number as _num
 from .checks import vector
 from .errors import InputError, ParameterError
-from .odometry import Pose, arc_factor
+from .odometry import Pose
 
 __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix']
 

@@ -11,11 +11,20 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ..core.schema import ParamSpec
 
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
-           'reject', 'accept', 'check_spec_value', 'merge_parameters', 'parameter_value']
+           'reject', 'accept', 'check_spec_value', 'merge_parameters', 'parameter_value',
+           'HISTORY_QOS']
+
+
+#: QoS of the recorded, non-control topics (controller state, odometry): reliable and
+#: transient-local with 1000 samples, so a reader that matches a moment late (a recorder)
+#: still gets the first samples; volatile readers (Foxglove, PlotJuggler) connect as usual.
+HISTORY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def declare_schema(node: Node, specs: Sequence[ParamSpec]) -> None:

@@ -29,8 +29,8 @@ from std_srvs.srv import SetBool, Trigger
 from ..core.errors import AsrcError
 from ..core.experiment import CONTROLLER_SIGNALS, Controller
 from ..core.schema import CONTROLLER
-from .common import (accept, declare_schema, merge_parameters, reject, schema_values,
-                     spin_node, stamp_to_sec)
+from .common import (HISTORY_QOS, accept, declare_schema, merge_parameters, reject,
+                     schema_values, spin_node, stamp_to_sec)
 
 __all__ = ['AsrcController', 'main', 'STATE_NAMES']
 
@@ -67,8 +67,10 @@ class AsrcController(Node):
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._torque_pub = self.create_publisher(Float64MultiArray, 'wheel_torques', qos)
-        self._state_pub = self.create_publisher(JointState, '~/state', qos)
-        self._desired_pub = self.create_publisher(JointState, '~/desired', qos)
+        # the state keeps its last samples for a late reader (a recorder matching a moment
+        # after the first sample); volatile readers connect as usual
+        self._state_pub = self.create_publisher(JointState, '~/state', HISTORY_QOS)
+        self._desired_pub = self.create_publisher(JointState, '~/desired', HISTORY_QOS)
         self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/enable', self._on_enable)

@@ -40,8 +40,8 @@ from ..core.errors import AsrcError
 from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import Pioneer3, PlantParams
 from ..core.schema import SIMULATOR
-from .common import (accept, declare_schema, merge_parameters, reject, schema_values,
-                     sec_to_stamp, spin_node)
+from .common import (HISTORY_QOS, accept, declare_schema, merge_parameters, reject,
+                     schema_values, sec_to_stamp, spin_node)
 
 __all__ = ['AsrcSimulator', 'main']
 
@@ -85,8 +85,8 @@ class AsrcSimulator(Node):
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._js_pub = self.create_publisher(JointState, 'joint_states', qos)
-        self._odom_pub = self.create_publisher(Odometry, 'odom', qos)
-        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', qos)
+        self._odom_pub = self.create_publisher(Odometry, 'odom', HISTORY_QOS)
+        self._truth_pub = self.create_publisher(Odometry, 'ground_truth', HISTORY_QOS)
         self._payload_pub = self.create_publisher(JointState, '~/payload', qos)
         self._path_pubs = (self.create_publisher(Path, 'path/odom', qos),
                            self.create_publisher(Path, 'path/ground_truth', qos),
