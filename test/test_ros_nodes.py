@@ -355,3 +355,29 @@ def test_simulator_parameters_live(ros):
     assert not set_one('encoder_ppr', 1000).successful   # read-only
     values = ros.call(lambda: client.get_parameters(['payload_mass', 'slip_ratio'])).values
     assert [v.double_value for v in values] == [5.0, 0.005]
+
+
+def test_clock_and_a_timer_controller_on_sim_time(ros):
+    from rosgraph_msgs.msg import Clock
+    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'publish_clock': True,
+                                                                'wait_for_subscribers': 2}})
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'publish_on': 'timer',
+                                                                  'use_sim_time': True}})
+    clocks, stamps, efforts = [], [], []
+    ros.node.create_subscription(Clock, '/clock', lambda m: clocks.append(
+        m.clock.sec + m.clock.nanosec * 1e-9), QOS)
+    ros.node.create_subscription(JointState, 'joint_states', lambda m: (
+        stamps.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9),
+        efforts.append(list(m.effort))), QOS)
+    states = []
+    ros.node.create_subscription(JointState, 'asrc_controller/state',
+                                 lambda m: states.append(m.header.stamp.sec +
+                                                         m.header.stamp.nanosec * 1e-9), QOS)
+    ros.spin_until(lambda: len(states) > 20 and any(e != [0.0, 0.0] for e in efforts),
+                   DISCOVERY, 'the timer controller commanding on sim time')
+    # the simulator's stamps and /clock are simulated time from 0 in 20 ms steps
+    assert stamps[0] < 5.0
+    np.testing.assert_allclose(np.diff(stamps[:50]), 0.02, atol=1e-9)
+    assert set(np.round(stamps[:50], 9)) <= set(np.round(clocks, 9))
+    # the timer-mode controller stamps with its node clock, which follows /clock
+    assert max(states) <= max(clocks) + 1e-9 and min(states) < 5.0
