@@ -80,3 +80,12 @@ def test_malformed_yaml_file(tmp_path):
     proc = asrc_run('--params-file', str(bad), '--duration', '1')
     assert proc.returncode == 2 and 'malformed YAML' in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_paper_mode_writes_one_directory_per_run(tmp_path):
+    assert main(['--paper', '--duration', '1', '--json', '--out', str(tmp_path)]) == 0
+    dirs = sorted(p.name for p in tmp_path.iterdir())
+    assert dirs == ['ASMC', 'ASRC1_varpi0.1', 'ASRC1_varpi0.3', 'ASRC1_varpi0.5', 'ASRC2']
+    for d in tmp_path.iterdir():
+        assert (d / 'timeseries.csv').stat().st_size > 0
+        assert json.loads((d / 'metrics.json').read_text())['samples'] == 50

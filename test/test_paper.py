@@ -118,3 +118,16 @@ def test_varpi_01_chatters_during_start_up(runs):
     for name in ('asrc_0.5', 'asrc_0.3'):
         assert runs[name].metrics['chatter_hz'] == 0.0
     assert runs['asrc_0.1'].metrics['chatter_hz'] > 0.0
+
+
+@pytest.mark.parametrize('trajectory', ['circle', 'straight', 'lawnmower'])
+@pytest.mark.parametrize('law', ['asrc1.yaml', 'asmc.yaml', 'pid.yaml'])
+def test_every_law_tracks_every_trajectory(law, trajectory):
+    params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / law])
+    apply_override(params, f'trajectory={trajectory}')
+    r = run(params['asrc_controller'], params['asrc_simulator'], 20.0)
+    s = r.signals
+    assert np.all(np.isfinite(s['tau_r'])) and np.all(np.isfinite(s['tau_l']))
+    late = s['t'] >= 10.0
+    assert s['norm_e'][late].max() < 2.0                      # wheel error stays bounded
+    assert r.metrics['max_ep_m'] < 0.5
