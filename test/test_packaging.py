@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator')
+EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
+               'asrc_recorder', 'asrc_recover')
 BIN = Path(sys.executable).parent
 
 

@@ -1,0 +1,129 @@
+"""asrc_recorder: bags that both readers read message for message; SIGINT and SIGKILL."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.duration import Duration
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from rosutil import RosSession
+
+QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                 reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def ros():
+    session = RosSession()
+    yield session
+    session.close()
+
+
+def start_recorder(ros, bag: Path, **params):
+    rec = ros.launch('asrc_ros.nodes.recorder',
+                     {'asrc_recorder': {'bag': str(bag), **params,
+                                        'topics': ['/joint_states', '/wheel_torques']}})
+    js = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    tq = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
+    ros.spin_until(lambda: js.get_subscription_count() > 0 and tq.get_subscription_count() > 0,
+                   10.0, 'the recorder to subscribe')
+    return rec, js, tq
+
+
+def publish(ros, js, tq, n: int, start: int = 0):
+    for k in range(start, start + n):
+        msg = JointState(name=['right_wheel_joint', 'left_wheel_joint'],
+                         position=[0.001 * k, -0.001 * k], velocity=[4.0, 3.0])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 20_000_000, 10 ** 9)
+        js.publish(msg)
+        tq.publish(Float64MultiArray(data=[float(k), -float(k)]))
+        if k % 200 == 0:
+            ros.spin_for(0.001)
+    for pub in (js, tq):
+        assert pub.wait_for_all_acked(Duration(seconds=10))
+
+
+def read_rosbags(bag: Path):
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return out
+
+
+def read_mcap(bag: Path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = {}
+    with next(bag.glob('*.mcap')).open('rb') as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append(msg)
+    return out
+
+
+@pytest.mark.parametrize('compression', ['none', 'zstd'])
+def test_sigint_finalizes_every_message_readable_by_both_readers(ros, tmp_path, compression):
+    bag = tmp_path / 'run'
+    rec, js, tq = start_recorder(ros, bag, compression=compression)
+    publish(ros, js, tq, 500)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(20) == 0
+    assert (bag / 'metadata.yaml').is_file()
+    a, b = read_rosbags(bag), read_mcap(bag)
+    assert len(a['/joint_states']) == len(b['/joint_states']) == 500
+    assert len(a['/wheel_torques']) == len(b['/wheel_torques']) == 500
+    for x, y in zip(a['/joint_states'], b['/joint_states']):
+        assert list(x.position) == list(y.position) and x.name == list(y.name)
+        assert x.header.stamp.nanosec == y.header.stamp.nanosec
+    assert [list(m.data) for m in a['/wheel_torques']] == \
+        [[float(k), -float(k)] for k in range(500)]
+    import yaml
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['storage_identifier'] == 'mcap'
+    assert meta['message_count'] == 1000
+    topics = {t['topic_metadata']['name']: t['topic_metadata']
+              for t in meta['topics_with_message_count']}
+    assert topics['/joint_states']['offered_qos_profiles']        # the publisher's QoS
+
+
+def test_sigkill_then_recover_keeps_every_complete_chunk(ros, tmp_path):
+    bag = tmp_path / 'killed'
+    rec, js, tq = start_recorder(ros, bag)
+    publish(ros, js, tq, 9000)                  # > 1 MiB: rosbags closes a chunk per MiB
+    rec.send_signal(signal.SIGKILL)
+    rec.wait(10)
+    assert not (bag / 'metadata.yaml').exists()
+    proc = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.recover', str(bag)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    out = bag.with_name('killed.recovered')
+    msgs = read_rosbags(out)
+    n = len(msgs['/joint_states'])
+    assert 1000 < n < 9000                      # the complete chunks, not the pending one
+    assert [m.position[0] for m in msgs['/joint_states']] == \
+        pytest.approx([0.001 * k for k in range(n)])           # a prefix, in order
+    assert len(read_mcap(out)['/joint_states']) == n
+
+
+def test_recover_refuses_a_non_bag(tmp_path):
+    proc = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.recover', str(tmp_path)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f'asrc_recover: error: {tmp_path}: no .mcap file to recover'
+
+
+def test_recorder_refuses_to_overwrite(ros, tmp_path):
+    proc = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {'bag': str(tmp_path)}})
+    assert proc.wait(20) == 2
+    time.sleep(0.1)
+    assert 'exists already, not overwriting' in Path(proc.log_path).read_text()
