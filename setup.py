@@ -40,6 +40,7 @@ setup(
             'asrc_simulator = asrc_ros.nodes.simulator:main',
             'asrc_recorder = asrc_ros.nodes.recorder:main',
             'asrc_recover = asrc_ros.cli.recover:main',
+            'asrc_analyze = asrc_ros.cli.analyze:main',
         ],
     },
 )

@@ -127,3 +127,35 @@ def test_recorder_refuses_to_overwrite(ros, tmp_path):
     assert proc.wait(20) == 2
     time.sleep(0.1)
     assert 'exists already, not overwriting' in Path(proc.log_path).read_text()
+
+
+def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
+    import json
+    from asrc_ros.cli.analyze import analyze_bag
+    from asrc_ros.core.config import load_params
+    from asrc_ros.core.experiment import run
+    config = Path(__file__).resolve().parents[1] / 'config'
+    params = load_params([config / 'pioneer3.yaml', config / 'asrc1.yaml'])
+    bag = tmp_path / 'asrc1'
+    rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {'bag': str(bag)}})
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
+        **params['asrc_simulator'], 'lockstep': True, 'duration': 10.0,
+        'wait_for_subscribers': 2}})
+    ctrl = ros.launch('asrc_ros.nodes.controller', {'asrc_controller':
+                                                    params['asrc_controller']})
+    ros.spin_until(lambda: 'duration reached' in Path(sim.log_path).read_text(), 60.0,
+                   'the lockstep run')
+    ros.spin_for(0.5)
+    for proc in (ctrl, sim, rec):
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(20) == 0
+    got = analyze_bag(bag).metrics
+    want = run(params['asrc_controller'], params['asrc_simulator'], 10.0).metrics
+    assert got['samples'] == want['samples'] == 500
+    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'final_gamma'):
+        assert got[key] == pytest.approx(want[key], abs=1e-9), key
+    out = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', str(bag), str(tmp_path),
+                          '--json'], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1                       # the second path is no bag ...
+    assert 'not a readable bag' in out.stderr or 'no /asrc_controller/state' in out.stderr
+    assert json.loads(out.stdout)[str(bag)]['samples'] == 500   # ... the first is analysed
