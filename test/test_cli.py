@@ -89,3 +89,21 @@ def test_paper_mode_writes_one_directory_per_run(tmp_path):
     for d in tmp_path.iterdir():
         assert (d / 'timeseries.csv').stat().st_size > 0
         assert json.loads((d / 'metrics.json').read_text())['samples'] == 50
+
+
+def test_result_from_samples_rebuilds_a_runs_metrics():
+    # what asrc_experiment and asrc_analyze do with recorded samples, without ROS
+    from asrc_ros.core.experiment import CONTROLLER_SIGNALS, result_from_samples, run
+    from asrc_ros.core.plant import PlantParams
+    from asrc_ros.core.schema import defaults
+    ref = run(defaults('asrc_controller'), defaults('asrc_simulator'), 5.0)
+    s = ref.signals
+    stamps = [int(round(t * 1e9)) for t in s['t']]
+    states = {k: [float(s[n][i]) for n in CONTROLLER_SIGNALS] for i, k in enumerate(stamps)}
+    truth = {k: (s['x_truth'][i], s['y_truth'][i], s['phi_truth'][i])
+             for i, k in enumerate(stamps)}
+    shuffled = dict(reversed(list(states.items())))          # order comes from the stamps
+    got = result_from_samples(shuffled, truth, PlantParams(), n=200).metrics
+    want = run(defaults('asrc_controller'), defaults('asrc_simulator'), 4.0).metrics
+    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'samples'):
+        assert got[key] == pytest.approx(want[key], rel=1e-12), key

@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
-
-from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, metrics_of
+from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, result_from_samples
+from ..core.odometry import yaw_from_quaternion
 from ..core.plant import PlantParams
 from .common import fail
 
@@ -63,21 +61,16 @@ def analyze_bag(bag: Path, plant: PlantParams | None = None) -> ExperimentResult
                 else:
                     p = msg.pose.pose
                     truth[stamp] = (p.position.x, p.position.y,
-                                    2.0 * math.atan2(p.orientation.z, p.orientation.w))
+                                    yaw_from_quaternion(p.orientation.z, p.orientation.w))
         except Rosbag2Error as exc:
             raise BagError(f'{bag}: truncated or damaged ({exc}); try asrc_recover') from None
     finally:
         reader_cm.__exit__(None, None, None)
     if not states:
         raise BagError(f'{bag}: {STATE_TOPIC} has no messages')
-    stamps = sorted(states)
-    table = np.array([states[s] for s in stamps], dtype=float)
-    signals = {name: table[:, i] for i, name in enumerate(CONTROLLER_SIGNALS)}
-    pose = np.array([truth.get(s, (math.nan,) * 3) for s in stamps], dtype=float)
-    signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
-    metrics = metrics_of(signals, plant or PlantParams())
-    metrics['bag'] = str(bag)  # type: ignore[assignment]
-    return ExperimentResult(signals=signals, metrics=metrics)
+    result = result_from_samples(states, truth, plant or PlantParams())
+    result.metrics['bag'] = str(bag)  # type: ignore[assignment]
+    return result
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -18,7 +18,6 @@ Examples
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import signal
 import subprocess
@@ -28,11 +27,11 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
 import yaml
 
 from ..core.errors import AsrcError
-from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, metrics_of
+from ..core.experiment import ExperimentResult, result_from_samples
+from ..core.odometry import yaw_from_quaternion
 from ..core.plant import PlantParams
 from .common import add_run_arguments
 from .run import drive
@@ -65,6 +64,15 @@ def _stop(procs: Sequence[subprocess.Popen], timeout: float = 10.0) -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+def _check_alive(procs: Sequence[subprocess.Popen], log) -> None:
+    """Raise, with the end of the nodes' log, if a child has exited."""
+    for proc in procs:
+        if proc.poll() is not None:
+            log.seek(0)
+            tail = log.read().strip().splitlines()[-3:]
+            raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: ' + ' | '.join(tail))
 
 
 def run_ros(params: dict, duration: float, *, lockstep: bool = True,
@@ -120,8 +128,8 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
 
         def on_truth(m):
             p = m.pose.pose
-            phi = 2.0 * math.atan2(p.orientation.z, p.orientation.w)
-            truth[stamp_to_sec(m.header.stamp)] = (p.position.x, p.position.y, phi)
+            truth[stamp_to_sec(m.header.stamp)] = (
+                p.position.x, p.position.y, yaw_from_quaternion(p.orientation.z, p.orientation.w))
         subs.append(node.create_subscription(Odometry, 'ground_truth', on_truth, HISTORY_QOS))
         log = open(Path(tmp) / 'nodes.log', 'w+')
         procs = [_spawn('asrc_ros.nodes.simulator', pfile, [], env, log),
@@ -134,11 +142,7 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
                 rclpy.spin_once(node, timeout_sec=0.05)
                 if time.monotonic() > deadline:
                     raise AsrcError(f'the nodes did not appear within {stall_timeout:g} s')
-                for proc in procs:
-                    if proc.poll() is not None:
-                        log.seek(0)
-                        raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: '
-                                        + ' | '.join(log.read().strip().splitlines()[-3:]))
+                _check_alive(procs, log)
             node.create_subscription(JointState, 'joint_states', lambda m: None, qos)
             last_count, last_change = 0, time.monotonic()
             while len(states) < n:
@@ -147,12 +151,7 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
                     last_count, last_change = len(states), time.monotonic()
                     if progress is not None and last_count % max(1, n // 20) == 0:
                         progress(last_count / n)
-                for proc in procs:
-                    if proc.poll() is not None:
-                        log.seek(0)
-                        tail = log.read().strip().splitlines()[-3:]
-                        raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: '
-                                        + ' | '.join(tail))
+                _check_alive(procs, log)
                 if time.monotonic() - last_change > stall_timeout:
                     raise AsrcError(f'no sample for {stall_timeout:g} s after {last_count} of '
                                     f'{n}; are the nodes discovering each other?')
@@ -166,14 +165,9 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
             rclpy.try_shutdown()
             log.close()
 
-    stamps = sorted(states)[:n]
-    table = np.array([states[s][:len(CONTROLLER_SIGNALS)] for s in stamps], dtype=float)
-    signals = {name: table[:, i] for i, name in enumerate(CONTROLLER_SIGNALS)}
-    pose = np.array([truth.get(s, (math.nan,) * 3) for s in stamps], dtype=float)
-    signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
-    metrics = metrics_of(signals, PlantParams.from_values(sim))
-    metrics['controller'] = params['asrc_controller']['controller']  # type: ignore[assignment]
-    return ExperimentResult(signals=signals, metrics=metrics)
+    result = result_from_samples(states, truth, PlantParams.from_values(sim), n)
+    result.metrics['controller'] = params['asrc_controller']['controller']  # type: ignore
+    return result
 
 
 def _parser() -> argparse.ArgumentParser:

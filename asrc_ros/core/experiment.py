@@ -30,7 +30,7 @@ from .plant import Pioneer3, PlantParams
 from .trajectories import Trajectory, make_trajectory
 
 __all__ = ['Controller', 'CONTROLLER_SIGNALS', 'PLANT_SIGNALS', 'plant_record',
-           'ExperimentResult', 'run', 'metrics_of']
+           'ExperimentResult', 'run', 'metrics_of', 'result_from_samples']
 
 
 #: signals of every controller sample, in the order of :meth:`Controller.record`
@@ -158,6 +158,24 @@ class ExperimentResult:
 
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float('nan')
+
+
+def result_from_samples(states: dict, truth: dict, plant: PlantParams,
+                        n: int | None = None) -> ExperimentResult:
+    """
+    Signals and metrics from recorded samples, keyed by their stamps.
+
+    ``states`` maps a stamp to the values of :data:`CONTROLLER_SIGNALS` (as the controller's
+    ``~/state`` carries them), ``truth`` a stamp to the ground-truth ``(x, y, phi)``; the first
+    ``n`` stamps are used (all by default). Shared by ``asrc_experiment`` and ``asrc_analyze``.
+    """
+    stamps = sorted(states)[:n]
+    width = len(CONTROLLER_SIGNALS)
+    table = np.array([states[s][:width] for s in stamps], dtype=float).reshape(-1, width)
+    signals = {name: table[:, i] for i, name in enumerate(CONTROLLER_SIGNALS)}
+    pose = np.array([truth.get(s, (math.nan,) * 3) for s in stamps], dtype=float).reshape(-1, 3)
+    signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
+    return ExperimentResult(signals=signals, metrics=metrics_of(signals, plant))
 
 
 def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams) -> dict[str, float]:

@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ['Pose', 'Odometry', 'integrate', 's_matrix', 'arc_factor']
+__all__ = ['Pose', 'Odometry', 'integrate', 's_matrix', 'arc_factor', 'yaw_from_quaternion']
 
 
 class Pose(NamedTuple):
@@ -38,6 +38,11 @@ def arc_factor(half_dphi: float) -> float:
         h2 = half_dphi * half_dphi
         return 1.0 - h2 / 6.0 + h2 * h2 / 120.0
     return math.sin(half_dphi) / half_dphi
+
+
+def yaw_from_quaternion(z: float, w: float) -> float:
+    """Heading of a planar orientation quaternion ``(0, 0, z, w)``."""
+    return 2.0 * math.atan2(z, w)
 
 
 def s_matrix(phi: float, r: float, b: float, d: float) -> np.ndarray:
