@@ -122,6 +122,25 @@ def test_recover_refuses_a_non_bag(tmp_path):
     assert proc.stderr.strip() == f'asrc_recover: error: {tmp_path}: no .mcap file to recover'
 
 
+def test_recover_refuses_a_file_that_is_not_mcap(tmp_path):
+    (tmp_path / 'run').mkdir()
+    (tmp_path / 'run' / 'run.mcap').write_text('hello')
+    proc = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.recover', str(tmp_path / 'run')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().endswith('run.mcap: not an MCAP file')
+    assert not (tmp_path / 'run.recovered').exists()
+
+
+def test_recover_of_a_bag_killed_before_its_first_chunk_says_so(tmp_path):
+    (tmp_path / 'run').mkdir()
+    (tmp_path / 'run' / 'run.mcap').write_bytes(b'\x89MCAP0\r\n\x01\x05')   # header cut
+    proc = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.recover', str(tmp_path / 'run')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and 'no complete chunk' in proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'run.recovered').exists()
+
+
 def test_recorder_refuses_to_overwrite(ros, tmp_path):
     proc = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {'bag': str(tmp_path)}})
     assert proc.wait(20) == 2
@@ -157,5 +176,6 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     out = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', str(bag), str(tmp_path),
                           '--json'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1                       # the second path is no bag ...
-    assert 'not a readable bag' in out.stderr or 'no /asrc_controller/state' in out.stderr
+    assert out.stderr.strip() == \
+        f'asrc_analyze: error: {tmp_path}: no metadata.yaml, not a finished bag'
     assert json.loads(out.stdout)[str(bag)]['samples'] == 500   # ... the first is analysed

@@ -37,6 +37,9 @@ def analyze_bag(bag: Path, plant: PlantParams | None = None) -> ExperimentResult
 
     if not bag.exists():
         raise BagError(f'{bag}: no such bag')
+    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
+        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
+        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
     try:
         reader_cm = AnyReader([bag])
         reader = reader_cm.__enter__()

@@ -10,6 +10,8 @@ message of every complete chunk; this command copies them into a new bag with ro
 from __future__ import annotations
 
 import argparse
+import shutil
+import struct
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -17,6 +19,9 @@ from typing import Sequence
 from .common import fail
 
 __all__ = ['main', 'recover']
+
+
+MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 class RecoverError(Exception):
@@ -33,6 +38,10 @@ def recover(bag: Path, out: Path) -> dict[str, int]:
     files = sorted(bag.glob('*.mcap')) if bag.is_dir() else [bag]
     if not files or not files[0].is_file():
         raise RecoverError(f'{bag}: no .mcap file to recover')
+    for file in files:
+        with file.open('rb') as fh:
+            if fh.read(8) != MCAP_MAGIC:
+                raise RecoverError(f'{file}: not an MCAP file')
     if out.exists():
         raise RecoverError(f'{out}: exists already, not overwriting')
     counts: dict[str, int] = {}
@@ -56,7 +65,7 @@ def recover(bag: Path, out: Path) -> dict[str, int]:
                             counts[channel.topic] = 0
                         writer.write(conn, message.log_time, message.data)
                         counts[channel.topic] += 1
-                except (McapError, EOFError, ValueError, OSError):
+                except (McapError, EOFError, ValueError, OSError, struct.error):
                     pass                    # a truncated last chunk: stop at the last whole one
     finally:
         writer.close()
@@ -76,8 +85,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail('asrc_recover', str(exc))
     total = sum(counts.values())
     if not total:
-        print(f'asrc_recover: warning: no complete chunk in {args.bag}; {out} is empty',
-              file=sys.stderr)
+        shutil.rmtree(out, ignore_errors=True)
+        return fail('asrc_recover', f'{args.bag}: no complete chunk to recover', 1)
     print(f'{out}: {total} messages recovered on {len(counts)} topics')
     return 0
 
