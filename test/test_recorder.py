@@ -100,6 +100,10 @@ def test_sigkill_then_recover_keeps_every_complete_chunk(ros, tmp_path):
     bag = tmp_path / 'killed'
     rec, js, tq = start_recorder(ros, bag)
     publish(ros, js, tq, 9000)                  # > 1 MiB: rosbags closes a chunk per MiB
+    mcap = bag / 'killed.mcap'
+    # acked is not yet written: kill once the first chunk is on disk, not before
+    ros.spin_until(lambda: mcap.is_file() and mcap.stat().st_size > 2 ** 20, 30.0,
+                   'the first 1 MiB chunk on disk')
     rec.send_signal(signal.SIGKILL)
     rec.wait(10)
     assert not (bag / 'metadata.yaml').exists()
@@ -139,6 +143,17 @@ def test_recover_of_a_bag_killed_before_its_first_chunk_says_so(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1 and 'no complete chunk' in proc.stderr
     assert 'Traceback' not in proc.stderr and not (tmp_path / 'run.recovered').exists()
+
+
+def test_recover_of_an_empty_mcap_says_nothing_was_written(tmp_path):
+    (tmp_path / 'run').mkdir()
+    (tmp_path / 'run' / 'run.mcap').write_bytes(b'')       # SIGKILL before the first chunk
+    proc = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.recover', str(tmp_path / 'run')],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().endswith('run.mcap: 0 bytes, killed before its first chunk was '
+                                        'written: no complete chunk to recover')
+    assert not (tmp_path / 'run.recovered').exists()
 
 
 def test_recorder_refuses_to_overwrite(ros, tmp_path):

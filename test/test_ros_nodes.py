@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool, Trigger
 
 from asrc_ros.cli.experiment import run_ros
@@ -97,6 +97,58 @@ def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch):
         np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,
                                    atol=1e-9, err_msg=name)
     assert ros_result.metrics['rms_ep_m'] == pytest.approx(ref.metrics['rms_ep_m'], abs=1e-9)
+
+
+def test_lockstep_resends_a_dropped_joint_state_instead_of_zero_torque(ros):
+    """A JointState the controller never saw is sent again; the answer to it is applied."""
+    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
+        'lockstep': True, 'lockstep_timeout': 0.5, 'wait_for_subscribers': 1,
+        'duration': 0.1}})
+    cmd = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
+    seen = []
+    ros.node.create_subscription(JointState, 'joint_states', seen.append, QOS)
+    ros.spin_until(lambda: seen, DISCOVERY, 'the first JointState')
+    first = seen[0]
+    # play a controller whose reader has not matched yet: ignore it; it comes again, unchanged
+    ros.spin_until(lambda: len(seen) >= 3, 5.0, 'the JointState sent again')
+    assert all(m.header.stamp == first.header.stamp and list(m.position) == list(first.position)
+               for m in seen[:3])
+    ros.spin_for(0.6)                   # longer than lockstep_timeout: still no zero step
+    assert all(m.header.stamp == first.header.stamp for m in seen)
+    answer = Float64MultiArray(data=[30.0, -30.0])
+    answer.layout.dim = [MultiArrayDimension(label='wheel 0.000000000', size=2, stride=2)]
+    n = len(seen)
+    cmd.publish(answer)
+    ros.spin_until(lambda: any(m.header.stamp != first.header.stamp for m in seen[n:]), 5.0,
+                   'the step to t = 0.02 s')
+    step = next(m for m in seen[n:] if m.header.stamp != first.header.stamp)
+    assert (step.header.stamp.sec, step.header.stamp.nanosec) == (0, 20_000_000)
+    assert list(step.effort) == [30.0, -30.0]           # the answer, not a zero after timeout
+
+
+def test_a_repeated_sample_gets_the_same_command_and_does_not_advance_the_law(ros):
+    pub, _, states, subs = controller_probe(ros)
+    answers = []
+    subs.append(ros.node.create_subscription(
+        Float64MultiArray, 'wheel_torques',
+        lambda m: answers.append((m.layout.dim[0].label, list(m.data))), QOS))
+    ros.spin_until(lambda: matched(pub, subs), DISCOVERY, 'the controller')
+    t = handshake(ros, pub, states)
+    answers.clear()
+    sample = joint_state(t, q=(0.1, 0.2), w=(-3.0, -3.0))
+    pub.publish(sample)
+    ros.spin_until(lambda: states and answers, 5.0, 'the first answer')
+    pub.publish(sample)                                      # sent again, as lockstep does
+    ros.spin_until(lambda: len(answers) >= 2, 5.0, 'the repeated answer')
+    assert answers[1] == answers[0] and answers[0][0] == f'wheel {sample.header.stamp.sec}.' \
+        f'{sample.header.stamp.nanosec:09d}'
+    other = joint_state(t, q=(0.3, 0.2), w=(-3.0, -3.0))    # same stamp, other data: refused
+    pub.publish(other)
+    pub.publish(joint_state(t + 0.02, q=(0.1, 0.2), w=(-3.0, -3.0)))
+    ros.spin_until(lambda: len(states) >= 2, 5.0, 'the next sample')
+    ros.spin_for(0.1)
+    assert len(states) == 2                   # one law step per distinct sample
+    assert states[1]['rejected_samples'] == 1 and states[0]['rejected_samples'] == 0
 
 
 # ------------------------------------------------------------------------ parameters

@@ -40,8 +40,13 @@ def recover(bag: Path, out: Path) -> dict[str, int]:
         raise RecoverError(f'{bag}: no .mcap file to recover')
     for file in files:
         with file.open('rb') as fh:
-            if fh.read(8) != MCAP_MAGIC:
-                raise RecoverError(f'{file}: not an MCAP file')
+            head = fh.read(8)
+        if len(head) < 8 and MCAP_MAGIC.startswith(head):
+            # the writer's buffered header never reached the disk
+            raise RecoverError(f'{file}: {len(head)} bytes, killed before its first chunk '
+                               'was written: no complete chunk to recover')
+        if head != MCAP_MAGIC:
+            raise RecoverError(f'{file}: not an MCAP file')
     if out.exists():
         raise RecoverError(f'{out}: exists already, not overwriting')
     counts: dict[str, int] = {}

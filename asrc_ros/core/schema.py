@@ -166,7 +166,8 @@ SIMULATOR: tuple[ParamSpec, ...] = tuple(
               'lockstep_timeout): deterministic, as fast as both processes allow.',
               read_only=True),
     ParamSpec('lockstep_timeout', 1.0, 'double',
-              'Lockstep: wall seconds to wait for a command before applying zero torque.'),
+              'Lockstep: wall seconds to wait for a command (once the first has come) before '
+              'applying zero torque.'),
     ParamSpec('publish_clock', False, 'bool',
               'Publish /clock from simulated time (implied by lockstep).', read_only=True),
     ParamSpec('wait_for_subscribers', 1, 'integer',

@@ -7,7 +7,9 @@ label of its one layout dimension, ``wheel <sec>.<nanosec>``, names the JointSta
 command answers, ``wheel`` alone for a watchdog or disabled zero) once
 per arriving JointState (``publish_on: joint_state``, the default) or from a timer at
 ``rate_hz`` on the node clock (``publish_on: timer``). Every gain is a ROS parameter; live
-changes are validated by the core and take effect at the next sample.
+changes are validated by the core and take effect at the next sample. A JointState repeated
+exactly (the stamp and positions of the sample last answered, as the lockstep simulator resends
+one that may have been lost) gets the same command again and does not advance the law.
 
 Also publishes ``~/state`` (sensor_msgs/JointState: ``name`` = the signals of
 ``asrc_ros.core.experiment.CONTROLLER_SIGNALS`` and counters, ``position`` = their values) and
@@ -146,7 +148,22 @@ class AsrcController(Node):
         self._last = (stamp, q)
         return stamp, q, q_dot
 
+    def _is_repeat(self, msg: JointState) -> bool:
+        """``msg`` is the sample the last command answered, sent again."""
+        stamp = msg.header.stamp
+        if self._timer_mode or self._last is None or \
+                self._torque_msg.layout.dim[0].label != f'wheel {stamp.sec}.{stamp.nanosec:09d}':
+            return False
+        try:
+            i_r, i_l = list(msg.name).index(self._joints[0]), list(msg.name).index(self._joints[1])
+            return (msg.position[i_r], msg.position[i_l]) == self._last[1]
+        except (ValueError, IndexError):
+            return False
+
     def _on_joint_state(self, msg: JointState) -> None:
+        if self._is_repeat(msg):
+            self._torque_pub.publish(self._torque_msg)      # the same answer, law untouched
+            return
         try:
             stamp, q, q_dot = self._parse(msg)
         except _Rejected as exc:

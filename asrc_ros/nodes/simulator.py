@@ -17,7 +17,10 @@ Free-running (default): a timer at ``rate_hz`` on the node clock steps the plant
 command. Lockstep (``lockstep: true``): after publishing the JointState of ``t_k`` the node
 waits for the command that answers it (matched on the stamp in the command's layout label),
 steps to ``t_k+1`` and publishes again, so a run is deterministic and as fast as the two
-processes allow; after ``lockstep_timeout`` wall seconds without an answer it applies zero.
+processes allow. A JointState not answered within 0.2 s is sent again (one published before
+the controller's reader matched this writer is dropped by DDS; the controller answers a repeat
+with the same command); until the first answer the node waits for as long as it takes, after
+it ``lockstep_timeout`` wall seconds without an answer apply zero torque for that period.
 Stamps are simulated time in lockstep and with ``publish_clock``, the node clock otherwise.
 """
 
@@ -44,6 +47,8 @@ from .common import (HISTORY_QOS, accept, declare_schema, merge_parameters, reje
                      schema_values, sec_to_stamp, spin_node)
 
 __all__ = ['AsrcSimulator', 'main']
+
+LOCKSTEP_RESEND = 0.2      # wall seconds before an unanswered JointState is sent again
 
 
 def _yaw_quaternion(msg, phi: float) -> None:
@@ -79,6 +84,9 @@ class AsrcSimulator(Node):
         self._cmd_wall = -math.inf            # wall time the held command arrived
         self._awaiting: str | None = None     # lockstep: stamp label the next command answers
         self._published_wall = 0.0
+        self._sent_wall = 0.0                 # lockstep: the awaited JointState last went out
+        self._answered = False                # lockstep: a command has answered once
+        self.resent = 0
         self.missed_commands = 0
         self._started = False
         self._done = False
@@ -163,6 +171,7 @@ class AsrcSimulator(Node):
             if self._awaiting is None or label != self._awaiting:
                 return                          # not the answer to the JointState out there
             self._cmd = (data[0], data[1])
+            self._answered = True
             self._advance(self._cmd)
         else:
             self._cmd = (data[0], data[1])
@@ -184,12 +193,21 @@ class AsrcSimulator(Node):
     def _lockstep_watchdog(self) -> None:
         if self._awaiting is None or self._done:
             return
-        if time.monotonic() - self._published_wall > self._values['lockstep_timeout']:
-            self.missed_commands += 1
-            self.get_logger().warn(f'lockstep: no command for t = {self._awaiting[6:]} s '
-                                   f"within {self._values['lockstep_timeout']:g} s: zero torque",
-                                   throttle_duration_sec=2.0)
-            self._advance((0.0, 0.0))
+        now = time.monotonic()
+        if not self._answered or now - self._published_wall <= self._values['lockstep_timeout']:
+            if now - self._sent_wall > LOCKSTEP_RESEND:
+                self._js_pub.publish(self._js)      # the same sample, in case it was dropped
+                self._sent_wall = now
+                self.resent += 1
+                if not self._answered and now - self._published_wall > 2.0:
+                    self.get_logger().warn('lockstep: waiting for the first command on '
+                                           'wheel_torques', throttle_duration_sec=5.0)
+            return
+        self.missed_commands += 1
+        self.get_logger().warn(f'lockstep: no command for t = {self._awaiting[6:]} s '
+                               f"within {self._values['lockstep_timeout']:g} s: zero torque",
+                               throttle_duration_sec=2.0)
+        self._advance((0.0, 0.0))
 
     def _advance(self, cmd) -> None:
         self._awaiting = None
@@ -222,7 +240,7 @@ class AsrcSimulator(Node):
         js.effort = list(plant.tau_applied)
         if self._lockstep:
             self._awaiting = f'wheel {stamp.sec}.{stamp.nanosec:09d}'
-            self._published_wall = time.monotonic()
+            self._published_wall = self._sent_wall = time.monotonic()
         self._js_pub.publish(js)
 
         pose_odo = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
