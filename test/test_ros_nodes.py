@@ -42,9 +42,10 @@ def matched(pub, subs) -> bool:
     return pub.get_subscription_count() > 0 and all(s.get_publisher_count() > 0 for s in subs)
 
 
-def controller_probe(ros):
-    """A controller with a long sensor timeout, a JointState publisher and its outputs."""
-    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'sensor_timeout': 5.0}})
+def controller_probe(ros, sensor_timeout: float = 5.0):
+    """A controller (long sensor timeout by default), a JointState publisher, its outputs."""
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller':
+                                             {'sensor_timeout': sensor_timeout}})
     pub = ros.node.create_publisher(JointState, 'joint_states', QOS)
     torques, states = [], []
     subs = [ros.node.create_subscription(Float64MultiArray, 'wheel_torques',
@@ -127,7 +128,7 @@ def test_lockstep_resends_a_dropped_joint_state_instead_of_zero_torque(ros):
 
 
 def test_a_repeated_sample_gets_the_same_command_and_does_not_advance_the_law(ros):
-    pub, _, states, subs = controller_probe(ros)
+    pub, _, states, subs = controller_probe(ros, sensor_timeout=0.1)
     answers = []
     subs.append(ros.node.create_subscription(
         Float64MultiArray, 'wheel_torques',
@@ -138,8 +139,12 @@ def test_a_repeated_sample_gets_the_same_command_and_does_not_advance_the_law(ro
     sample = joint_state(t, q=(0.1, 0.2), w=(-3.0, -3.0))
     pub.publish(sample)
     ros.spin_until(lambda: states and answers, 5.0, 'the first answer')
+    ros.spin_until(lambda: answers[-1][0] == 'wheel', 5.0, 'a sensor-timeout zero')
+    n = len(answers)
     pub.publish(sample)                                      # sent again, as lockstep does
-    ros.spin_until(lambda: len(answers) >= 2, 5.0, 'the repeated answer')
+    ros.spin_until(lambda: any(a != answers[n - 1] for a in answers[n:]), 5.0,
+                   'the repeated answer')
+    answers[1] = next(a for a in answers[n:] if a[0] != 'wheel')
     assert answers[1] == answers[0] and answers[0][0] == f'wheel {sample.header.stamp.sec}.' \
         f'{sample.header.stamp.nanosec:09d}'
     other = joint_state(t, q=(0.3, 0.2), w=(-3.0, -3.0))    # same stamp, other data: refused

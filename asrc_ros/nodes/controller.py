@@ -79,6 +79,7 @@ class AsrcController(Node):
 
         self._torque_msg = Float64MultiArray()
         self._torque_msg.layout.dim = [MultiArrayDimension(label='wheel', size=2, stride=2)]
+        self._answer: Float64MultiArray | None = None   # the last command answering a sample
         self._state_msg = JointState(name=list(STATE_NAMES))
         self._desired_msg = JointState(name=list(self._joints))
 
@@ -151,8 +152,8 @@ class AsrcController(Node):
     def _is_repeat(self, msg: JointState) -> bool:
         """``msg`` is the sample the last command answered, sent again."""
         stamp = msg.header.stamp
-        if self._timer_mode or self._last is None or \
-                self._torque_msg.layout.dim[0].label != f'wheel {stamp.sec}.{stamp.nanosec:09d}':
+        if self._timer_mode or self._last is None or self._answer is None or \
+                self._answer.layout.dim[0].label != f'wheel {stamp.sec}.{stamp.nanosec:09d}':
             return False
         try:
             i_r, i_l = list(msg.name).index(self._joints[0]), list(msg.name).index(self._joints[1])
@@ -162,7 +163,8 @@ class AsrcController(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         if self._is_repeat(msg):
-            self._torque_pub.publish(self._torque_msg)      # the same answer, law untouched
+            self._last_valid = self.get_clock().now()       # the sensor is alive
+            self._torque_pub.publish(self._answer)          # the same answer, law untouched
             return
         try:
             stamp, q, q_dot = self._parse(msg)
@@ -238,6 +240,10 @@ class AsrcController(Node):
             f'wheel {answers.sec}.{answers.nanosec:09d}'
         self._torque_msg.data = [tau_r, tau_l]
         self._torque_pub.publish(self._torque_msg)
+        if answers is not None:             # kept apart: a watchdog zero must not overwrite it
+            self._answer = Float64MultiArray(data=[tau_r, tau_l])
+            self._answer.layout.dim = [MultiArrayDimension(
+                label=self._torque_msg.layout.dim[0].label, size=2, stride=2)]
 
     # -- services -------------------------------------------------------------------------
 
