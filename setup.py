@@ -41,6 +41,8 @@ setup(
             'asrc_recorder = asrc_ros.nodes.recorder:main',
             'asrc_recover = asrc_ros.cli.recover:main',
             'asrc_analyze = asrc_ros.cli.analyze:main',
+            'asrc_player = asrc_ros.cli.player:main',
+            'asrc_whatif = asrc_ros.cli.whatif:main',
         ],
     },
 )

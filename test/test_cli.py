@@ -85,7 +85,7 @@ def test_malformed_yaml_file(tmp_path):
 def test_paper_mode_writes_one_directory_per_run(tmp_path):
     assert main(['--paper', '--duration', '1', '--json', '--out', str(tmp_path)]) == 0
     dirs = sorted(p.name for p in tmp_path.iterdir())
-    assert dirs == ['ASMC', 'ASRC1_varpi0.1', 'ASRC1_varpi0.3', 'ASRC1_varpi0.5', 'ASRC2']
+    assert dirs == ['asmc', 'asrc1_varpi0.1', 'asrc1_varpi0.3', 'asrc1_varpi0.5', 'asrc2']
     for d in tmp_path.iterdir():
         assert (d / 'timeseries.csv').stat().st_size > 0
         assert json.loads((d / 'metrics.json').read_text())['samples'] == 50

@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
-               'asrc_recorder', 'asrc_recover', 'asrc_analyze')
+               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif')
 BIN = Path(sys.executable).parent
 
 

@@ -14,17 +14,9 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from rosutil import RosSession
 
 QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
                  reliability=ReliabilityPolicy.RELIABLE)
-
-
-@pytest.fixture
-def ros():
-    session = RosSession()
-    yield session
-    session.close()
 
 
 def start_recorder(ros, bag: Path, **params):
@@ -71,7 +63,7 @@ def read_mcap(bag: Path):
     return out
 
 
-@pytest.mark.parametrize('compression', ['none', 'zstd'])
+@pytest.mark.parametrize('compression', ['none', 'zstd', 'lz4'])
 def test_sigint_finalizes_every_message_readable_by_both_readers(ros, tmp_path, compression):
     bag = tmp_path / 'run'
     rec, js, tq = start_recorder(ros, bag, compression=compression)
@@ -94,6 +86,11 @@ def test_sigint_finalizes_every_message_readable_by_both_readers(ros, tmp_path, 
     topics = {t['topic_metadata']['name']: t['topic_metadata']
               for t in meta['topics_with_message_count']}
     assert topics['/joint_states']['offered_qos_profiles']        # the publisher's QoS
+    if compression != 'none':
+        from mcap.reader import make_reader
+        with next(bag.glob('*.mcap')).open('rb') as fh:
+            chunks = make_reader(fh).get_summary().chunk_indexes
+        assert chunks and {c.compression for c in chunks} == {compression}
 
 
 def test_sigkill_then_recover_keeps_every_complete_chunk(ros, tmp_path):
@@ -172,9 +169,11 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     params = load_params([config / 'pioneer3.yaml', config / 'asrc1.yaml'])
     bag = tmp_path / 'asrc1'
     rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {'bag': str(bag)}})
-    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
-        **params['asrc_simulator'], 'lockstep': True, 'duration': 10.0,
-        'wait_for_subscribers': 2}})
+    launched = {'asrc_simulator': {**params['asrc_simulator'], 'lockstep': True,
+                                   'duration': 10.0, 'wait_for_subscribers': 2},
+                'asrc_controller': params['asrc_controller']}
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator':
+                                                  launched['asrc_simulator']})
     ctrl = ros.launch('asrc_ros.nodes.controller', {'asrc_controller':
                                                     params['asrc_controller']})
     ros.spin_until(lambda: 'duration reached' in Path(sim.log_path).read_text(), 60.0,
@@ -183,6 +182,13 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     for proc in (ctrl, sim, rec):
         proc.send_signal(signal.SIGINT)
         assert proc.wait(20) == 0
+    import yaml
+    from asrc_ros.nodes.recorder import PARAMETERS_KEY
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    stored = yaml.safe_load(meta['custom_data'][PARAMETERS_KEY])
+    for node in ('asrc_controller', 'asrc_simulator'):     # the run's parameters, every one
+        for name, value in launched[node].items():
+            assert stored[node]['ros__parameters'][name] == pytest.approx(value), name
     got = analyze_bag(bag).metrics
     want = run(params['asrc_controller'], params['asrc_simulator'], 10.0).metrics
     assert got['samples'] == want['samples'] == 500

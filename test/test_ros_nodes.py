@@ -30,13 +30,6 @@ QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 DISCOVERY = 10.0          # seconds: discovery usually takes < 0.1 s, sometimes 2.5 s
 
 
-@pytest.fixture
-def ros():
-    session = RosSession()
-    yield session
-    session.close()
-
-
 def matched(pub, subs) -> bool:
     """Both directions of discovery are done: nothing published now is lost."""
     return pub.get_subscription_count() > 0 and all(s.get_publisher_count() > 0 for s in subs)
@@ -351,12 +344,18 @@ def _cli(args, domain):
                           timeout=120, env=env, stdin=subprocess.DEVNULL)
 
 
-def test_asrc_experiment_matches_asrc_run_and_refuses_bad_input():
+def test_asrc_experiment_matches_asrc_run_records_and_refuses_bad_input(tmp_path):
     import json
+    from asrc_ros.analysis.bag import read_run
     domain = RosSession.next_domain()
     ros = _cli(['asrc_ros.cli.experiment', '--params-file', 'asmc', '--duration', '2',
-                '--json'], domain)
+                '--json', '--bags', str(tmp_path)], domain)
     assert ros.returncode == 0, ros.stderr
+    bags = list(tmp_path.glob('asmc-*'))
+    assert len(bags) == 1, bags                        # one bag, named by the run
+    recorded = read_run(bags[0])
+    assert recorded.params['asrc_controller']['controller'] == 'asmc'
+    assert recorded.result.metrics['rms_ep_m'] == json.loads(ros.stdout)['rms_ep_m']
     ref = _cli(['asrc_ros.cli.run', '--params-file', 'asmc', '--duration', '2', '--json'],
                domain)
     got, want = json.loads(ros.stdout), json.loads(ref.stdout)
@@ -365,10 +364,11 @@ def test_asrc_experiment_matches_asrc_run_and_refuses_bad_input():
         assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
                             else value), key
     bad = _cli(['asrc_ros.cli.experiment', '--params-file', 'asrc1', '--set', 'varpi=-1',
-                '--duration', '1'], domain)
+                '--duration', '1', '--bags', str(tmp_path)], domain)
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines()[-1] == \
         'asrc_experiment: error: varpi = -1.0: must be > 0'
+    assert sorted(p.name for p in tmp_path.iterdir()) == [bags[0].name]   # nothing left over
 
 
 @pytest.mark.parametrize('module, arg, message', [
@@ -438,3 +438,27 @@ def test_clock_and_a_timer_controller_on_sim_time(ros):
     assert set(np.round(stamps[:50], 9)) <= set(np.round(clocks, 9))
     # the timer-mode controller stamps with its node clock, which follows /clock
     assert max(states) <= max(clocks) + 1e-9 and min(states) < 5.0
+
+
+def test_asrc_experiment_paper_records_every_run_replaces_old_bags_and_reports(tmp_path):
+    import json
+    from asrc_ros.analysis.bag import read_run
+    stale = tmp_path / 'paper' / 'asmc'
+    stale.mkdir(parents=True)
+    (stale / 'old.txt').write_text('an earlier run')
+    proc = _cli(['asrc_ros.cli.experiment', '--paper', '--duration', '1', '--json',
+                 '--bags', str(tmp_path)], RosSession.next_domain())
+    assert proc.returncode == 0, proc.stderr
+    paper = tmp_path / 'paper'
+    runs = ['asmc', 'asrc1_varpi0.1', 'asrc1_varpi0.3', 'asrc1_varpi0.5', 'asrc2']
+    assert sorted(p.name for p in paper.iterdir()) == sorted(runs + ['live_metrics.json',
+                                                                     'report'])
+    assert sorted(p.name for p in stale.iterdir()) == ['asmc.mcap', 'metadata.yaml']
+    live = json.loads((paper / 'live_metrics.json').read_text())
+    for name in runs:
+        m = read_run(paper / name).result.metrics
+        assert m['samples'] == 50 and m['rms_ep_m'] == pytest.approx(live[name]['rms_ep_m'],
+                                                                     rel=1e-12)
+    report = (paper / 'report' / 'report.md').read_text()
+    assert '## Table 3: performance of ASRC for various varpi' in report
+    assert len(list((paper / 'report').glob('fig*.png'))) == 7

@@ -1,79 +1,70 @@
 """
-``asrc_analyze BAG [BAG ...]``: the paper's metrics from recorded runs, without a ROS graph.
+``asrc_analyze BAG [BAG ...]``: the paper's metrics, figures and Table 3 from recorded runs.
 
-Reads ``/asrc_controller/state`` (every signal of every controller sample) and
-``/ground_truth`` from each bag with rosbags' AnyReader and computes the metrics ``asrc_run``
-reports, as a table or JSON. A bag that cannot be read is reported in one line and the others
-are still analysed; the exit code is then 1.
+Reads each bag (``/asrc_controller/state``, ``/ground_truth`` and the recorded parameters;
+no ROS graph needed) and prints, per bag, RMS E_p, max E_p, RMS ||tau||, the settling time
+(``||e_f||`` inside B_varpi, or ``||s|| < epsilon`` for ASMC, to the end), the final adaptive
+gains and the chattering index (sign changes of tau per second), as a table or ``--json``.
+``--out DIR`` also writes ``metrics.json``, the paper's figures as PNG and ``report.md`` (or
+``--format html``) with the figures, Table 3 and the paper's values side by side.
+
+A bag that cannot be read is reported in one line and the others are still analysed; the
+exit code is then 1.
+
+Examples
+--------
+::
+
+    asrc_analyze bags/paper/*
+    asrc_analyze bags/paper/* --out report/
+    asrc_analyze bags/my_run --json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Sequence
 
-from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult, result_from_samples
-from ..core.odometry import yaw_from_quaternion
+from ..analysis.bag import BagError, RecordedRun, read_run
+from ..core.experiment import ExperimentResult
 from ..core.plant import PlantParams
 from .common import fail
 
-__all__ = ['main', 'analyze_bag', 'BagError']
-
-STATE_TOPIC = '/asrc_controller/state'
-TRUTH_TOPIC = '/ground_truth'
-
-
-class BagError(Exception):
-    """A bag that cannot be analysed; the message says why."""
+__all__ = ['main', 'analyze_bag', 'BagError', 'table']
 
 
 def analyze_bag(bag: Path, plant: PlantParams | None = None) -> ExperimentResult:
-    """Signals and metrics of one recorded run."""
-    from rosbags.highlevel import AnyReader
-    from rosbags.rosbag2 import ReaderError as Rosbag2Error
+    """Signals and metrics of one recorded run (see :func:`asrc_ros.analysis.bag.read_run`)."""
+    return read_run(Path(bag), plant).result
 
-    if not bag.exists():
-        raise BagError(f'{bag}: no such bag')
-    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
-        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
-        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
-    try:
-        reader_cm = AnyReader([bag])
-        reader = reader_cm.__enter__()
-    except Exception as exc:  # rosbags raises several types for a non-bag
-        raise BagError(f'{bag}: not a readable bag ({exc})') from None
-    try:
-        topics = {c.topic for c in reader.connections}
-        if STATE_TOPIC not in topics:
-            raise BagError(f'{bag}: no {STATE_TOPIC} (topics: {sorted(topics) or "none"})')
-        states: dict[int, list[float]] = {}
-        truth: dict[int, tuple[float, float, float]] = {}
-        conns = [c for c in reader.connections if c.topic in (STATE_TOPIC, TRUTH_TOPIC)]
-        try:
-            for conn, _, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                stamp = msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
-                if conn.topic == STATE_TOPIC:
-                    if list(msg.name[:len(CONTROLLER_SIGNALS)]) != list(CONTROLLER_SIGNALS):
-                        raise BagError(f'{bag}: {STATE_TOPIC} has other fields than '
-                                       'asrc_controller publishes')
-                    states[stamp] = list(msg.position[:len(CONTROLLER_SIGNALS)])
-                else:
-                    p = msg.pose.pose
-                    truth[stamp] = (p.position.x, p.position.y,
-                                    yaw_from_quaternion(p.orientation.z, p.orientation.w))
-        except Rosbag2Error as exc:
-            raise BagError(f'{bag}: truncated or damaged ({exc}); try asrc_recover') from None
-    finally:
-        reader_cm.__exit__(None, None, None)
-    if not states:
-        raise BagError(f'{bag}: {STATE_TOPIC} has no messages')
-    result = result_from_samples(states, truth, plant or PlantParams())
-    result.metrics['bag'] = str(bag)  # type: ignore[assignment]
-    return result
+
+def _fmt(value, spec: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return '-'
+    return format(value, spec)
+
+
+def table(runs: Sequence[RecordedRun]) -> str:
+    """The per-bag metrics as a fixed-width table."""
+    cols = (('bag', 'name', '', 28), ('law', 'kind', '', 5),
+            ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
+            ('RMS |tau|', 'rms_tau_nm', '.2f', 9), ('settle [s]', 'settling_s', '.2f', 10),
+            ('chatter/s', 'chatter_hz', '.2f', 9), ('theta_0', 'final_theta_hat_0', '.2f', 7),
+            ('theta_1', 'final_theta_hat_1', '.2f', 7), ('gamma', 'final_gamma', '.2f', 6),
+            ('K', 'final_K', '.2f', 6))
+    head = ' '.join(f'{title:<{w}s}' if i < 2 else f'{title:>{w}s}'
+                    for i, (title, _, _, w) in enumerate(cols))
+    lines = [head, '-' * len(head)]
+    for run in runs:
+        m = run.result.metrics
+        cells = [f'{run.name[:28]:<28s}', f'{run.kind[:5]:<5s}']
+        cells += [f'{_fmt(m.get(key), spec):>{w}s}' for _, key, spec, w in cols[2:]]
+        lines.append(' '.join(cells))
+    return '\n'.join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -81,22 +72,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='asrc_analyze', description=__doc__.splitlines()[1])
     ap.add_argument('bags', nargs='+', type=Path, metavar='BAG')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--out', type=Path, metavar='DIR',
+                    help='write metrics.json, the figures (PNG) and the report into DIR')
+    ap.add_argument('--format', choices=('md', 'html'), default='md',
+                    help='report format with --out (default md)')
     args = ap.parse_args(argv)
-    results, failed = {}, False
+    runs: list[RecordedRun] = []
+    failed = False
     for bag in args.bags:
         try:
-            results[str(bag)] = analyze_bag(bag).metrics
+            runs.append(read_run(bag))
         except BagError as exc:
             fail('asrc_analyze', str(exc))
             failed = True
+    metrics = {str(r.bag): r.result.metrics for r in runs}
     if args.json:
-        print(json.dumps(results, sort_keys=True))
-    elif results:
-        print(f"{'bag':40s} {'RMS E_p [m]':>12s} {'max E_p [m]':>12s} {'RMS |tau|':>10s} "
-              f"{'chatter/s':>10s}")
-        for name, m in results.items():
-            print(f"{name:40s} {m['rms_ep_m']:12.4f} {m['max_ep_m']:12.4f} "
-                  f"{m['rms_tau_nm']:10.2f} {m['chatter_hz']:10.2f}")
+        print(json.dumps(metrics, sort_keys=True))
+    elif runs:
+        print(table(runs))
+    if args.out and runs:
+        from ..analysis.report import write_report
+        try:
+            written = write_report(runs, args.out, fmt=args.format)
+        except OSError as exc:
+            return fail('asrc_analyze', f'--out {args.out}: cannot write ({exc.strerror})')
+        if not args.json:
+            print(f'{args.out}: {len(written)} files ({", ".join(p.name for p in written)})')
     return 1 if failed else 0
 
 

@@ -77,7 +77,14 @@ def _save(result: ExperimentResult, out: Path) -> None:
         raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
 
 
-Runner = Callable[[dict, float, Callable[[float], None]], ExperimentResult]
+#: runner(params, duration, progress, slug): ``slug`` names the run (``run``, or the paper
+#: run's, e.g. ``asrc1_varpi0.3``)
+Runner = Callable[[dict, float, Callable[[float], None], str], ExperimentResult]
+
+
+def slug(name: str) -> str:
+    """A file name for a run name: ``ASRC1 varpi=0.3`` -> ``asrc1_varpi0.3``."""
+    return name.lower().replace(' ', '_').replace('=', '')
 
 
 def drive(prog: str, args: argparse.Namespace, runner: Runner) -> int:
@@ -105,14 +112,13 @@ def drive(prog: str, args: argparse.Namespace, runner: Runner) -> int:
                     print(f'\r{name:18s} {100 * frac:5.1f} %', end='', file=sys.stderr,
                           flush=True)
             t0 = time.perf_counter()
-            result = runner(params, args.duration, progress)
+            result = runner(params, args.duration, progress, slug(name))
             if args.paper and not args.json:
                 print(f'\r{name:18s} done in {time.perf_counter() - t0:.2f} s', file=sys.stderr)
             rows.append((name, result.metrics, paper))
             report[name] = {**result.metrics, 'paper': paper}
             if args.out:
-                _save(result, Path(args.out) / name.replace(' ', '_').replace('=', '')
-                      if args.paper else Path(args.out))
+                _save(result, Path(args.out) / slug(name) if args.paper else Path(args.out))
     except AsrcError as exc:
         return fail(prog, str(exc))
     except KeyboardInterrupt:
@@ -127,7 +133,7 @@ def drive(prog: str, args: argparse.Namespace, runner: Runner) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``asrc_run``."""
     return drive('asrc_run', _parser().parse_args(argv),
-                 lambda params, duration, progress: run(
+                 lambda params, duration, progress, _slug: run(
                      params['asrc_controller'], params['asrc_simulator'], duration))
 
 

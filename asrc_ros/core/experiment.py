@@ -30,7 +30,8 @@ from .plant import Pioneer3, PlantParams
 from .trajectories import Trajectory, make_trajectory
 
 __all__ = ['Controller', 'CONTROLLER_SIGNALS', 'PLANT_SIGNALS', 'plant_record',
-           'ExperimentResult', 'run', 'metrics_of', 'result_from_samples']
+           'ExperimentResult', 'run', 'metrics_of', 'result_from_samples', 'result_from_arrays',
+           'settling_band', 'settling_time']
 
 
 #: signals of every controller sample, in the order of :meth:`Controller.record`
@@ -161,24 +162,84 @@ def _rms(x: np.ndarray) -> float:
 
 
 def result_from_samples(states: dict, truth: dict, plant: PlantParams,
-                        n: int | None = None) -> ExperimentResult:
+                        n: int | None = None, band: float | None = None) -> ExperimentResult:
     """
     Signals and metrics from recorded samples, keyed by their stamps.
 
     ``states`` maps a stamp to the values of :data:`CONTROLLER_SIGNALS` (as the controller's
     ``~/state`` carries them), ``truth`` a stamp to the ground-truth ``(x, y, phi)``; the first
-    ``n`` stamps are used (all by default). Shared by ``asrc_experiment`` and ``asrc_analyze``.
+    ``n`` stamps are used (all by default); ``band`` as :func:`metrics_of`. Shared by
+    ``asrc_experiment`` and ``asrc_analyze``.
     """
-    stamps = sorted(states)[:n]
     width = len(CONTROLLER_SIGNALS)
-    table = np.array([states[s][:width] for s in stamps], dtype=float).reshape(-1, width)
-    signals = {name: table[:, i] for i, name in enumerate(CONTROLLER_SIGNALS)}
-    pose = np.array([truth.get(s, (math.nan,) * 3) for s in stamps], dtype=float).reshape(-1, 3)
+    keys = list(states)
+    table = np.array([states[k][:width] for k in keys], dtype=float).reshape(-1, width)
+    t_keys = list(truth)
+    poses = np.array([truth[k] for k in t_keys], dtype=float).reshape(-1, 3)
+    return result_from_arrays(np.array(keys), table, np.array(t_keys), poses, plant, n, band)
+
+
+def _last_of_each(stamps: np.ndarray) -> np.ndarray:
+    """Indices that sort ``stamps``, keeping the last sample of a repeated stamp."""
+    order = np.argsort(stamps, kind='stable')
+    s = stamps[order]
+    return order[np.r_[s[1:] != s[:-1], True]] if len(s) else order
+
+
+def result_from_arrays(stamps: np.ndarray, table: np.ndarray, truth_stamps: np.ndarray,
+                       poses: np.ndarray, plant: PlantParams, n: int | None = None,
+                       band: float | None = None) -> ExperimentResult:
+    """
+    :func:`result_from_samples` on arrays: ``table`` has one row of
+    :data:`CONTROLLER_SIGNALS` per entry of ``stamps``, ``poses`` one ``(x, y, phi)`` per
+    entry of ``truth_stamps``; in any order, a repeated stamp's last sample counts, a
+    sample without ground truth gets NaN.
+    """
+    width = len(CONTROLLER_SIGNALS)
+    idx = _last_of_each(np.asarray(stamps))[:n]
+    table = np.asarray(table, dtype=float).reshape(-1, width)[idx]
+    signals = {name: table[:, i].copy() for i, name in enumerate(CONTROLLER_SIGNALS)}
+    st = np.asarray(stamps)[idx]
+    t_idx = _last_of_each(np.asarray(truth_stamps))
+    ts = np.asarray(truth_stamps)[t_idx]
+    pose = np.full((len(st), 3), math.nan)
+    if len(ts):
+        at = np.minimum(np.searchsorted(ts, st), len(ts) - 1)
+        hit = ts[at] == st
+        pose[hit] = np.asarray(poses, dtype=float).reshape(-1, 3)[t_idx][at[hit]]
     signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
-    return ExperimentResult(signals=signals, metrics=metrics_of(signals, plant))
+    return ExperimentResult(signals=signals, metrics=metrics_of(signals, plant, band))
 
 
-def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams) -> dict[str, float]:
+def settling_band(controller: dict[str, Any] | None) -> float | None:
+    """
+    The ball the law's filtered error settles into: ``varpi`` (ASRC, B_varpi, where the gains
+    are held) or ``epsilon`` (ASMC, ``||s|| < epsilon``, where K decays); None for PID or
+    unknown parameters.
+    """
+    if not controller:
+        return None
+    kind = controller.get('controller', 'asrc')
+    value = controller.get({'asrc': 'varpi', 'asmc': 'epsilon'}.get(kind, ''))
+    return float(value) if isinstance(value, (int, float)) and value > 0 else None
+
+
+def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> float | None:
+    """
+    The first sample time from which ``||e_f|| < band`` holds to the end of the run; None if
+    the run ends outside the band (or there is no band).
+    """
+    if band is None or not len(t):
+        return None
+    outside = np.flatnonzero(~(norm_e_f < band))
+    if not len(outside):
+        return float(t[0])
+    last = outside[-1]
+    return float(t[last + 1]) if last + 1 < len(t) else None
+
+
+def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams,
+               band: float | None = None) -> dict[str, float]:
     """
     The paper's metrics from a run's signals, as Section III defines them.
 
@@ -190,6 +251,10 @@ def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams) -> dict[str, 
     ``E_p_rates`` is the other reading of the paper: both poses integrated from the same start
     pose by the rates alone, so the initial offset is built in: perfect wheel tracking gives
     ``E_p_rates -> r_w pi/10 = 3.05 cm`` on the paper's circle, and a lag cancels part of it.
+
+    ``settling_s``: the time from which ``||e_f||`` stays inside ``band`` (see
+    :func:`settling_band`) to the end; None when it ends outside or there is no band.
+    ``chatter_hz``: sign changes of the wheel torques per second (mean of the two wheels).
     """
     r, b, d = plant.wheel_radius, plant.track_width, plant.cm_offset
     des = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d, q_start=(0.0, 0.0))
@@ -229,6 +294,7 @@ def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams) -> dict[str, 
         ripple += float(np.mean(np.square(np.diff(x)))) if x.size > 1 else 0.0
     out['chatter_hz'] = crossings / 2.0 / span
     out['tau_ripple'] = math.sqrt(ripple) / out['rms_tau_nm'] if out['rms_tau_nm'] > 0 else 0.0
+    out['settling_s'] = settling_time(t, signals['norm_e_f'], band)  # type: ignore[assignment]
     half = t >= t[-1] / 2.0
     out['rms_ep_last_half_m'] = _rms(ep[half])
     for name in ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K'):
@@ -270,6 +336,6 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
     names = CONTROLLER_SIGNALS + PLANT_SIGNALS
     table = np.array(rows, dtype=float)
     signals = {name: table[:, i] for i, name in enumerate(names)}
-    metrics = metrics_of(signals, plant_params)
+    metrics = metrics_of(signals, plant_params, settling_band(controller))
     metrics['controller'] = ctrl.law.kind  # type: ignore[assignment]
     return ExperimentResult(signals=signals, metrics=metrics)

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ..core.sampling import stamp_to_sec  # noqa: F401 - re-exported for the nodes
 from ..core.schema import ParamSpec
 
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
@@ -89,11 +90,6 @@ def reject(reason: str) -> SetParametersResult:
 def accept() -> SetParametersResult:
     """An accepted parameter change."""
     return SetParametersResult(successful=True)
-
-
-def stamp_to_sec(stamp) -> float:
-    """builtin_interfaces/Time -> seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def sec_to_stamp(t: float, msg) -> None:

@@ -30,19 +30,16 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..core.errors import AsrcError
 from ..core.experiment import CONTROLLER_SIGNALS, Controller
+from ..core.sampling import Rejected, WheelSampler, stamp_label
 from ..core.schema import CONTROLLER
 from .common import (HISTORY_QOS, accept, declare_schema, merge_parameters, reject,
-                     schema_values, spin_node, stamp_to_sec)
+                     schema_values, spin_node)
 
 __all__ = ['AsrcController', 'main', 'STATE_NAMES']
 
 #: names in ``~/state``: the sample's signals, then the node's counters
 STATE_NAMES: tuple[str, ...] = CONTROLLER_SIGNALS + ('enabled', 'rejected_samples',
                                                      'stale')
-
-
-class _Rejected(Exception):
-    """A JointState sample that cannot be used; the message says why."""
 
 
 class AsrcController(Node):
@@ -57,12 +54,12 @@ class AsrcController(Node):
         self._pending: Controller | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self._joints = (self._values['right_wheel_joint'], self._values['left_wheel_joint'])
+        self._sampler = WheelSampler(self._values['right_wheel_joint'],
+                                     self._values['left_wheel_joint'])
         self._enabled = True
         self._rejected = 0
         self._stale = False
         self._t0: float | None = None                  # stamp of the first sample
-        self._last: tuple[float, tuple[float, float]] | None = None   # (stamp, q)
         self._latest: tuple[float, tuple[float, float], tuple[float, float]] | None = None
         self._last_valid = self.get_clock().now()
         self._sensor_timeout = float(self._values['sensor_timeout'])
@@ -81,7 +78,7 @@ class AsrcController(Node):
         self._torque_msg.layout.dim = [MultiArrayDimension(label='wheel', size=2, stride=2)]
         self._answer: Float64MultiArray | None = None   # the last command answering a sample
         self._state_msg = JointState(name=list(STATE_NAMES))
-        self._desired_msg = JointState(name=list(self._joints))
+        self._desired_msg = JointState(name=list(self._sampler.joints))
 
         period = self._ctrl.period
         self._timer_mode = self._values['publish_on'] == 'timer'
@@ -89,7 +86,7 @@ class AsrcController(Node):
             self.create_timer(period, self._on_timer)
         self.create_timer(period, self._on_watchdog)
         self.get_logger().info(
-            f"{self._ctrl.law.kind} on '{self._joints[0]}', '{self._joints[1]}', "
+            f"{self._ctrl.law.kind} on '{self._sampler.joints[0]}', '{self._sampler.joints[1]}', "
             f"{1.0 / period:g} Hz, publishing on "
             f"{'a timer' if self._timer_mode else 'each JointState'}")
 
@@ -118,48 +115,10 @@ class AsrcController(Node):
 
     # -- input ----------------------------------------------------------------------------
 
-    def _parse(self, msg: JointState) -> tuple[float, tuple[float, float], tuple[float, float]]:
-        names = list(msg.name)
-        try:
-            i_r, i_l = names.index(self._joints[0]), names.index(self._joints[1])
-        except ValueError:
-            raise _Rejected(f'missing joint: need {list(self._joints)}, got {names}') from None
-        n = len(names)
-        if len(msg.position) != n:
-            raise _Rejected(f'{len(msg.position)} positions for {n} names')
-        q = (float(msg.position[i_r]), float(msg.position[i_l]))
-        if not (math.isfinite(q[0]) and math.isfinite(q[1])):
-            raise _Rejected(f'position not finite: {list(q)}')
-        stamp = stamp_to_sec(msg.header.stamp)
-        if self._last is not None and stamp <= self._last[0]:
-            raise _Rejected(f'stamp {stamp:.9f} s is not after the last one, '
-                            f'{self._last[0]:.9f} s')
-        if len(msg.velocity) == n:
-            q_dot = (float(msg.velocity[i_r]), float(msg.velocity[i_l]))
-            if not (math.isfinite(q_dot[0]) and math.isfinite(q_dot[1])):
-                raise _Rejected(f'velocity not finite: {list(q_dot)}')
-        elif len(msg.velocity) == 0:
-            if self._last is None:
-                self._last = (stamp, q)
-                raise _Rejected('no velocity and no earlier sample to difference')
-            dt = stamp - self._last[0]
-            q_dot = ((q[0] - self._last[1][0]) / dt, (q[1] - self._last[1][1]) / dt)
-        else:
-            raise _Rejected(f'{len(msg.velocity)} velocities for {n} names')
-        self._last = (stamp, q)
-        return stamp, q, q_dot
-
     def _is_repeat(self, msg: JointState) -> bool:
         """``msg`` is the sample the last command answered, sent again."""
-        stamp = msg.header.stamp
-        if self._timer_mode or self._last is None or self._answer is None or \
-                self._answer.layout.dim[0].label != f'wheel {stamp.sec}.{stamp.nanosec:09d}':
-            return False
-        try:
-            i_r, i_l = list(msg.name).index(self._joints[0]), list(msg.name).index(self._joints[1])
-            return (msg.position[i_r], msg.position[i_l]) == self._last[1]
-        except (ValueError, IndexError):
-            return False
+        return not self._timer_mode and self._sampler.is_repeat(
+            msg, self._answer.layout.dim[0].label if self._answer is not None else None)
 
     def _on_joint_state(self, msg: JointState) -> None:
         if self._is_repeat(msg):
@@ -167,8 +126,8 @@ class AsrcController(Node):
             self._torque_pub.publish(self._answer)          # the same answer, law untouched
             return
         try:
-            stamp, q, q_dot = self._parse(msg)
-        except _Rejected as exc:
+            stamp, q, q_dot = self._sampler.parse(msg)
+        except Rejected as exc:
             self._rejected += 1
             self.get_logger().warn(f'ignoring joint_states sample: {exc}',
                                    throttle_duration_sec=2.0)
@@ -237,7 +196,7 @@ class AsrcController(Node):
         # layout.dim[0].label names the JointState stamp this command answers ('wheel' alone
         # for a zero command of the watchdog or while disabled); lockstep matches on it
         self._torque_msg.layout.dim[0].label = 'wheel' if answers is None else \
-            f'wheel {answers.sec}.{answers.nanosec:09d}'
+            stamp_label(answers)
         self._torque_msg.data = [tau_r, tau_l]
         self._torque_pub.publish(self._torque_msg)
         if answers is not None:             # kept apart: a watchdog zero must not overwrite it

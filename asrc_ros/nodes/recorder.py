@@ -4,9 +4,16 @@
 Subscribes to each topic in ``topics`` as *serialized* messages (no deserialization on the
 hot path) and writes them with ``rosbags.rosbag2.Writer``: a directory with ``metadata.yaml``
 and one ``.mcap`` file, ``ros2msg`` schemas, ``cdr`` encoding, the publishers' offered QoS
-recorded per connection, optional zstd chunk compression (the only chunk compression rosbags
-writes). A topic is subscribed once a publisher for it is seen, with a QoS that matches what
-it offers (transient-local publishers hand over their history).
+recorded per connection, optional zstd or lz4 chunk compression. A topic is subscribed once a
+publisher for it is seen, with a QoS that matches what it offers (transient-local publishers
+hand over their history).
+
+The parameters of the nodes in ``parameters_of`` (``asrc_controller`` and ``asrc_simulator``)
+are fetched through their standard parameter services as soon as they are up and stored in
+``metadata.yaml`` under ``custom_data`` → ``asrc_ros.parameters``, as a ROS 2 parameter file
+(``asrc_analyze`` reads the gains and the robot geometry from it; ``--params-file`` takes it
+back); ``/parameter_events`` is recorded, so live changes with ``ros2 param set`` are in the
+bag with their times.
 
 On SIGINT/SIGTERM the bag is finalized with every message received. After SIGKILL the
 ``.mcap`` lacks its summary; ``asrc_recover BAG`` rebuilds a readable bag from every complete
@@ -17,6 +24,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
@@ -25,7 +33,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from .common import spin_node
 
-__all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'to_rosbags_qos']
+__all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos']
 
 #: the topics of a run and their types
 RUN_TOPICS: dict[str, str] = {
@@ -36,7 +44,15 @@ RUN_TOPICS: dict[str, str] = {
     '/odom': 'nav_msgs/msg/Odometry',
     '/ground_truth': 'nav_msgs/msg/Odometry',
     '/asrc_simulator/payload': 'sensor_msgs/msg/JointState',
+    '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
 }
+
+#: the metadata.yaml custom_data key of the parameter snapshot
+PARAMETERS_KEY = 'asrc_ros.parameters'
+
+#: chunk compressions: rosbags writes zstd itself; lz4 (the LZ4 frame format of the MCAP
+#: spec) goes through the same writer with its chunk compressor swapped
+COMPRESSIONS = ('none', 'zstd', 'lz4')
 
 
 def _msg_class(msgtype: str):
@@ -79,27 +95,39 @@ class AsrcRecorder(Node):
             description='Topics to record (types: the run topics are known, others are '
                         'looked up in the graph).', read_only=True)).value
         compression = self.declare_parameter('compression', 'none', ParameterDescriptor(
-            description='none | zstd (MCAP chunk compression).', read_only=True)).value
-        if compression not in ('none', 'zstd'):
-            raise ValueError(f"compression = {compression!r}: must be 'none' or 'zstd'")
+            description='none | zstd | lz4 (MCAP chunk compression).', read_only=True)).value
+        nodes = self.declare_parameter(
+            'parameters_of', ['asrc_controller', 'asrc_simulator'], ParameterDescriptor(
+                description='Nodes whose parameters are stored in metadata.yaml.',
+                read_only=True)).value
+        if compression not in COMPRESSIONS:
+            raise ValueError(f'compression = {compression!r}: must be one of '
+                             f"{', '.join(COMPRESSIONS)}")
         self.path = Path(bag or f'bags/run-{time.strftime("%Y%m%d-%H%M%S")}')
         if self.path.exists():
             raise ValueError(f'bag = {str(self.path)!r}: exists already, not overwriting')
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        if compression == 'zstd':
+        if compression != 'none':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
+        if compression == 'lz4':
+            _use_lz4(self._writer)
+        self._params = ParameterSnapshot(self, [n.lstrip('/') for n in nodes if n])
         self._wanted = [t if t.startswith('/') else f'/{t}' for t in topics]
         self._subs: dict[str, object] = {}
         self.counts: dict[str, int] = {}
+        from diagnostic_msgs.msg import DiagnosticArray
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(0.05, self._discover)
+        self.create_timer(0.5, self._publish_diagnostics)
         self._discover()
         self.get_logger().info(f'recording {len(self._wanted)} topics to {self.path}')
 
     def _discover(self) -> None:
-        """Subscribe to every wanted topic that now has a publisher."""
+        """Subscribe to every wanted topic that now has a publisher; fetch parameters."""
+        self._params.poll()
         for topic in self._wanted:
             if topic in self._subs:
                 continue
@@ -132,15 +160,107 @@ class AsrcRecorder(Node):
             self._subs[topic] = self.create_subscription(_msg_class(msgtype), topic,
                                                          on_message, qos, raw=True)
 
+    def _publish_diagnostics(self) -> None:
+        """Messages written per topic, on /diagnostics (rqt_robot_monitor, asrc_experiment)."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name='asrc_recorder',
+                                  message=f'recording to {self.path}', hardware_id='')
+        status.values = [KeyValue(key=t, value=str(n)) for t, n in self.counts.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
+
     def destroy_node(self) -> None:
         """Finalize the bag (summary, metadata.yaml), then destroy the node."""
         try:
+            snapshot = self._params.as_yaml()
+            if snapshot:
+                self._writer.set_custom_data(PARAMETERS_KEY, snapshot)
+            missing = self._params.missing()
+            if missing:
+                self.get_logger().warn(f'parameters of {", ".join(missing)} not stored: '
+                                       'the node(s) never answered')
             self._writer.close()
             total = sum(self.counts.values())
             self.get_logger().info(f'{self.path}: {total} messages on '
                                    f'{len(self.counts)} topics')
         finally:
             super().destroy_node()
+
+
+def _use_lz4(writer) -> None:
+    """Make an opened rosbags MCAP writer compress its chunks with LZ4 frames."""
+    import lz4.frame
+    storage = writer.storage
+    if not (hasattr(storage, 'compressor') and getattr(storage, 'compression', None) == 'zstd'):
+        raise ValueError('compression = lz4: this rosbags version has no chunk compressor to '
+                         'swap; use zstd')
+    storage.compression = 'lz4'
+    storage.compressor = lz4.frame.compress
+
+
+@dataclass
+class _Request:
+    started: float
+    future: object
+    names: list[str] | None = None          # None: the list request, else the get request
+
+
+class ParameterSnapshot:
+    """
+    The parameters of some nodes, fetched once over their parameter services.
+
+    ``poll()`` (from a timer) starts or follows one request per node: list, then get. A
+    request without an answer after 2 s is sent again (a service reply can be lost while
+    discovery is still settling).
+    """
+
+    RETRY_S = 2.0
+
+    def __init__(self, node: Node, names: list[str]) -> None:
+        from rclpy.parameter_client import AsyncParameterClient
+        self._node = node
+        self._clients = {name: AsyncParameterClient(node, name) for name in names}
+        self._pending: dict[str, _Request] = {}
+        self.values: dict[str, dict] = {}
+
+    def poll(self) -> None:
+        from rclpy.parameter import parameter_value_to_python
+        now = time.monotonic()
+        for name, client in self._clients.items():
+            if name in self.values:
+                continue
+            req = self._pending.get(name)
+            if req is None:
+                if client.services_are_ready():
+                    self._pending[name] = _Request(now, client.list_parameters())
+                continue
+            if not req.future.done():
+                if now - req.started > self.RETRY_S:
+                    req.future.cancel()
+                    del self._pending[name]
+                continue
+            response = req.future.result()
+            if response is None:
+                del self._pending[name]
+            elif req.names is None:                     # listed: now get them all
+                names = sorted(response.result.names)
+                self._pending[name] = _Request(now, client.get_parameters(names), names)
+            else:
+                self.values[name] = {n: parameter_value_to_python(v)
+                                     for n, v in zip(req.names, response.values)}
+                del self._pending[name]
+
+    def missing(self) -> list[str]:
+        return [n for n in self._clients if n not in self.values]
+
+    def as_yaml(self) -> str:
+        """A ROS 2 parameter file of what was fetched ('' if nothing)."""
+        import yaml
+        if not self.values:
+            return ''
+        return yaml.safe_dump({name: {'ros__parameters': values}
+                               for name, values in self.values.items()}, sort_keys=True)
 
 
 def main(args=None) -> int:

@@ -42,6 +42,7 @@ from std_msgs.msg import Float64MultiArray
 from ..core.errors import AsrcError
 from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import Pioneer3, PlantParams
+from ..core.sampling import stamp_label
 from ..core.schema import SIMULATOR
 from .common import (HISTORY_QOS, accept, declare_schema, merge_parameters, reject,
                      schema_values, sec_to_stamp, spin_node)
@@ -239,7 +240,7 @@ class AsrcSimulator(Node):
         js.velocity = [w[0], w[1]]
         js.effort = list(plant.tau_applied)
         if self._lockstep:
-            self._awaiting = f'wheel {stamp.sec}.{stamp.nanosec:09d}'
+            self._awaiting = stamp_label(stamp)
             self._published_wall = self._sent_wall = time.monotonic()
         self._js_pub.publish(js)
 

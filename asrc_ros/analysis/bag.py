@@ -1,0 +1,332 @@
+"""
+Read one recorded run back: the controller's samples, the ground truth and the parameters.
+
+A bag of ``asrc_recorder`` carries ``/asrc_controller/state`` (every signal of every controller
+sample, :data:`~asrc_ros.core.experiment.CONTROLLER_SIGNALS` by name), ``/ground_truth`` and,
+in ``metadata.yaml``, the parameters of the controller and the simulator. :func:`read_run`
+turns that into an :class:`~asrc_ros.core.experiment.ExperimentResult` with the metrics
+``asrc_run`` computes, so a recorded run and a computed run compare number for number.
+
+The two topics are decoded in bulk: their messages have one byte layout per run (the same
+names and frames in every message), so the doubles sit at the same offsets in every message
+and numpy reads them all at once. The layout is found from a message rosbags deserializes,
+the constant bytes (names, frames) are checked to be the same in every message, and the
+first and last messages of every layout are checked against rosbags' own decoding; a topic
+whose messages do not fit is decoded message by message with rosbags instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..core.errors import AsrcError
+from ..core.experiment import (CONTROLLER_SIGNALS, ExperimentResult, result_from_arrays,
+                               settling_band)
+from ..core.plant import PlantParams
+
+__all__ = ['BagError', 'RecordedRun', 'read_run', 'STATE_TOPIC', 'TRUTH_TOPIC',
+           'PARAMETERS_KEY']
+
+STATE_TOPIC = '/asrc_controller/state'
+TRUTH_TOPIC = '/ground_truth'
+PARAMETERS_KEY = 'asrc_ros.parameters'      # metadata.yaml custom_data (asrc_recorder)
+
+
+class BagError(AsrcError):
+    """A bag that cannot be analysed; the message says why."""
+
+
+@dataclass
+class RecordedRun:
+    """One analysed bag."""
+
+    bag: Path
+    result: ExperimentResult
+    #: ``{node: {name: value}}`` as recorded (empty if the bag has none)
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: live parameter changes of ``asrc_controller`` seen on ``/parameter_events``
+    live_changes: int = 0
+
+    @property
+    def name(self) -> str:
+        return self.bag.name
+
+    @property
+    def controller(self) -> dict[str, Any]:
+        return self.params.get('asrc_controller', {})
+
+    @property
+    def kind(self) -> str:
+        return str(self.controller.get('controller', 'unknown'))
+
+
+def _metadata(bag: Path) -> dict:
+    try:
+        meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
+        return meta['rosbag2_bagfile_information']
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise BagError(f'{bag}: metadata.yaml unreadable ({exc})') from None
+
+
+def recorded_params(meta: dict) -> dict[str, dict[str, Any]]:
+    """The parameter snapshot ``asrc_recorder`` stored, as ``{node: {name: value}}``."""
+    text = (meta.get('custom_data') or {}).get(PARAMETERS_KEY)
+    if not text:
+        return {}
+    doc = yaml.safe_load(text) or {}
+    return {node.lstrip('/'): dict((v or {}).get('ros__parameters', {}))
+            for node, v in doc.items()}
+
+
+# --------------------------------------------------------------------------- bulk decoding
+
+def _group_by_length(raws: list[bytes]) -> dict[int, list[int]]:
+    groups: dict[int, list[int]] = {}
+    for i, raw in enumerate(raws):
+        groups.setdefault(len(raw), []).append(i)
+    return groups
+
+
+def _bulk(raws: list[bytes], idx: list[int], probe, find: bytes, count: int,
+          const_end) -> tuple[np.ndarray, np.ndarray] | None:
+    """
+    The stamps [ns] and the ``count`` doubles at the offset where ``find`` sits in message
+    ``idx[0]``, for every message of ``idx`` (all of one length), or None when the layout
+    does not hold.
+
+    Bytes 12 .. ``const_end`` of the layout (after the CDR header and the stamp: names,
+    frames) must be the same in every message.
+    """
+    first = raws[idx[0]]
+    if first[:2] != b'\x00\x01':                 # CDR little endian only
+        return None
+    off = first.find(find)
+    if off < 0 or first.find(find, off + 1) >= 0 or (off - 4) % 8:
+        return None
+    buf = np.frombuffer(b''.join(raws[i] for i in idx), dtype=np.uint8).reshape(len(idx), -1)
+    const = buf[:, 12:const_end(off)]
+    if not (const == const[0]).all():
+        return None
+    values = buf[:, off:off + 8 * count].copy().view('<f8')
+    stamps = buf[:, 4:12].copy().view('<u4').astype(np.int64)
+    stamp_ns = stamps[:, 0] * 1_000_000_000 + stamps[:, 1]
+    for j in (0, len(idx) - 1):                   # rosbags agrees on the ends
+        if not np.array_equal(probe(raws[idx[j]]), values[j], equal_nan=True):
+            return None
+    return stamp_ns, values
+
+
+def decode_states(raws: list[bytes], deserialize) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps [ns] and the ``CONTROLLER_SIGNALS`` columns of ``~/state`` messages."""
+    width = len(CONTROLLER_SIGNALS)
+    stamps, rows = [], []
+    for length, idx in _group_by_length(raws).items():
+        msg = deserialize(raws[idx[0]])
+        if list(msg.name[:width]) != list(CONTROLLER_SIGNALS):
+            raise BagError(f'{STATE_TOPIC} has other fields than asrc_controller publishes')
+
+        def probe(raw: bytes) -> np.ndarray:
+            return np.asarray(deserialize(raw).position[:width], dtype=float)
+        # the doubles of position start 4 bytes after its count; everything before is constant
+        got = _bulk(raws, idx, probe, np.asarray(msg.position[:width], '<f8').tobytes(),
+                    width, lambda off: off - 4)
+        if got is None:                          # not one layout: message by message
+            msgs = [deserialize(raws[i]) for i in idx]
+            if any(list(m.name[:width]) != list(CONTROLLER_SIGNALS) for m in msgs):
+                raise BagError(f'{STATE_TOPIC} has other fields than asrc_controller '
+                               'publishes')
+            got = (np.array([_stamp_ns(m) for m in msgs], dtype=np.int64),
+                   np.array([m.position[:width] for m in msgs], dtype=float))
+        stamps.append(got[0])
+        rows.append(got[1])
+    if not rows:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, width))
+    return np.concatenate(stamps), np.concatenate(rows)
+
+
+def decode_poses(raws: list[bytes], deserialize) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps [ns] and ``(x, y, phi)`` of nav_msgs/Odometry messages."""
+    stamps, rows = [], []
+    for length, idx in _group_by_length(raws).items():
+        msg = deserialize(raws[idx[0]])
+
+        def pose7(m) -> np.ndarray:
+            p, o = m.pose.pose.position, m.pose.pose.orientation
+            return np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w])
+
+        got = _bulk(raws, idx, lambda raw: pose7(deserialize(raw)), pose7(msg).tobytes(), 7,
+                    lambda off: off)
+        if got is None:
+            msgs = [deserialize(raws[i]) for i in idx]
+            got = (np.array([_stamp_ns(m) for m in msgs], dtype=np.int64),
+                   np.array([pose7(m) for m in msgs]))
+        stamps.append(got[0])
+        v = got[1]
+        rows.append(np.column_stack([v[:, 0], v[:, 1],
+                                     2.0 * np.arctan2(v[:, 5], v[:, 6])]))   # planar yaw
+    if not rows:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+    return np.concatenate(stamps), np.concatenate(rows)
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+# --------------------------------------------------------------------------- one bag
+
+def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object]:
+    """The raw messages of the topics analysis needs, their types, and the bag's typestore."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import ReaderError as Rosbag2Error
+
+    wanted = (STATE_TOPIC, TRUTH_TOPIC, '/parameter_events')
+    try:
+        reader_cm = AnyReader([bag])
+        reader = reader_cm.__enter__()
+    except Exception as exc:  # rosbags raises several types for a non-bag
+        raise BagError(f'{bag}: not a readable bag ({exc})') from None
+    try:
+        topics = {c.topic for c in reader.connections}
+        if STATE_TOPIC not in topics:
+            raise BagError(f'{bag}: no {STATE_TOPIC} (topics: {sorted(topics) or "none"})')
+        conns = [c for c in reader.connections if c.topic in wanted]
+        types = {c.topic: c.msgtype for c in conns}
+        files = sorted(bag.glob('*.mcap'))
+        try:
+            raws = _indexed_raw(files[0], set(types)) if len(files) == 1 else None
+        except Exception:  # noqa: BLE001 - anything odd: the library's own path below
+            raws = None
+        if raws is None:
+            raws = {t: [] for t in types}
+            try:
+                for conn, _, raw in reader.messages(connections=conns):
+                    raws[conn.topic].append(raw)
+            except (Rosbag2Error, Exception) as exc:   # noqa: B014 - any damage is one line
+                raise BagError(f'{bag}: truncated or damaged ({exc}); try asrc_recover') \
+                    from None
+        return raws, types, reader.typestore      # close() replaces it with an empty one
+    finally:
+        reader_cm.__exit__(None, None, None)
+
+
+def _indexed_raw(file: Path, topics: set[str]) -> dict[str, list[bytes]] | None:
+    """
+    The raw CDR messages of ``topics`` in log-time order, by the MCAP chunk and message
+    indexes: the mcap library reads the summary, the chunks and decompresses them; the
+    message index of a chunk (``(log_time u64, offset u64)`` pairs) and the fixed Message
+    record header (opcode 0x05, length u64, then 22 bytes: channel u16, sequence u32, log and publish time
+    u64, then the data) are read with numpy. None when the file has no usable index.
+    """
+    from mcap.reader import make_reader
+    from mcap.records import Chunk
+    from mcap.stream_reader import ReadDataStream, get_chunk_data_stream
+
+    out: dict[str, list[tuple[np.ndarray, list[bytes]]]] = {t: [] for t in topics}
+    with file.open('rb') as fh:
+        summary = make_reader(fh).get_summary()
+        if summary is None or not summary.chunk_indexes:
+            return None
+        cids = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+        for ci in summary.chunk_indexes:
+            mine = [cid for cid in ci.message_index_offsets if cid in cids]
+            if not mine:
+                continue
+            fh.seek(ci.chunk_start_offset + 1 + 8)
+            stream, _ = get_chunk_data_stream(Chunk.read(ReadDataStream(fh)))
+            data = stream._stream.getbuffer()
+            u8 = np.frombuffer(data, dtype=np.uint8)
+            for cid in mine:
+                fh.seek(ci.message_index_offsets[cid])
+                head = fh.read(1 + 8 + 2 + 4)
+                if head[0] != 0x07 or int.from_bytes(head[9:11], 'little') != cid:
+                    return None
+                n_bytes = int.from_bytes(head[11:15], 'little')
+                pairs = np.frombuffer(fh.read(n_bytes), dtype='<u8').reshape(-1, 2)
+                offs = pairs[:, 1].astype(np.int64)
+                if not len(offs):
+                    continue
+                # the Message record at each offset: opcode, length, then the fields
+                at = offs[:, None] + np.arange(11)
+                if at.max() >= len(u8) or not (u8[offs] == 0x05).all():
+                    return None
+                rec = u8[at]
+                length = rec[:, 1:9].copy().view('<u8')[:, 0].astype(np.int64)
+                channel = rec[:, 9:11].copy().view('<u2')[:, 0]
+                if not (channel == cid).all() or (offs + 9 + length > len(u8)).any():
+                    return None
+                start, size = offs + 9 + 22, length - 22
+                out[cids[cid]].append((pairs[:, 0], [bytes(data[a:a + b]) for a, b in
+                                                     zip(start.tolist(), size.tolist())]))
+            del u8
+            data.release()
+    raws: dict[str, list[bytes]] = {}
+    for topic, parts in out.items():
+        if not parts:
+            raws[topic] = []
+            continue
+        times = np.concatenate([t for t, _ in parts])
+        msgs = [m for _, ms in parts for m in ms]
+        order = np.argsort(times, kind='stable')
+        raws[topic] = [msgs[i] for i in order.tolist()]
+    return raws
+
+
+def _live_changes(raws: list[bytes], deserialize) -> int:
+    n = 0
+    for raw in raws:
+        msg = deserialize(raw)
+        if msg.node.lstrip('/') == 'asrc_controller' and msg.changed_parameters:
+            n += len(msg.changed_parameters)
+    return n
+
+
+def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
+    """
+    Signals and metrics of one recorded run.
+
+    The robot geometry comes from the recorded simulator parameters (``plant`` overrides
+    it; the Pioneer 3 defaults when the bag has none), the settling band from the recorded
+    controller parameters.
+    """
+    bag = Path(bag)
+    if not bag.exists():
+        raise BagError(f'{bag}: no such bag')
+    if not bag.is_dir():
+        raise BagError(f'{bag}: not a bag directory (a rosbag2 bag is a directory with '
+                       'metadata.yaml)')
+    if not (bag / 'metadata.yaml').is_file():
+        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
+        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
+    params = recorded_params(_metadata(bag))
+    raws, types, typestore = _read_raw(bag)
+
+    def deserializer(topic):
+        return lambda raw: typestore.deserialize_cdr(raw, types[topic])
+    try:
+        s_ns, table = decode_states(raws[STATE_TOPIC], deserializer(STATE_TOPIC))
+        t_ns, poses = decode_poses(raws.get(TRUTH_TOPIC, []), deserializer(TRUTH_TOPIC)) \
+            if TRUTH_TOPIC in raws else (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
+    except BagError as exc:
+        raise BagError(f'{bag}: {exc}') from None
+    if not len(s_ns):
+        raise BagError(f'{bag}: {STATE_TOPIC} has no messages')
+    if plant is None:
+        sim = params.get('asrc_simulator')
+        try:
+            plant = PlantParams.from_values(sim) if sim else PlantParams()
+        except AsrcError as exc:
+            raise BagError(f'{bag}: recorded simulator parameters: {exc}') from None
+    result = result_from_arrays(s_ns, table, t_ns, poses, plant,
+                                band=settling_band(params.get('asrc_controller')))
+    result.metrics['bag'] = str(bag)  # type: ignore[assignment]
+    if params.get('asrc_controller'):
+        result.metrics['controller'] = params['asrc_controller'].get('controller')  # type: ignore
+    changes = _live_changes(raws.get('/parameter_events', []),
+                            deserializer('/parameter_events'))
+    return RecordedRun(bag=bag, result=result, params=params, live_changes=changes)

@@ -1,0 +1,267 @@
+"""
+One report of several analysed runs: the paper's figures, Table 3 and the paper's values.
+
+:func:`write_report` picks the runs each figure needs from their recorded parameters (not
+their names): the ASRC run with the highest initial gains and the widest ``varpi`` is the
+paper's ASRC1 (Figs. 1, 4, 5), the first ASMC run the baseline (Figs. 2, 3); ASRC runs whose
+parameters differ only in ``varpi`` make Table 3; ASRC runs that differ only in their initial
+gains make Figs. 7-8. A figure whose runs are missing is left out and the report says so.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import figures
+from .bag import RecordedRun
+
+__all__ = ['write_report', 'table3', 'pick_roles', 'PAPER_TABLE3']
+
+#: Table 3 of the paper: varpi -> (RMS E_p [m], RMS ‖τ‖ [N m])
+PAPER_TABLE3: dict[float, tuple[float, float]] = {0.5: (0.053, 89.78), 0.3: (0.0421, 75.46),
+                                                  0.1: (0.0362, 67.13)}
+
+_INIT = ('theta_hat0', 'gamma0')
+
+
+def _key(run: RecordedRun, without: Sequence[str]) -> str:
+    return json.dumps({k: v for k, v in run.controller.items() if k not in without},
+                      sort_keys=True, default=str)
+
+
+def _init_gain(run: RecordedRun) -> float:
+    return float(run.controller.get('gamma0', 0.0))
+
+
+def pick_roles(runs: Sequence[RecordedRun]) -> dict[str, Any]:
+    """Which run plays which part of the paper's Section III (see the module docstring)."""
+    asrc = [r for r in runs if r.kind == 'asrc']
+    asmc = [r for r in runs if r.kind == 'asmc']
+    roles: dict[str, Any] = {'asrc1': None, 'asmc': asmc[0] if asmc else None,
+                             'sweep': [], 'init': []}
+    if asrc:
+        roles['asrc1'] = max(asrc, key=lambda r: (_init_gain(r),
+                                                  float(r.controller.get('varpi', 0.0))))
+        groups: dict[str, list[RecordedRun]] = {}
+        for r in asrc:
+            groups.setdefault(_key(r, ('varpi',)), []).append(r)
+        sweep = max(groups.values(), key=len)
+        if len({r.controller.get('varpi') for r in sweep}) >= 2:
+            roles['sweep'] = sorted(sweep, key=lambda r: -float(r.controller['varpi']))
+        same = [r for r in asrc if _key(r, _INIT) == _key(roles['asrc1'], _INIT)]
+        if len({_init_gain(r) for r in same}) >= 2:
+            roles['init'] = sorted(same, key=lambda r: -_init_gain(r))
+    return roles
+
+
+def table3(sweep: Sequence[RecordedRun]) -> list[dict[str, Any]]:
+    """Table 3 from a varpi sweep: one column per run, measured and (where known) paper."""
+    cols = []
+    for r in sweep:
+        varpi = float(r.controller['varpi'])
+        paper = PAPER_TABLE3.get(round(varpi, 6)) if _init_gain(r) == 20.0 else None
+        cols.append({'varpi': varpi, 'run': r.name, 'rms_ep_m': r.result.metrics['rms_ep_m'],
+                     'rms_tau_nm': r.result.metrics['rms_tau_nm'],
+                     'chatter_hz': r.result.metrics['chatter_hz'],
+                     'paper_rms_ep_m': paper[0] if paper else None,
+                     'paper_rms_tau_nm': paper[1] if paper else None})
+    return cols
+
+
+# --------------------------------------------------------------------------- observations
+
+def _window_rms(run: RecordedRun, name: str, t0: float, t1: float = math.inf) -> float:
+    s = run.result.signals
+    w = (s['t'] >= t0) & (s['t'] < t1)
+    return float(np.sqrt(np.mean(np.square(s[name][w])))) if w.any() else math.nan
+
+
+def _asmc_observation(run: RecordedRun) -> str:
+    s = run.result.signals
+    t, K = s['t'], s['K']
+    i_max = int(np.argmax(K[: max(1, len(K) // 4)]))          # the first rise
+    i_min = i_max + int(np.argmin(K[i_max:]))
+    rises_again = i_min < len(K) - 1 and K[-1] > K[i_min] + 1e-9
+    return (f'K rises to {K[i_max]:.2f} until t = {t[i_max]:.2f} s, then falls to '
+            f'{K[i_min]:.2f} at t = {t[i_min]:.2f} s'
+            + (f' and rises again (to {K[-1]:.2f} at the end)' if rises_again else
+               ' and does not rise again'))
+
+
+def _asrc_observation(run: RecordedRun) -> str:
+    m = run.result.metrics
+    s = run.result.signals
+    settle = m.get('settling_s')
+    t, g = s['t'], s['gamma']
+    g1 = float(g[np.searchsorted(t, 1.0)]) if t[-1] >= 1.0 else float(g[-1])
+    return (f"gamma {g[0]:.2f} at 0 s, {g1:.2f} at 1 s "
+            f"({'falling' if g1 < g[0] else 'not falling'} in the first second), "
+            f"{m.get('final_gamma', math.nan):.2f} at the end; theta_hat_0 -> "
+            f"{m.get('final_theta_hat_0', math.nan):.2f}, theta_hat_1 -> "
+            f"{m.get('final_theta_hat_1', math.nan):.2f}; ‖e_f‖ inside B_varpi for good from "
+            + (f't = {settle:.2f} s' if settle is not None else 'never (it leaves again)'))
+
+
+def _rho_observation(run: RecordedRun) -> str:
+    s = run.result.signals
+    rho = s['rho_hat'][s['t'] > 1.0]
+    rho = rho[np.isfinite(rho)]
+    if not len(rho):
+        return 'the run has no rho_hat after 1 s'
+    return f'rho_hat spans {rho.min():.3f}-{rho.max():.3f} after 1 s'
+
+
+# --------------------------------------------------------------------------- the report
+
+def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> list[Path]:
+    """Write ``metrics.json``, the figures and ``report.md`` / ``report.html`` into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    roles = pick_roles(runs)
+    written: list[Path] = []
+    sections: list[tuple[str, str | None, list[str]]] = []    # title, figure, lines
+
+    def add(title: str, fig: Path | None, lines: list[str]) -> None:
+        if fig is not None:
+            written.append(fig)
+        sections.append((title, fig.name if fig else None, lines))
+
+    a1, asmc = roles['asrc1'], roles['asmc']
+    if a1 is not None:
+        add('Fig. 1: circular path tracking with ASRC', figures.fig_path(a1, out / 'fig1.png'),
+            [f'Run {a1.name}: RMS E_p {a1.result.metrics["rms_ep_m"]:.4f} m (encoders), '
+             f'{a1.result.metrics["rms_ep_truth_m"]:.4f} m against the ground truth.'])
+    else:
+        add('Fig. 1', None, ['No ASRC run among the bags.'])
+    compared = [r for r in (a1, asmc) if r is not None]
+    if compared:
+        lines = [f'{r.name}: RMS E_p {r.result.metrics["rms_ep_m"]:.4f} m, RMS ‖τ‖ '
+                 f'{r.result.metrics["rms_tau_nm"]:.2f}' for r in compared]
+        lines.append('Paper: ASRC tracks better than ASMC.'
+                     + (f' Here: {"yes" if a1.result.metrics["rms_ep_m"] < asmc.result.metrics["rms_ep_m"] else "no"}.'
+                        if a1 is not None and asmc is not None else ''))
+        add('Fig. 2: ASRC vs ASMC', figures.fig_compare(
+            compared, out / 'fig2.png', 'Fig. 2: performance comparison, ASRC vs ASMC'), lines)
+    if asmc is not None:
+        add('Fig. 3: switching gain of ASMC', figures.fig_asmc_gain(asmc, out / 'fig3.png'),
+            ['Paper: K increases during 0-1.2 s although ‖s‖ falls (overestimation), '
+             'decreases during 1.2-38.5 s while ‖s‖ < epsilon, and rises again after 38.5 s '
+             '(underestimation).', f'Here: {_asmc_observation(asmc)}.'])
+    else:
+        add('Fig. 3', None, ['No ASMC run among the bags.'])
+    if a1 is not None:
+        add('Fig. 4: switching gains of ASRC', figures.fig_asrc_gains(
+            a1, out / 'fig4.png', f'Fig. 4: switching gains of ASRC, {a1.name}'),
+            ['Paper: the gains decrease while ‖e_R‖ decreases (0-1 s) and stay unchanged '
+             'after 1 s, when ‖e_f‖ < varpi.', f'Here: {_asrc_observation(a1)}.'])
+        add('Fig. 5: rho_hat of ASRC', figures.fig_rho(a1, out / 'fig5.png'),
+            ['Paper: rho_hat = theta_hat_0 + theta_hat_1 ‖ξ‖ + gamma is not constant after '
+             '1 s although the gains are, because xi varies.', f'Here: {_rho_observation(a1)}.'])
+    if roles['init']:
+        init = roles['init']
+        low = init[-1]
+        lines = [f'{r.name} (gamma(t0) = {_init_gain(r):g}): RMS E_p '
+                 f'{r.result.metrics["rms_ep_m"]:.4f} m; from t = 12 s: '
+                 f'{_window_rms(r, "E_p", 12.0):.4f} m' for r in init]
+        lines.insert(0, 'Paper: ASRC2 (low initial gains) tracks worse at first, improves from '
+                        '5 s and is similar to ASRC1 from 12 s on, much better than ASMC.')
+        add('Fig. 7: ASRC1 vs ASRC2', figures.fig_compare(
+            init + ([asmc] if asmc else []), out / 'fig7.png',
+            'Fig. 7: performance comparison between the controllers'), lines)
+        add('Fig. 8: switching gains of ASRC2', figures.fig_asrc_gains(
+            low, out / 'fig8.png', f'Fig. 8: switching gains of {low.name}'),
+            [f'Here: {_asrc_observation(low)}.'])
+    else:
+        add('Figs. 7-8', None, ['No pair of ASRC runs that differ only in their initial gains.'])
+
+    t3 = table3(roles['sweep']) if roles['sweep'] else []
+    metrics = {str(r.bag): r.result.metrics for r in runs}
+    (out / 'metrics.json').write_text(json.dumps({'runs': metrics, 'table3': t3},
+                                                 sort_keys=True, indent=1))
+    written.append(out / 'metrics.json')
+    render = _html if fmt == 'html' else _markdown
+    report = out / f'report.{fmt}'
+    report.write_text(render(runs, sections, t3))
+    written.append(report)
+    return written
+
+
+def _t3_rows(t3: list[dict[str, Any]]) -> list[list[str]]:
+    def f(v, spec):
+        return '-' if v is None else format(v, spec)
+    return [['', *[f"varpi = {c['varpi']:g}" for c in t3]],
+            ['RMS E_p [m], here', *[f(c['rms_ep_m'], '.4f') for c in t3]],
+            ['RMS E_p [m], paper', *[f(c['paper_rms_ep_m'], '.4f') for c in t3]],
+            ['RMS ‖τ‖, here', *[f(c['rms_tau_nm'], '.2f') for c in t3]],
+            ['RMS ‖τ‖, paper', *[f(c['paper_rms_tau_nm'], '.2f') for c in t3]],
+            ['chattering [1/s], here', *[f(c['chatter_hz'], '.2f') for c in t3]]]
+
+
+def _metric_rows(runs: Sequence[RecordedRun]) -> list[list[str]]:
+    def f(v, spec):
+        return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+    rows = [['run', 'law', 'RMS E_p [m]', 'max E_p [m]', 'RMS ‖τ‖', 'settling [s]',
+             'chattering [1/s]', 'final gains']]
+    for r in runs:
+        m = r.result.metrics
+        gains = ', '.join(f'{k[6:]} {m[k]:.2f}' for k in
+                          ('final_theta_hat_0', 'final_theta_hat_1', 'final_gamma', 'final_K')
+                          if k in m and not math.isnan(m[k]))
+        rows.append([r.name, r.kind, f(m['rms_ep_m'], '.4f'), f(m['max_ep_m'], '.4f'),
+                     f(m['rms_tau_nm'], '.2f'), f(m.get('settling_s'), '.2f'),
+                     f(m['chatter_hz'], '.2f'), gains or '-'])
+    return rows
+
+
+def _md_table(rows: list[list[str]]) -> str:
+    lines = ['| ' + ' | '.join(rows[0]) + ' |', '|' + '---|' * len(rows[0])]
+    lines += ['| ' + ' | '.join(r) + ' |' for r in rows[1:]]
+    return '\n'.join(lines)
+
+
+def _markdown(runs, sections, t3) -> str:
+    out = ['# ASRC on the simulated Pioneer 3: recorded runs against the paper', '',
+           '## Runs', '', _md_table(_metric_rows(runs)), '']
+    if t3:
+        out += ['## Table 3: performance of ASRC for various varpi', '', _md_table(_t3_rows(t3)),
+                '']
+    else:
+        out += ['## Table 3', '', 'No varpi sweep among the bags (ASRC runs that differ only '
+                'in varpi).', '']
+    for title, fig, lines in sections:
+        out += [f'## {title}', '']
+        if fig:
+            out += [f'![{title}]({fig})', '']
+        out += [*(f'- {line}' for line in lines), '']
+    return '\n'.join(out)
+
+
+def _html_table(rows: list[list[str]]) -> str:
+    head = ''.join(f'<th>{html.escape(c)}</th>' for c in rows[0])
+    body = ''.join('<tr>' + ''.join(f'<td>{html.escape(c)}</td>' for c in r) + '</tr>'
+                   for r in rows[1:])
+    return f'<table><tr>{head}</tr>{body}</table>'
+
+
+def _html(runs, sections, t3) -> str:
+    parts = ['<!doctype html><html><head><meta charset="utf-8"><title>ASRC report</title>'
+             '<style>body{font-family:sans-serif;max-width:60em;margin:auto}'
+             'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}'
+             '</style></head><body>',
+             '<h1>ASRC on the simulated Pioneer 3: recorded runs against the paper</h1>',
+             '<h2>Runs</h2>', _html_table(_metric_rows(runs))]
+    parts += ['<h2>Table 3: performance of ASRC for various varpi</h2>',
+              _html_table(_t3_rows(t3)) if t3 else '<p>No varpi sweep among the bags.</p>']
+    for title, fig, lines in sections:
+        parts.append(f'<h2>{html.escape(title)}</h2>')
+        if fig:
+            parts.append(f'<img src="{html.escape(fig)}" alt="{html.escape(title)}">')
+        parts.append('<ul>' + ''.join(f'<li>{html.escape(x)}</li>' for x in lines) + '</ul>')
+    parts.append('</body></html>')
+    return '\n'.join(parts)

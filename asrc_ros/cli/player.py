@@ -1,0 +1,400 @@
+"""
+``asrc_player BAG``: play a recorded bag back on ROS 2 topics, with its original timing.
+
+Examples
+--------
+::
+
+    asrc_player bags/run-20250101-120000                  # as recorded, with /clock
+    asrc_player BAG --rate 2 --topics /joint_states /ground_truth
+    asrc_player BAG --start-offset 30 --loop
+    ros2 run asrc_ros asrc_controller --ros-args -p use_sim_time:=true   # follows /clock
+
+Each message is published as the raw CDR bytes stored in the bag (no deserialization), on a
+publisher of its recorded type with the QoS its recorded publishers offered: reliable unless
+they all were best effort, transient-local if they all were. The graph does not report a
+depth, so transient-local topics keep 1000 samples (the run's ``HISTORY_QOS``: a late reader
+still gets them), volatile ones 10 (the run's nodes' depth). Timing follows the bag's log time
+(the recorder's receive time): the message logged at ``t`` goes out at
+``start_wall + (t - t_bag_start - start_offset) / rate``; a player that falls behind
+publishes at once and catches up.
+
+``/clock`` (rosgraph_msgs/Clock, on unless ``--no-clock``) carries the bag's log time: once
+every ``1 / clock_hz`` seconds of bag time (100 Hz by default, so ``clock_hz * rate`` per
+wall second) and just before each message, never backwards within a pass; a node started
+with ``use_sim_time:=true`` follows it. A ``/clock`` recorded in the bag is not played
+then (``--no-clock`` plays it as any topic). With ``--loop`` each pass starts again at the
+start offset and ``/clock`` jumps back to that time, which is logged; rclpy and rclcpp
+nodes with ``use_sim_time`` take a backward jump by resetting their timers.
+
+``--wait-for-subscribers N`` holds the first message until the played topics and ``/clock``
+have N subscriptions in all (a test's or a controller's), so nothing is published into the
+void. After the last message the player waits until every subscriber has acknowledged what
+it got, at most 0.5 s (rmw_fastrtps sends in ``publish()``; a reader may acknowledge only at
+the writer's next 3-s heartbeat), then prints one line: how many messages went out, and how
+many bag and wall seconds the playing took. SIGINT/SIGTERM stop it at once, with that line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from .common import fail
+
+__all__ = ['main', 'open_bag', 'BagError', 'PlayOptions', 'CLOCK_TOPIC']
+
+PROG = 'asrc_player'
+CLOCK_TOPIC = '/clock'
+TRANSIENT_DEPTH = 1000          # HISTORY_QOS depth: a late reader still gets the history
+VOLATILE_DEPTH = 10             # the run's nodes' (and rmw's) depth of a volatile topic
+FLUSH_TIMEOUT = 0.5             # s; readers often acknowledge only on the 3-s heartbeat
+
+
+class BagError(Exception):
+    """A bag that cannot be played; the message says why."""
+
+
+@dataclass
+class PlayOptions:
+    """What ``asrc_player`` was asked to do (times in nanoseconds of bag time)."""
+
+    rate: float = 1.0
+    loop: bool = False
+    start_offset_ns: int = 0
+    clock: bool = True
+    clock_period_ns: int = 10_000_000
+    wait_for_subscribers: int = 0
+
+
+def open_bag(bag: Path, prog: str = PROG) -> Any:
+    """
+    An opened rosbags ``AnyReader`` of the rosbag2 bag ``bag`` (close it when done).
+
+    Raises
+    ------
+    BagError
+        ``bag`` is missing, unfinished, not a bag, a ROS 1 bag or empty.
+
+    """
+    from rosbags.highlevel import AnyReader
+
+    if not bag.exists():
+        raise BagError(f'{bag}: no such bag')
+    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
+        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
+        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
+    if bag.suffix == '.bag':
+        raise BagError(f'{bag}: a ROS 1 bag; {prog} reads rosbag2 bags (CDR)')
+    try:
+        reader = AnyReader([bag])
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for a non-bag
+        raise BagError(f'{bag}: not a readable bag ({exc})') from None
+    if not reader.message_count:
+        reader.close()
+        raise BagError(f'{bag}: has no messages')
+    return reader
+
+
+def msg_class(msgtype: str) -> Any:
+    """The rclpy message class of ``pkg/msg/Name``; ImportError or AttributeError if none."""
+    pkg, _, name = msgtype.split('/')
+    return getattr(__import__(f'{pkg}.msg', fromlist=[name]), name)
+
+
+def qos_of(conn) -> Any:
+    """The QoS to republish ``conn`` with, from what its recorded publishers offered."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rosbags.interfaces import QosDurability, QosReliability
+
+    offered = list(getattr(conn.ext, 'offered_qos_profiles', None) or [])
+    best_effort = bool(offered) and all(q.reliability == QosReliability.BEST_EFFORT
+                                        for q in offered)
+    transient = bool(offered) and all(q.durability == QosDurability.TRANSIENT_LOCAL
+                                      for q in offered)
+    depth = max([q.depth for q in offered] + [0])   # the graph reports 0: not recorded
+    if depth <= 0:
+        depth = TRANSIENT_DEPTH if transient else VOLATILE_DEPTH
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> list:
+    """The connections to play: ``topics`` (all by default), the bag's /clock left out if
+    the player publishes its own."""
+    have = sorted({c.topic for c in reader.connections})
+    if topics:
+        wanted = {t if t.startswith('/') else f'/{t}' for t in topics}
+        unknown = sorted(wanted - set(have))
+        if unknown:
+            raise BagError(f"--topics {' '.join(unknown)}: not in the bag (its topics: "
+                           f"{' '.join(have)})")
+    else:
+        wanted = set(have)
+    if clock:
+        wanted.discard(CLOCK_TOPIC)
+    conns = [c for c in reader.connections if c.topic in wanted]
+    if not conns:
+        raise BagError(f'nothing to play but the bag\'s {CLOCK_TOPIC}, which the player '
+                       'replaces by its own; give --no-clock to play it')
+    for conn in conns:
+        if conn.ext is not None and getattr(conn.ext, 'serialization_format', 'cdr') != 'cdr':
+            raise BagError(f'{conn.topic}: serialization {conn.ext.serialization_format!r}, '
+                           'only cdr is played')
+        try:
+            msg_class(conn.msgtype)
+        except (ImportError, AttributeError, ValueError):
+            raise BagError(f'{conn.topic}: message type {conn.msgtype} is not installed '
+                           '(leave the topic out with --topics)') from None
+    return conns
+
+
+def _player_class():
+    """The player node class (rclpy imported only once the arguments are good)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    class AsrcPlayer(Node):
+        """Publishes a bag's messages on time; see the module docstring."""
+
+        def __init__(self, reader, conns: list, opts: PlayOptions) -> None:
+            super().__init__('asrc_player')
+            self._reader, self._conns, self._opts = reader, conns, opts
+            self._pubs = {c.id: self.create_publisher(msg_class(c.msgtype), c.topic, qos_of(c))
+                          for c in conns}
+            self._clock_pub = self.create_publisher(
+                Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            ) if opts.clock else None
+            self._clock_msg = Clock()
+            self._executor = SingleThreadedExecutor(context=self.context)
+            self._executor.add_node(self)
+            self.start_ns = reader.start_time + opts.start_offset_ns
+            self.published = 0
+            self.clocks = 0
+            self.passes = 0
+            self.bag_ns = 0                   # bag time covered, summed over passes
+            self._last_clock = -1
+
+        # -- time -----------------------------------------------------------------------
+
+        def _ok(self) -> bool:
+            return rclpy.ok(context=self.context)
+
+        def _sleep_until(self, deadline_ns: int) -> bool:
+            """Spin (parameter services, signals) until ``deadline_ns`` of time.monotonic_ns;
+            False if ROS shut down meanwhile."""
+            while self._ok():
+                left = deadline_ns - time.monotonic_ns()
+                if left <= 0:
+                    return True
+                self._executor.spin_once(timeout_sec=min(left * 1e-9, 0.1))
+            return False
+
+        def _publish_clock(self, t_ns: int) -> None:
+            if self._clock_pub is None or t_ns <= self._last_clock:
+                return
+            self._last_clock = t_ns
+            stamp = self._clock_msg.clock
+            stamp.sec, stamp.nanosec = divmod(t_ns, 1_000_000_000)
+            self._clock_pub.publish(self._clock_msg)
+            self.clocks += 1
+
+        # -- playing --------------------------------------------------------------------
+
+        def wait_for_subscribers(self) -> bool:
+            """Spin until the played topics and /clock have ``wait_for_subscribers``
+            subscriptions in all."""
+            want = self._opts.wait_for_subscribers
+            if want <= 0:
+                return True
+            self.get_logger().info(f'waiting for {want} subscription(s) on the played topics'
+                                   f'{" and /clock" if self._clock_pub else ""}')
+            pubs = [p for p in (*self._pubs.values(), self._clock_pub) if p is not None]
+            while self._ok():
+                if sum(p.get_subscription_count() for p in pubs) >= want:
+                    return True
+                self._executor.spin_once(timeout_sec=0.02)
+            return False
+
+        def play_pass(self) -> bool:
+            """Play the bag once from the start offset; False if stopped before its end."""
+            opts = self._opts
+            if self.passes and opts.clock:
+                self.get_logger().info(f'loop {self.passes + 1}: /clock jumps back to '
+                                       f'{self.start_ns * 1e-9:.3f} s')
+            self.passes += 1
+            self._last_clock = -1
+            wall0 = time.monotonic_ns()
+
+            def wall(t_ns: int) -> int:
+                return wall0 + int((t_ns - self.start_ns) / opts.rate)
+
+            tick = self.start_ns
+            last = self.start_ns
+            for conn, t_ns, raw in self._reader.messages(connections=self._conns,
+                                                         start=self.start_ns):
+                while opts.clock and tick < t_ns:
+                    if not self._sleep_until(wall(tick)):
+                        return False
+                    self._publish_clock(tick)
+                    tick += opts.clock_period_ns
+                if not self._sleep_until(wall(t_ns)):
+                    return False
+                self._publish_clock(t_ns)
+                self._pubs[conn.id].publish(bytes(raw))
+                self.published += 1
+                self.bag_ns += t_ns - last
+                last = t_ns
+            return True
+
+        def flush(self, timeout_s: float = FLUSH_TIMEOUT) -> None:
+            """Wait (bounded) until every subscriber has acknowledged what was published,
+            so the last messages are not lost with the publishers."""
+            from rclpy.duration import Duration
+
+            deadline = time.monotonic() + timeout_s
+            for pub in (*self._pubs.values(), self._clock_pub):
+                left = deadline - time.monotonic()
+                if pub is not None and self._ok() and left > 0.0:
+                    pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
+    return AsrcPlayer
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[1].strip(),
+                                 epilog='ROS arguments (remappings ...) go after --ros-args.')
+    ap.add_argument('bag', type=Path, metavar='BAG', help='rosbag2 bag directory')
+    ap.add_argument('--rate', type=float, default=1.0, metavar='R',
+                    help='playback speed: 2 plays twice as fast (default 1)')
+    ap.add_argument('--loop', action='store_true',
+                    help='play again from the start offset until stopped')
+    ap.add_argument('--topics', nargs='+', metavar='TOPIC',
+                    help='play only these topics (default: every topic)')
+    ap.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                    help='skip the first S seconds of the bag')
+    ap.add_argument('--clock', action=argparse.BooleanOptionalAction, default=True,
+                    help='publish /clock from the bag\'s log time (default on)')
+    ap.add_argument('--clock-hz', type=float, default=100.0, metavar='HZ',
+                    help='/clock messages per second of bag time, besides one per message '
+                         '(default 100)')
+    ap.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                    help='start once the played topics and /clock have N subscriptions in '
+                         'all (default 0: at once)')
+    return ap
+
+
+def _check_options(args: argparse.Namespace) -> str | None:
+    """A reason the options cannot be played, else None."""
+    if not (math.isfinite(args.rate) and args.rate > 0.0):
+        return f'--rate {args.rate:g}: must be a finite number > 0'
+    if not (math.isfinite(args.start_offset) and args.start_offset >= 0.0):
+        return f'--start-offset {args.start_offset:g}: must be a number of seconds >= 0'
+    if not (math.isfinite(args.clock_hz) and args.clock_hz > 0.0):
+        return f'--clock-hz {args.clock_hz:g}: must be a finite number > 0'
+    if args.wait_for_subscribers < 0:
+        return f'--wait-for-subscribers {args.wait_for_subscribers}: must be >= 0'
+    return None
+
+
+def _prepare(args: argparse.Namespace, reader) -> tuple[list, PlayOptions]:
+    """The connections to play and the options, checked against the bag."""
+    conns = select_connections(reader, args.topics, args.clock)
+    offset_ns = int(round(args.start_offset * 1e9))
+    length_ns = reader.end_time - 1 - reader.start_time
+    if offset_ns > length_ns:
+        raise BagError(f'--start-offset {args.start_offset:g}: must be <= the bag\'s length, '
+                       f'{length_ns * 1e-9:.3f} s')
+    if next(iter(reader.messages(connections=conns, start=reader.start_time + offset_ns)),
+            None) is None:
+        raise BagError(f'--start-offset {args.start_offset:g}: no message of '
+                       f"{' '.join(sorted({c.topic for c in conns}))} after it")
+    return conns, PlayOptions(rate=args.rate, loop=args.loop, start_offset_ns=offset_ns,
+                              clock=args.clock,
+                              clock_period_ns=max(1, int(round(1e9 / args.clock_hz))),
+                              wait_for_subscribers=args.wait_for_subscribers)
+
+
+def _play(reader, conns: list, opts: PlayOptions, ros_args: list[str]) -> str:
+    """Run the player node until the bag ends (or forever with --loop); the summary line."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=ros_args)
+    node = None
+    stopped = False
+    wall0 = time.monotonic()
+    wall = None
+    try:
+        node = _player_class()(reader, conns, opts)
+        if node.wait_for_subscribers():
+            wall0 = time.monotonic()
+            while node.play_pass() and opts.loop:
+                pass
+            wall = time.monotonic() - wall0
+            node.flush()
+        stopped = not rclpy.ok(context=node.context) or opts.loop
+    except (KeyboardInterrupt, ExternalShutdownException):
+        stopped = True
+    except Exception:
+        if node is None or rclpy.ok(context=node.context):
+            raise
+        stopped = True                          # the context went down under us: a stop
+    finally:
+        if wall is None:
+            wall = time.monotonic() - wall0
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if node is None:
+        return f'{PROG}: stopped before the node started'
+    return _summary(node, len(conns), opts, wall, stopped)
+
+
+def _summary(node, topics: int, opts: PlayOptions, wall: float, stopped: bool) -> str:
+    """The one line printed at the end."""
+    clock = f' and {node.clocks} on {CLOCK_TOPIC}' if opts.clock else ''
+    passes = f' in {node.passes} passes' if node.passes > 1 else ''
+    return (f'{PROG}: {node.published} messages on {topics} topic{"s" * (topics != 1)}'
+            f'{clock}{passes}, {node.bag_ns * 1e-9:.3f} s of bag in {wall:.3f} s wall '
+            f'(rate {opts.rate:g}){" (stopped)" if stopped else ""}')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``asrc_player``."""
+    from rclpy.utilities import remove_ros_args
+
+    full = [PROG, *(sys.argv[1:] if argv is None else argv)]
+    args = _parser().parse_args(remove_ros_args(full)[1:])
+    reason = _check_options(args)
+    if reason:
+        return fail(PROG, reason)
+    try:
+        reader = open_bag(args.bag)
+    except BagError as exc:
+        return fail(PROG, str(exc))
+    try:
+        conns, opts = _prepare(args, reader)
+        print(_play(reader, conns, opts, full), flush=True)
+    except BagError as exc:
+        return fail(PROG, str(exc))
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        reader.close()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,398 @@
+"""
+``asrc_whatif BAG --params-file FILE --out NEWBAG``: the torques other gains would have commanded.
+
+Examples
+--------
+::
+
+    asrc_whatif bags/run1 --params-file asrc1 --set varpi=0.1 --out bags/run1-varpi01
+    asrc_whatif bags/run1 --params-file asmc --out bags/run1-asmc --json
+    asrc_analyze bags/run1-varpi01
+
+Reads the recorded ``/joint_states`` of ``BAG`` and feeds every sample, offline (no ROS graph,
+deterministic), to the core controller :class:`asrc_ros.core.experiment.Controller` built from
+the parameter files and ``--set`` overrides, exactly as ``asrc_controller`` does with
+``publish_on: joint_state``: the wheels are read by the names in ``right_wheel_joint`` /
+``left_wheel_joint``, ``t`` is the stamp relative to the first usable sample, ``q_dot`` the
+JointState velocity; a sample the node would refuse (a missing joint, a stamp not after the
+last one ...) is refused and counted, and a sample sent again (lockstep resends it) gets the
+same answer again without advancing the law. With the recorded run's own parameters the
+result is the recorded ``/wheel_torques``, to the last bit.
+
+``NEWBAG`` holds the recorded ``/joint_states`` (and ``/ground_truth`` if the bag has it), each
+at its recorded log time, and what the controller would have published, at the log time of
+the sample it answers: ``/wheel_torques`` (std_msgs/Float64MultiArray, layout label
+``wheel <sec>.<nanosec>``), ``/asrc_controller/state`` (sensor_msgs/JointState, names
+``asrc_ros.nodes.controller.STATE_NAMES``) and ``/asrc_controller/desired``, so
+``asrc_analyze NEWBAG`` gives the what-if RMS |tau| and adaptive gains.
+
+This is an open-loop replay: the what-if torques do not move the recorded robot. The wheel
+angles, and so ``E_p`` from ``NEWBAG``, are the recorded run's; only the commands, the errors'
+filtered signals and the adaptive gains are the other controller's answers to that motion.
+A run recorded with ``publish_on: timer``, live parameter changes, ``~/reset`` or
+``~/enable`` calls is replayed as if none of these happened.
+
+Prints the recorded and the what-if RMS |tau| (over the answered samples; watchdog zeros are
+left out) and the largest difference of the two commands of a sample.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..core.config import apply_override, load_params
+from ..core.errors import AsrcError
+from ..core.experiment import CONTROLLER_SIGNALS, Controller
+from ..core.sampling import Rejected, WheelSampler, stamp_label
+from .common import config_path, fail
+from .player import BagError, open_bag
+
+__all__ = ['main', 'whatif', 'OfflineController', 'Answer', 'WhatIfError']
+
+PROG = 'asrc_whatif'
+JOINT_TOPIC = '/joint_states'
+TORQUE_TOPIC = '/wheel_torques'
+STATE_TOPIC = '/asrc_controller/state'
+DESIRED_TOPIC = '/asrc_controller/desired'
+COPIED_TOPICS = (JOINT_TOPIC, '/ground_truth')
+CUSTOM_DATA_KEY = 'asrc_ros.whatif'
+_TAU = (CONTROLLER_SIGNALS.index('tau_r'), CONTROLLER_SIGNALS.index('tau_l'))
+
+
+class WhatIfError(Exception):
+    """The what-if replay cannot be made; the message says why."""
+
+
+@dataclass
+class Answer:
+    """What ``asrc_controller`` publishes for one JointState sample."""
+
+    label: str                              # layout label of the command
+    tau: tuple[float, float]
+    state: list[float] | None = None        # ~/state positions (None for a repeat)
+    desired: tuple[list[float], list[float]] | None = None   # ~/desired positions, velocities
+    repeat: bool = False
+
+
+class OfflineController:
+    """
+    ``asrc_controller``'s handling of one JointState (``publish_on: joint_state``), no ROS.
+
+    ``answer(msg)`` takes a deserialized sensor_msgs/JointState and returns the command (and
+    state) the node would publish, or None for a refused sample (counted in ``rejected``).
+    """
+
+    def __init__(self, values: dict[str, Any]) -> None:
+        self.ctrl = Controller(values)            # the node's defaults for r_w and b
+        self.sampler = WheelSampler(values['right_wheel_joint'], values['left_wheel_joint'])
+        self.joints = self.sampler.joints
+        self.rejected = 0
+        self.reason = ''                          # why the last sample was refused
+        self._t0: float | None = None
+        self._answer: Answer | None = None
+
+    def answer(self, msg) -> Answer | None:
+        """The node's answer to the JointState ``msg``; None if it refuses the sample."""
+        if self.sampler.is_repeat(msg, self._answer.label if self._answer else None):
+            assert self._answer is not None
+            return Answer(self._answer.label, self._answer.tau, repeat=True)
+        try:
+            stamp, q, q_dot = self.sampler.parse(msg)
+        except Rejected as exc:
+            return self._refuse(str(exc))
+        if self._t0 is None:
+            self._t0 = stamp
+        try:
+            tau = self.ctrl.compute(stamp - self._t0, q, q_dot)
+        except AsrcError as exc:
+            return self._refuse(f'sample refused by the law: {exc}')
+        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
+            self.rejected += 1
+            tau = [0.0, 0.0]
+        record = self.ctrl.record()
+        self._answer = Answer(stamp_label(msg.header.stamp), (tau[0], tau[1]),
+                              record + [1.0, float(self.rejected), 0.0],
+                              ([record[1], record[2]], [record[3], record[4]]))
+        return self._answer
+
+    def _refuse(self, reason: str) -> None:
+        self.rejected += 1
+        self.reason = reason
+        return None
+
+
+@dataclass
+class Summary:
+    """What a what-if replay did and how its torques compare with the recorded ones."""
+
+    out: str
+    controller: str
+    samples: int = 0
+    repeats: int = 0
+    rejected: int = 0
+    matched: int = 0
+    rms_tau_recorded: float = math.nan
+    rms_tau_whatif: float = math.nan
+    max_tau_difference: float = math.nan
+    recorded_from: str = ''
+    _recorded: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict,
+                                                                 repr=False)
+    _whatif: dict[str, tuple[float, float]] = field(default_factory=dict, repr=False)
+
+    def note_recorded(self, topic: str, msg) -> None:
+        """Keep the torque of a recorded ~/state sample or of a recorded command that answers
+        a sample (not a watchdog zero), once per sample."""
+        if topic == STATE_TOPIC:
+            label = stamp_label(msg.header.stamp)
+            if list(msg.name[:len(CONTROLLER_SIGNALS)]) != list(CONTROLLER_SIGNALS):
+                return
+            tau = (float(msg.position[_TAU[0]]), float(msg.position[_TAU[1]]))
+        else:
+            label = msg.layout.dim[0].label if len(msg.layout.dim) else ''
+            if not label.startswith('wheel ') or len(msg.data) != 2:
+                return
+            tau = (float(msg.data[0]), float(msg.data[1]))
+        self._recorded.setdefault(topic, {}).setdefault(label, tau)
+
+    def finish(self) -> None:
+        """The RMS |tau| of both, over each's answered samples, and their largest gap.
+
+        The recorded torques are the recorded ~/state's (every sample, as asrc_analyze reads
+        them), else the recorded /wheel_torques' (a recorder may miss the first commands)."""
+        def rms(taus) -> float:
+            taus = list(taus)
+            return math.sqrt(sum(a * a + b * b for a, b in taus) / len(taus)) if taus \
+                else math.nan
+        self.recorded_from = next((t for t in (STATE_TOPIC, TORQUE_TOPIC)
+                                   if self._recorded.get(t)), '')
+        recorded = self._recorded.get(self.recorded_from, {})
+        self.rms_tau_recorded = rms(recorded.values())
+        self.rms_tau_whatif = rms(self._whatif.values())
+        both = [k for k in self._whatif if k in recorded]
+        self.matched = len(both)
+        if both:
+            self.max_tau_difference = max(
+                max(abs(w - r) for w, r in zip(self._whatif[k], recorded[k])) for k in both)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The public fields, NaN (nothing to compare) as None."""
+        return {k: None if isinstance(v, float) and math.isnan(v) else v
+                for k, v in vars(self).items() if not k.startswith('_')}
+
+
+class _Out:
+    """The new bag: its connections and the rosbags serializer."""
+
+    def __init__(self, path: Path, copied: list) -> None:
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        from ..nodes.common import HISTORY_QOS
+        from ..nodes.recorder import to_rosbags_qos
+
+        self.ts = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        add = self.writer.add_connection
+        self.copies = {c.id: add(c.topic, c.msgtype, typestore=self.ts,
+                                 offered_qos_profiles=list(c.ext.offered_qos_profiles))
+                       for c in copied}
+        control = [to_rosbags_qos(QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))]
+        history = [to_rosbags_qos(HISTORY_QOS)]
+        self.torque = add(TORQUE_TOPIC, 'std_msgs/msg/Float64MultiArray', typestore=self.ts,
+                          offered_qos_profiles=control)
+        self.state = add(STATE_TOPIC, 'sensor_msgs/msg/JointState', typestore=self.ts,
+                         offered_qos_profiles=history)
+        self.desired = add(DESIRED_TOPIC, 'sensor_msgs/msg/JointState', typestore=self.ts,
+                           offered_qos_profiles=history)
+
+    def write_answer(self, t_ns: int, header, answer: Answer, joints: Sequence[str]) -> None:
+        import numpy as np
+        from ..nodes.controller import STATE_NAMES
+
+        T = self.ts.types
+        write, ser = self.writer.write, self.ts.serialize_cdr
+        layout = T['std_msgs/msg/MultiArrayLayout'](
+            dim=[T['std_msgs/msg/MultiArrayDimension'](label=answer.label, size=2, stride=2)],
+            data_offset=0)
+        torque = T['std_msgs/msg/Float64MultiArray'](layout=layout,
+                                                     data=np.array(answer.tau, dtype=float))
+        write(self.torque, t_ns, bytes(ser(torque, torque.__msgtype__)))
+        if answer.state is None:
+            return
+        empty = np.array([], dtype=float)
+
+        def joint_state(names, position, velocity=empty):
+            return T['sensor_msgs/msg/JointState'](
+                header=T['std_msgs/msg/Header'](stamp=header.stamp, frame_id=''),
+                name=list(names), position=np.array(position, dtype=float),
+                velocity=np.array(velocity, dtype=float), effort=empty)
+        state = joint_state(STATE_NAMES, answer.state)
+        write(self.state, t_ns, bytes(ser(state, state.__msgtype__)))
+        desired = joint_state(joints, *answer.desired)
+        write(self.desired, t_ns, bytes(ser(desired, desired.__msgtype__)))
+
+
+def whatif(bag: Path, params: dict[str, dict[str, Any]], out: Path,
+           note: dict[str, Any] | None = None) -> Summary:
+    """Replay ``bag``'s /joint_states through the controller of ``params``; write ``out``."""
+    try:
+        ctrl = OfflineController(params['asrc_controller'])
+    except AsrcError as exc:
+        raise WhatIfError(str(exc)) from None
+    if out.exists():
+        raise WhatIfError(f'--out {out}: exists already, not overwriting')
+    try:
+        reader = open_bag(bag, PROG)
+    except BagError as exc:
+        raise WhatIfError(str(exc)) from None
+    try:
+        topics = {c.topic for c in reader.connections}
+        if JOINT_TOPIC not in topics:
+            raise WhatIfError(f'{bag}: no {JOINT_TOPIC} (topics: {" ".join(sorted(topics))})')
+        summary = _replay(reader, ctrl, out, note or {}, _parameters(bag, params))
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    finally:
+        reader.close()
+    if not summary.samples:
+        shutil.rmtree(out, ignore_errors=True)
+        raise WhatIfError(f'{bag}: no usable {JOINT_TOPIC} sample ({ctrl.rejected} refused; '
+                          f'the last: {ctrl.reason})')
+    return summary
+
+
+def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
+    """The new bag's parameter snapshot, as asrc_recorder stores one: the what-if
+    controller, and the simulator the run was recorded with (else the one of ``params``)."""
+    import yaml
+
+    from ..analysis.bag import BagError as AnalysisBagError, _metadata, recorded_params
+    try:
+        sim = recorded_params(_metadata(bag)).get('asrc_simulator')
+    except AnalysisBagError:
+        sim = None
+    return yaml.safe_dump({'asrc_controller': {'ros__parameters': params['asrc_controller']},
+                           'asrc_simulator': {'ros__parameters':
+                                              sim or params.get('asrc_simulator', {})}},
+                          sort_keys=True)
+
+
+def _replay(reader, ctrl: OfflineController, out: Path, note: dict[str, Any],
+            parameters: str) -> Summary:
+    import yaml
+    from rosbags.rosbag2 import ReaderError
+
+    from ..analysis.bag import PARAMETERS_KEY
+
+    copied = [c for c in reader.connections if c.topic in COPIED_TOPICS]
+    recorded = [c for c in reader.connections if c.topic in (TORQUE_TOPIC, STATE_TOPIC)]
+    bag = _Out(out, copied)
+    summary = Summary(out=str(out), controller=ctrl.ctrl.law.kind)
+    try:
+        bag.writer.set_custom_data(CUSTOM_DATA_KEY, yaml.safe_dump(
+            {**note, 'source': str(reader.paths[0])}, sort_keys=False))
+        bag.writer.set_custom_data(PARAMETERS_KEY, parameters)    # asrc_analyze reads it
+        for conn, t_ns, raw in reader.messages(connections=copied + recorded):
+            if conn.topic in (TORQUE_TOPIC, STATE_TOPIC):
+                summary.note_recorded(conn.topic, reader.deserialize(raw, conn.msgtype))
+                continue
+            bag.writer.write(bag.copies[conn.id], t_ns, raw)
+            if conn.topic != JOINT_TOPIC:
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            answer = ctrl.answer(msg)
+            if answer is None:
+                continue
+            bag.write_answer(t_ns, msg.header, answer, ctrl.joints)
+            if answer.repeat:
+                summary.repeats += 1
+            else:
+                summary.samples += 1
+                summary._whatif[answer.label] = answer.tau
+    except ReaderError as exc:
+        raise WhatIfError(f'{reader.paths[0]}: truncated or damaged ({exc}); '
+                          'try asrc_recover') from None
+    finally:
+        bag.writer.close()
+    summary.rejected = ctrl.rejected
+    summary.finish()
+    return summary
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[1].strip())
+    ap.add_argument('bag', type=Path, metavar='BAG', help='recorded run (rosbag2 directory)')
+    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                    help='ROS 2 parameter file of the what-if controller (repeatable; later '
+                         'files win). A bare name (asrc1, asmc ...) is looked up in config/. '
+                         'Default: the recorded run\'s own parameters (from metadata.yaml).')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
+                    help='override one parameter (repeatable), e.g. varpi=0.1')
+    ap.add_argument('--out', type=Path, required=True, metavar='NEWBAG',
+                    help='bag directory to create')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    return ap
+
+
+def _report(s: Summary) -> str:
+    def num(x: float, fmt: str) -> str:
+        return '-' if math.isnan(x) else format(x, fmt)
+    extra = ''.join(f', {n} {what}' for n, what in ((s.repeats, 'repeated'),
+                                                    (s.rejected, 'refused')) if n)
+    lines = [f'{s.out}: {s.samples} samples answered by {s.controller}{extra}',
+             f'RMS |tau|: recorded {num(s.rms_tau_recorded, ".4f")}, what-if '
+             f'{num(s.rms_tau_whatif, ".4f")}']
+    if s.matched:
+        lines.append(f'max |tau_whatif - tau_recorded|: {num(s.max_tau_difference, ".4g")} '
+                     f'({s.matched} samples of the recorded {s.recorded_from})')
+    return '\n'.join(lines)
+
+
+def _recorded(bag: Path) -> dict[str, dict[str, Any]]:
+    """The recorded run's own parameters (``asrc_recorder`` stores them in metadata.yaml)."""
+    from ..analysis.bag import BagError as AnalysisBagError, _metadata, recorded_params
+    from ..core.schema import CONTROLLER
+    try:
+        stored = recorded_params(_metadata(bag)) if (bag / 'metadata.yaml').is_file() else {}
+    except AnalysisBagError as exc:
+        raise WhatIfError(str(exc)) from None
+    if 'asrc_controller' not in stored:
+        raise WhatIfError(f'{bag}: no recorded asrc_controller parameters; give --params-file '
+                          'FILE (e.g. asrc1)')
+    names = {spec.name for spec in CONTROLLER}
+    return {'asrc_controller': {k: v for k, v in stored['asrc_controller'].items()
+                                if k in names},
+            'asrc_simulator': dict(stored.get('asrc_simulator', {}))}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``asrc_whatif``."""
+    args = _parser().parse_args(argv)
+    try:
+        params = load_params([config_path(f) for f in args.params_file]) if args.params_file \
+            else _recorded(args.bag)
+        for text in args.overrides:
+            apply_override(params, text)
+        summary = whatif(args.bag, params, args.out, {
+            'params_files': list(args.params_file), 'set': list(args.overrides),
+            'asrc_controller': {'ros__parameters': params['asrc_controller']}})
+    except (AsrcError, WhatIfError) as exc:
+        return fail(PROG, str(exc))
+    except KeyboardInterrupt:
+        return fail(PROG, 'interrupted', 130)
+    print(json.dumps(summary.as_dict(), sort_keys=True) if args.json else _report(summary))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,238 @@
+"""Offline analysis: bags with known answers, the figures and report, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asrc_ros.analysis.bag import BagError, read_run
+from asrc_ros.analysis.report import PAPER_TABLE3, pick_roles, write_report
+from asrc_ros.analysis.synth import write_run_bag
+from asrc_ros.core.config import apply_override, load_params
+from asrc_ros.core.experiment import run, settling_time
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+PNG = b'\x89PNG\r\n\x1a\n'
+
+
+def params_of(name: str, *sets: str) -> dict:
+    params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / f'{name}.yaml'])
+    for text in sets:
+        apply_override(params, text)
+    return params
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory):
+    """Short paper runs, computed and written as bags: (bag, params, result) by name."""
+    root = tmp_path_factory.mktemp('bags')
+    out = {}
+    for name, cfg, sets in (('asrc1', 'asrc1', ()), ('asrc1_varpi0.3', 'asrc1', ('varpi=0.3',)),
+                            ('asrc1_varpi0.1', 'asrc1', ('varpi=0.1',)),
+                            ('asrc2', 'asrc2', ()), ('asmc', 'asmc', ())):
+        params = params_of(cfg, *sets)
+        result = run(params['asrc_controller'], params['asrc_simulator'], 6.0)
+        out[name] = (write_run_bag(result, params, root / name), params, result)
+    return out
+
+
+# --------------------------------------------------------------------------- known answers
+
+def test_settling_time_is_the_start_of_the_last_stay_inside_the_band():
+    t = np.arange(10) * 0.5
+    assert settling_time(t, np.array([3, 2, 1, .4, .6, .4, .3, .2, .1, .1]), 0.5) == 2.5
+    assert settling_time(t, np.full(10, 0.1), 0.5) == 0.0
+    assert settling_time(t, np.r_[np.full(9, 0.1), 0.7], 0.5) is None     # ends outside
+    assert settling_time(t, np.full(10, 0.1), None) is None
+    assert settling_time(t, np.r_[0.1, np.full(9, np.nan)], 0.5) is None  # NaN is not inside
+
+
+@pytest.mark.parametrize('name', ['asrc1', 'asmc'])
+def test_a_bag_of_a_computed_run_analyses_to_its_metrics(runs, name):
+    bag, params, result = runs[name]
+    got = read_run(bag)
+    want = result.metrics
+    assert got.result.metrics['samples'] == want['samples'] == 300
+    for key, value in want.items():
+        if isinstance(value, float):
+            assert got.result.metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
+        else:
+            assert got.result.metrics[key] == value, key
+    assert got.params['asrc_controller']['controller'] == name[:4]
+    assert got.kind == name[:4]
+
+
+def test_messages_off_the_common_layout_are_decoded_one_by_one(runs, tmp_path, monkeypatch):
+    """frame ids of one length but different bytes: the bulk path must notice and step aside."""
+    import asrc_ros.analysis.bag as bagmod
+    bulk, used = bagmod._bulk, []
+    monkeypatch.setattr(bagmod, '_bulk', lambda *a: used.append(bulk(*a) is not None) or
+                        bulk(*a))
+    bag, params, result = runs['asrc1']
+    read_run(bag)
+    assert used == [True, True]                 # a recording: state and truth in bulk
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    import yaml
+    from asrc_ros.analysis.bag import PARAMETERS_KEY
+    out = tmp_path / 'mixed'
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    with AnyReader([bag]) as reader, \
+            Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        writer.set_custom_data(PARAMETERS_KEY, meta['custom_data'][PARAMETERS_KEY])
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=reader.typestore)
+                 for c in reader.connections}
+        k = 0
+        for conn, t, raw in reader.messages():
+            if conn.topic == '/asrc_controller/state':
+                msg = reader.deserialize(raw, conn.msgtype)
+                msg.header.frame_id = 'ab'[k % 2]
+                k += 1
+                raw = reader.typestore.serialize_cdr(msg, conn.msgtype)
+            writer.write(conns[conn.id], t, raw)
+    used.clear()
+    got = read_run(out)
+    assert used == [False, True]                # the state one by one, the truth in bulk
+    assert got.result.metrics['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'], rel=1e-12)
+
+
+def test_without_recorded_parameters_the_pioneer_defaults_and_no_settling(runs, tmp_path):
+    import shutil
+    import yaml
+    bag, _, result = runs['asrc1']
+    copy = tmp_path / 'asrc1'
+    shutil.copytree(bag, copy)
+    meta = yaml.safe_load((copy / 'metadata.yaml').read_text())
+    meta['rosbag2_bagfile_information']['custom_data'] = None
+    (copy / 'metadata.yaml').write_text(yaml.safe_dump(meta))
+    got = read_run(copy)
+    assert got.params == {} and got.kind == 'unknown'
+    assert got.result.metrics['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'])
+    assert got.result.metrics['settling_s'] is None
+
+
+# --------------------------------------------------------------------------- figures, report
+
+def test_roles_table3_and_report(runs, tmp_path):
+    recorded = [read_run(b) for b, _, _ in runs.values()]
+    roles = pick_roles(recorded)
+    assert roles['asrc1'].name == 'asrc1' and roles['asmc'].name == 'asmc'
+    assert [r.name for r in roles['sweep']] == ['asrc1', 'asrc1_varpi0.3', 'asrc1_varpi0.1']
+    assert [r.name for r in roles['init']] == ['asrc1', 'asrc2']
+    written = write_report(recorded, tmp_path / 'report')
+    names = sorted(p.name for p in written)
+    assert names == ['fig1.png', 'fig2.png', 'fig3.png', 'fig4.png', 'fig5.png', 'fig7.png',
+                     'fig8.png', 'metrics.json', 'report.md']
+    for p in written:
+        if p.suffix == '.png':
+            assert p.read_bytes()[:8] == PNG and p.stat().st_size > 10_000, p
+    doc = json.loads((tmp_path / 'report' / 'metrics.json').read_text())
+    assert [c['varpi'] for c in doc['table3']] == [0.5, 0.3, 0.1]
+    assert [c['paper_rms_ep_m'] for c in doc['table3']] == [PAPER_TABLE3[v][0]
+                                                             for v in (0.5, 0.3, 0.1)]
+    assert doc['table3'][1]['rms_ep_m'] == pytest.approx(
+        runs['asrc1_varpi0.3'][2].metrics['rms_ep_m'])
+    md = (tmp_path / 'report' / 'report.md').read_text()
+    assert '| RMS E_p [m], paper | 0.0530 | 0.0421 | 0.0362 |' in md
+    assert '![Fig. 3: switching gain of ASMC](fig3.png)' in md
+    html = write_report(recorded[:1], tmp_path / 'one', fmt='html')
+    text = html[-1].read_text()
+    assert html[-1].name == 'report.html' and '<img src="fig1.png"' in text
+    assert 'No ASMC run among the bags.' in text and 'No varpi sweep' in text
+
+
+# --------------------------------------------------------------------------- bad input
+
+def _analyze(*args):
+    return subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', *map(str, args)],
+                          capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+
+
+def test_bad_bags_get_one_line_each_and_the_good_one_is_still_analysed(runs, tmp_path):
+    good = runs['asmc'][0]
+    empty = tmp_path / 'empty'
+    empty.mkdir()
+    truncated = tmp_path / 'truncated'
+    import shutil
+    shutil.copytree(runs['asrc1'][0], truncated)
+    mcap = truncated / 'asrc1.mcap'
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
+    proc = _analyze(tmp_path / 'nope', empty, truncated, good, tmp_path / 'nope.txt')
+    assert proc.returncode == 1
+    errors = proc.stderr.strip().splitlines()
+    assert errors[0] == f'asrc_analyze: error: {tmp_path / "nope"}: no such bag'
+    assert errors[1] == f'asrc_analyze: error: {empty}: no metadata.yaml, not a finished bag'
+    assert errors[2].startswith(f'asrc_analyze: error: {truncated}: ')
+    assert 'Traceback' not in proc.stderr and len(errors) == 4
+    assert 'asmc' in proc.stdout and proc.stdout.count('\n') == 3     # head, rule, one row
+
+
+def test_a_bag_of_another_robot_names_what_it_has(tmp_path):
+    """/joint_states of other joints and no controller state: says so, in one line."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    T = ts.types
+    bag = tmp_path / 'other_robot'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection('/joint_states', 'sensor_msgs/msg/JointState', typestore=ts)
+        msg = T['sensor_msgs/msg/JointState'](
+            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0,
+                                                                                 nanosec=0),
+                                            frame_id=''),
+            name=['front_left', 'front_right'], position=np.zeros(2), velocity=np.zeros(2),
+            effort=np.zeros(0))
+        writer.write(conn, 1, ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    with pytest.raises(BagError, match=r"no /asrc_controller/state \(topics: \['/joint_states'\]\)"):
+        read_run(bag)
+
+
+def test_a_state_topic_of_other_fields_is_refused(tmp_path, runs):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    T = ts.types
+    bag = tmp_path / 'other_state'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection('/asrc_controller/state', 'sensor_msgs/msg/JointState',
+                                     typestore=ts)
+        msg = T['sensor_msgs/msg/JointState'](
+            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0,
+                                                                                 nanosec=0),
+                                            frame_id=''),
+            name=['a', 'b'], position=np.zeros(2), velocity=np.zeros(0), effort=np.zeros(0))
+        writer.write(conn, 1, ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    with pytest.raises(BagError, match='has other fields than asrc_controller publishes'):
+        read_run(bag)
+
+
+# --------------------------------------------------------------------------- committed bags
+
+PAPER_BAGS = Path(__file__).resolve().parents[1] / 'bags' / 'paper'
+REGENERATE = 'the committed bags are stale: regenerate them with ./scripts/run'
+
+
+@pytest.mark.parametrize('name', ['asrc1_varpi0.5', 'asrc1_varpi0.3', 'asrc1_varpi0.1',
+                                  'asrc2', 'asmc'])
+def test_the_committed_paper_bags_read_and_reanalyse_to_their_recorded_metrics(name):
+    live = json.loads((PAPER_BAGS / 'live_metrics.json').read_text())[name]
+    got = read_run(PAPER_BAGS / name)
+    m = got.result.metrics
+    assert m['samples'] == live['samples'] == 3000
+    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'chatter_hz',
+                'final_gamma', 'final_K', 'settling_s'):
+        if live.get(key) is None:
+            assert m.get(key) is None, key            # never settles: no time, both ways
+        else:
+            assert m[key] == pytest.approx(live[key], rel=1e-12, abs=1e-12), key
+    # and the model of today still produces them (lockstep is deterministic)
+    params = {node: dict(values) for node, values in got.params.items()}
+    today = run(params['asrc_controller'], params['asrc_simulator'], 60.0).metrics
+    for key in ('rms_ep_m', 'rms_tau_nm', 'final_gamma', 'final_K'):
+        if key in live:
+            assert today[key] == pytest.approx(live[key], abs=1e-9), f'{key}: {REGENERATE}'
