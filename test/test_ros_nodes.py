@@ -392,7 +392,7 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     spec = importlib.util.spec_from_file_location('asrc_sim_launch', path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert len(module.generate_launch_description().entities) == 5
+    assert len(module.generate_launch_description().entities) == 8
 
 
 def test_simulator_parameters_live(ros):
