@@ -236,3 +236,47 @@ def test_the_committed_paper_bags_read_and_reanalyse_to_their_recorded_metrics(n
     for key in ('rms_ep_m', 'rms_tau_nm', 'final_gamma', 'final_K'):
         if key in live:
             assert today[key] == pytest.approx(live[key], abs=1e-9), f'{key}: {REGENERATE}'
+
+
+def test_live_parameter_changes_in_the_bag_are_counted_and_noted(runs, tmp_path):
+    """A ros2 param set during the run is on /parameter_events; the report says so."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    import yaml
+    from asrc_ros.analysis.bag import PARAMETERS_KEY
+    from asrc_ros.analysis.report import live_notes
+    bag, _, result = runs['asrc1']
+    out = tmp_path / 'tuned'
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    with AnyReader([bag]) as reader, \
+            Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        ts = reader.typestore
+        writer.set_custom_data(PARAMETERS_KEY, meta['custom_data'][PARAMETERS_KEY])
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=ts)
+                 for c in reader.connections}
+        for conn, t, raw in reader.messages():
+            writer.write(conns[conn.id], t, raw)
+        from rosbags.typesys import Stores, get_typestore
+        jazzy = get_typestore(Stores.ROS2_JAZZY)
+        T = jazzy.types
+        typ = 'rcl_interfaces/msg/ParameterEvent'
+        events = writer.add_connection('/parameter_events', typ, typestore=jazzy)
+        value = T['rcl_interfaces/msg/ParameterValue'](
+            type=3, bool_value=False, integer_value=0, double_value=0.3, string_value='',
+            byte_array_value=np.zeros(0, np.uint8), bool_array_value=np.zeros(0, bool),
+            integer_array_value=np.zeros(0, np.int64), double_array_value=np.zeros(0),
+            string_array_value=[])
+        stamp = T['builtin_interfaces/msg/Time'](sec=1, nanosec=0)
+        for node, changed in (('/asrc_controller', 1), ('/asrc_simulator', 1),
+                              ('/asrc_controller', 0)):
+            msg = T[typ](stamp=stamp, node=node, new_parameters=[], deleted_parameters=[],
+                         changed_parameters=[T['rcl_interfaces/msg/Parameter'](
+                             name='varpi', value=value)] * changed)
+            writer.write(events, t, jazzy.serialize_cdr(msg, typ))
+    got = read_run(out)
+    assert got.live_changes == 1 == got.result.metrics['live_parameter_changes']
+    assert got.result.metrics['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'])
+    assert live_notes([got, read_run(bag)]) == [
+        'tuned: 1 live parameter change(s) of asrc_controller during the run (on '
+        '/parameter_events in the bag); the settling band and the figures use the recorded '
+        'start values']

@@ -200,3 +200,47 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     assert out.stderr.strip() == \
         f'asrc_analyze: error: {tmp_path}: no metadata.yaml, not a finished bag'
     assert json.loads(out.stdout)[str(bag)]['samples'] == 500   # ... the first is analysed
+
+
+def test_a_live_parameter_change_is_in_the_bag_and_the_start_values_in_its_metadata(ros,
+                                                                                  tmp_path):
+    import yaml
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from rosbags.highlevel import AnyReader
+    from asrc_ros.nodes.recorder import PARAMETERS_KEY
+    bag = tmp_path / 'tuned'
+    rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {
+        'bag': str(bag), 'topics': ['/parameter_events'], 'parameters_of': ['asrc_controller']}})
+    ros.launch('asrc_ros.nodes.controller')
+    written = {}
+
+    def on_diagnostics(msg):
+        for status in msg.status:
+            if status.name == 'asrc_recorder':
+                written.update({kv.key: int(kv.value) for kv in status.values})
+    ros.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
+    client = AsyncParameterClient(ros.node, 'asrc_controller')
+    ros.spin_until(client.services_are_ready, 10.0, 'the controller')
+    # a change made before the recorder matched the controller's writer would be lost: change
+    # until one is on disk (the recorder's /diagnostics count), the last one to 0.3
+    values = iter([0.4, 0.3] * 20)
+    while written.get('/parameter_events', 0) < 1:
+        value = next(values)
+        assert ros.call(lambda: client.set_parameters(
+            [Parameter('varpi', value=value)])).results[0].successful
+        ros.spin_for(0.6)
+    if value != 0.3:
+        ros.call(lambda: client.set_parameters([Parameter('varpi', value=0.3)]))
+        ros.spin_until(lambda: written.get('/parameter_events', 0) >= 2, 10.0, 'the last one')
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(20) == 0
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    stored = yaml.safe_load(meta['custom_data'][PARAMETERS_KEY])['asrc_controller']
+    assert stored['ros__parameters']['varpi'] in (0.5, 0.4, 0.3)   # when it was fetched
+    with AnyReader([bag]) as reader:
+        events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
+    changes = [(e.node, p.name, p.value.double_value) for e in events
+               for p in e.changed_parameters]
+    assert changes and changes[-1] == ('/asrc_controller', 'varpi', 0.3)

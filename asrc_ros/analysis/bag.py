@@ -329,4 +329,5 @@ def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
         result.metrics['controller'] = params['asrc_controller'].get('controller')  # type: ignore
     changes = _live_changes(raws.get('/parameter_events', []),
                             deserializer('/parameter_events'))
+    result.metrics['live_parameter_changes'] = changes
     return RecordedRun(bag=bag, result=result, params=params, live_changes=changes)

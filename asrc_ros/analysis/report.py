@@ -21,7 +21,7 @@ import numpy as np
 from . import figures
 from .bag import RecordedRun
 
-__all__ = ['write_report', 'table3', 'pick_roles', 'PAPER_TABLE3']
+__all__ = ['write_report', 'table3', 'pick_roles', 'live_notes', 'PAPER_TABLE3']
 
 #: Table 3 of the paper: varpi -> (RMS E_p [m], RMS ‖τ‖ [N m])
 PAPER_TABLE3: dict[float, tuple[float, float]] = {0.5: (0.053, 89.78), 0.3: (0.0421, 75.46),
@@ -225,9 +225,17 @@ def _md_table(rows: list[list[str]]) -> str:
     return '\n'.join(lines)
 
 
+def live_notes(runs: Sequence[RecordedRun]) -> list[str]:
+    """One line per run whose controller parameters were changed while it ran."""
+    return [f'{r.name}: {r.live_changes} live parameter change(s) of asrc_controller during '
+            'the run (on /parameter_events in the bag); the settling band and the figures use '
+            'the recorded start values' for r in runs if r.live_changes]
+
+
 def _markdown(runs, sections, t3) -> str:
     out = ['# ASRC on the simulated Pioneer 3: recorded runs against the paper', '',
-           '## Runs', '', _md_table(_metric_rows(runs)), '']
+           '## Runs', '', _md_table(_metric_rows(runs)), '',
+           *(f'- {line}' for line in live_notes(runs)), '']
     if t3:
         out += ['## Table 3: performance of ASRC for various varpi', '', _md_table(_t3_rows(t3)),
                 '']
@@ -255,7 +263,8 @@ def _html(runs, sections, t3) -> str:
              'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}'
              '</style></head><body>',
              '<h1>ASRC on the simulated Pioneer 3: recorded runs against the paper</h1>',
-             '<h2>Runs</h2>', _html_table(_metric_rows(runs))]
+             '<h2>Runs</h2>', _html_table(_metric_rows(runs)),
+             ''.join(f'<p>{html.escape(line)}</p>' for line in live_notes(runs))]
     parts += ['<h2>Table 3: performance of ASRC for various varpi</h2>',
               _html_table(_t3_rows(t3)) if t3 else '<p>No varpi sweep among the bags.</p>']
     for title, fig, lines in sections:

@@ -89,7 +89,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.json:
         print(json.dumps(metrics, sort_keys=True))
     elif runs:
+        from ..analysis.report import live_notes
         print(table(runs))
+        for line in live_notes(runs):
+            print(f'note: {line}')
     if args.out and runs:
         from ..analysis.report import write_report
         try:
