@@ -111,7 +111,7 @@ def test_without_recorded_parameters_the_pioneer_defaults_and_no_settling(runs, 
     meta['rosbag2_bagfile_information']['custom_data'] = None
     (copy / 'metadata.yaml').write_text(yaml.safe_dump(meta))
     got = read_run(copy)
-    assert got.params == {} and got.kind == 'unknown'
+    assert got.params == {} and got.kind == 'asrc'          # told by the signals
     assert got.result.metrics['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'])
     assert got.result.metrics['settling_s'] is None
 

@@ -62,7 +62,15 @@ class RecordedRun:
 
     @property
     def kind(self) -> str:
-        return str(self.controller.get('controller', 'unknown'))
+        """asrc | asmc | pid: recorded, else told by the signals (a recovered bag has no
+        parameters): ASMC's K or ASRC's gamma is a number, the other NaN."""
+        if 'controller' in self.controller:
+            return str(self.controller['controller'])
+        s = self.result.signals
+        for kind, name in (('asmc', 'K'), ('asrc', 'gamma')):
+            if name in s and np.isfinite(s[name]).any():
+                return kind
+        return 'pid' if len(s.get('t', ())) else 'unknown'
 
 
 def _metadata(bag: Path) -> dict:
