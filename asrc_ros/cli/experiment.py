@@ -184,10 +184,15 @@ def run_ros(params: dict, duration: float, *, lockstep: bool = True,
                 if time.monotonic() > deadline:
                     raise AsrcError(f'the nodes did not appear within {stall_timeout:g} s')
                 _check_alive(procs + ([recorder] if recorder else []), log)
-            node.create_subscription(JointState, 'joint_states', lambda m: None, qos)
+            # the gate: the simulator starts once it sees this subscriber too; gone once the
+            # run is under way (one reader less on the lockstep's critical path)
+            gate = node.create_subscription(JointState, 'joint_states', lambda m: None, qos)
             last_count, last_change = 0, time.monotonic()
             while len(states) < n:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                if gate is not None and states:
+                    node.destroy_subscription(gate)
+                    gate = None
                 if len(states) != last_count:
                     last_count, last_change = len(states), time.monotonic()
                     if progress is not None and last_count % max(1, n // 20) == 0:
