@@ -52,7 +52,7 @@ def plain_loop(bag: Path):
     """What a user would write with rosbags alone, to the same metrics."""
     from rosbags.highlevel import AnyReader
 
-    from asrc_ros.analysis.bag import recorded_params, _metadata
+    from asrc_ros.analysis.bag import read_metadata, recorded_params
     from asrc_ros.core.experiment import CONTROLLER_SIGNALS, result_from_samples, settling_band
     from asrc_ros.core.odometry import yaw_from_quaternion
     from asrc_ros.core.plant import PlantParams
@@ -70,7 +70,7 @@ def plain_loop(bag: Path):
                                 yaw_from_quaternion(p.orientation.z, p.orientation.w))
             else:
                 states[stamp] = msg.position[:width]
-    params = recorded_params(_metadata(bag))
+    params = recorded_params(read_metadata(bag))
     return result_from_samples(states, truth, PlantParams.from_values(params['asrc_simulator']),
                                band=settling_band(params['asrc_controller']))
 

@@ -280,3 +280,9 @@ def test_live_parameter_changes_in_the_bag_are_counted_and_noted(runs, tmp_path)
         'tuned: 1 live parameter change(s) of asrc_controller during the run (on '
         '/parameter_events in the bag); the settling band and the figures use the recorded '
         'start values']
+
+
+def test_a_report_format_without_out_is_refused(runs):
+    proc = _analyze(runs['asmc'][0], '--format', 'html')
+    assert proc.returncode == 2 and proc.stdout == ''
+    assert proc.stderr == 'asrc_analyze: error: --format html: a report needs --out DIR\n'

@@ -29,8 +29,8 @@ from ..core.experiment import (CONTROLLER_SIGNALS, ExperimentResult, result_from
                                settling_band)
 from ..core.plant import PlantParams
 
-__all__ = ['BagError', 'RecordedRun', 'read_run', 'STATE_TOPIC', 'TRUTH_TOPIC',
-           'PARAMETERS_KEY']
+__all__ = ['BagError', 'RecordedRun', 'read_run', 'read_metadata', 'recorded_params',
+           'require_finished', 'STATE_TOPIC', 'TRUTH_TOPIC', 'PARAMETERS_KEY']
 
 STATE_TOPIC = '/asrc_controller/state'
 TRUTH_TOPIC = '/ground_truth'
@@ -73,7 +73,17 @@ class RecordedRun:
         return 'pid' if len(s.get('t', ())) else 'unknown'
 
 
-def _metadata(bag: Path) -> dict:
+def require_finished(bag: Path) -> None:
+    """Raise :class:`BagError` if ``bag`` is missing, or a directory without metadata.yaml."""
+    if not bag.exists():
+        raise BagError(f'{bag}: no such bag')
+    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
+        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
+        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
+
+
+def read_metadata(bag: Path) -> dict:
+    """The ``rosbag2_bagfile_information`` of ``bag``'s metadata.yaml."""
     try:
         meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
         return meta['rosbag2_bagfile_information']
@@ -191,7 +201,6 @@ def _stamp_ns(msg) -> int:
 def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object]:
     """The raw messages of the topics analysis needs, their types, and the bag's typestore."""
     from rosbags.highlevel import AnyReader
-    from rosbags.rosbag2 import ReaderError as Rosbag2Error
 
     wanted = (STATE_TOPIC, TRUTH_TOPIC, '/parameter_events')
     try:
@@ -215,7 +224,7 @@ def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object
             try:
                 for conn, _, raw in reader.messages(connections=conns):
                     raws[conn.topic].append(raw)
-            except (Rosbag2Error, Exception) as exc:   # noqa: B014 - any damage is one line
+            except Exception as exc:  # noqa: BLE001 - rosbags has several; any damage: one line
                 raise BagError(f'{bag}: truncated or damaged ({exc}); try asrc_recover') \
                     from None
         return raws, types, reader.typestore      # close() replaces it with an empty one
@@ -303,15 +312,11 @@ def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
     controller parameters.
     """
     bag = Path(bag)
-    if not bag.exists():
-        raise BagError(f'{bag}: no such bag')
+    require_finished(bag)
     if not bag.is_dir():
         raise BagError(f'{bag}: not a bag directory (a rosbag2 bag is a directory with '
                        'metadata.yaml)')
-    if not (bag / 'metadata.yaml').is_file():
-        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
-        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
-    params = recorded_params(_metadata(bag))
+    params = recorded_params(read_metadata(bag))
     raws, types, typestore = _read_raw(bag)
 
     def deserializer(topic):

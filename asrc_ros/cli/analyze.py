@@ -74,9 +74,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--out', type=Path, metavar='DIR',
                     help='write metrics.json, the figures (PNG) and the report into DIR')
-    ap.add_argument('--format', choices=('md', 'html'), default='md',
+    ap.add_argument('--format', choices=('md', 'html'),
                     help='report format with --out (default md)')
     args = ap.parse_args(argv)
+    if args.format and not args.out:
+        return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
     runs: list[RecordedRun] = []
     failed = False
     for bag in args.bags:
@@ -96,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out and runs:
         from ..analysis.report import write_report
         try:
-            written = write_report(runs, args.out, fmt=args.format)
+            written = write_report(runs, args.out, fmt=args.format or 'md')
         except OSError as exc:
             return fail('asrc_analyze', f'--out {args.out}: cannot write ({exc.strerror})')
         if not args.json:

@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..analysis.bag import BagError, require_finished
 from .common import fail
 
 __all__ = ['main', 'open_bag', 'BagError', 'PlayOptions', 'CLOCK_TOPIC']
@@ -54,10 +55,6 @@ CLOCK_TOPIC = '/clock'
 TRANSIENT_DEPTH = 1000          # HISTORY_QOS depth: a late reader still gets the history
 VOLATILE_DEPTH = 10             # the run's nodes' (and rmw's) depth of a volatile topic
 FLUSH_TIMEOUT = 0.5             # s; readers often acknowledge only on the 3-s heartbeat
-
-
-class BagError(Exception):
-    """A bag that cannot be played; the message says why."""
 
 
 @dataclass
@@ -84,11 +81,7 @@ def open_bag(bag: Path, prog: str = PROG) -> Any:
     """
     from rosbags.highlevel import AnyReader
 
-    if not bag.exists():
-        raise BagError(f'{bag}: no such bag')
-    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
-        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
-        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
+    require_finished(bag)
     if bag.suffix == '.bag':
         raise BagError(f'{bag}: a ROS 1 bag; {prog} reads rosbag2 bags (CDR)')
     try:

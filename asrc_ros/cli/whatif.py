@@ -276,10 +276,10 @@ def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
     controller, and the simulator the run was recorded with (else the one of ``params``)."""
     import yaml
 
-    from ..analysis.bag import BagError as AnalysisBagError, _metadata, recorded_params
+    from ..analysis.bag import read_metadata, recorded_params
     try:
-        sim = recorded_params(_metadata(bag)).get('asrc_simulator')
-    except AnalysisBagError:
+        sim = recorded_params(read_metadata(bag)).get('asrc_simulator')
+    except BagError:
         sim = None
     return yaml.safe_dump({'asrc_controller': {'ros__parameters': params['asrc_controller']},
                            'asrc_simulator': {'ros__parameters':
@@ -360,11 +360,12 @@ def _report(s: Summary) -> str:
 
 def _recorded(bag: Path) -> dict[str, dict[str, Any]]:
     """The recorded run's own parameters (``asrc_recorder`` stores them in metadata.yaml)."""
-    from ..analysis.bag import BagError as AnalysisBagError, _metadata, recorded_params
+    from ..analysis.bag import read_metadata, recorded_params
     from ..core.schema import CONTROLLER
     try:
-        stored = recorded_params(_metadata(bag)) if (bag / 'metadata.yaml').is_file() else {}
-    except AnalysisBagError as exc:
+        stored = recorded_params(read_metadata(bag)) if (bag / 'metadata.yaml').is_file() \
+            else {}
+    except BagError as exc:
         raise WhatIfError(str(exc)) from None
     if 'asrc_controller' not in stored:
         raise WhatIfError(f'{bag}: no recorded asrc_controller parameters; give --params-file '
