@@ -130,16 +130,17 @@ def test_a_repeated_sample_gets_the_same_command_and_does_not_advance_the_law(ro
     t = handshake(ros, pub, states)
     answers.clear()
     sample = joint_state(t, q=(0.1, 0.2), w=(-3.0, -3.0))
+    label = f'wheel {sample.header.stamp.sec}.{sample.header.stamp.nanosec:09d}'
+
+    def answering():                      # watchdog zeros ('wheel' alone) left out
+        return [a for a in answers if a[0] == label]
     pub.publish(sample)
-    ros.spin_until(lambda: states and answers, 5.0, 'the first answer')
+    ros.spin_until(lambda: states and answering(), 5.0, 'the first answer')
+    first = answering()[0]
     ros.spin_until(lambda: answers[-1][0] == 'wheel', 5.0, 'a sensor-timeout zero')
-    n = len(answers)
     pub.publish(sample)                                      # sent again, as lockstep does
-    ros.spin_until(lambda: any(a != answers[n - 1] for a in answers[n:]), 5.0,
-                   'the repeated answer')
-    answers[1] = next(a for a in answers[n:] if a[0] != 'wheel')
-    assert answers[1] == answers[0] and answers[0][0] == f'wheel {sample.header.stamp.sec}.' \
-        f'{sample.header.stamp.nanosec:09d}'
+    ros.spin_until(lambda: len(answering()) >= 2, 5.0, 'the repeated answer')
+    assert answering()[1] == first and first[1] != [0.0, 0.0]
     other = joint_state(t, q=(0.3, 0.2), w=(-3.0, -3.0))    # same stamp, other data: refused
     pub.publish(other)
     pub.publish(joint_state(t + 0.02, q=(0.1, 0.2), w=(-3.0, -3.0)))
