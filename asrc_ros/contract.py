@@ -23,11 +23,36 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'WHEEL_TORQUES', 'DESIRED', 'STATE
            'GROUND_TRUTH', 'PAYLOAD', 'PATHS', 'CMD_VEL', 'JOINT_TRAJECTORY', 'CLOCK',
            'PARAMETER_EVENTS', 'DIAGNOSTICS', 'RUN_TOPICS', 'PARAMETERS_KEY', 'WHATIF_KEY',
            'CONTROLLER_NODE', 'SIMULATOR_NODE', 'stamp_ns', 'stamp_label', 'node_topic',
-           'STATE_SUFFIX']
+           'STATE_SUFFIX', 'QosSpec', 'QOS_PROFILES', 'LIFESPAN']
 
 #: node names (also the executables and the parameter files' keys)
 CONTROLLER_NODE = 'asrc_controller'
 SIMULATOR_NODE = 'asrc_simulator'
+
+
+class QosSpec(NamedTuple):
+    """A QoS profile as data (the nodes make rclpy profiles of it, the bag writers rosbags
+    records): keep-last ``depth``, reliable, transient-local or volatile, a lifespan [s] (0:
+    none).
+    """
+
+    depth: int
+    transient_local: bool = False
+    lifespan: float = 0.0
+
+
+#: the recorded, non-control topics' samples live this long in the writer's history [s]: a
+#: recorder whose reader the writer matched late is handed what it missed (volatile, 1 lockstep
+#: start in 8 lost 27 states, measured), a reader that joins later (``ros2 topic echo
+#: --once``) only samples younger than this, never old data
+LIFESPAN = 1.0
+
+#: the QoS of the contract's topics by name: 'control' (reliable, volatile, depth 10),
+#: 'input' (reliable, keep the newest only: after a pause the controller acts on the current
+#: state, never on a backlog), 'history' (reliable, transient-local, 1000 samples of
+#: :data:`LIFESPAN`)
+QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10), 'input': QosSpec(1),
+                                    'history': QosSpec(1000, True, LIFESPAN)}
 
 
 class Topic(NamedTuple):
@@ -35,8 +60,7 @@ class Topic(NamedTuple):
 
     name: str
     type: str
-    #: 'control' (reliable, volatile, depth 10), 'input' (reliable, keep the newest only),
-    #: 'history' (reliable, volatile, a 1000-sample writer history for slow readers)
+    #: a key of :data:`QOS_PROFILES`
     qos: str
     doc: str
 
@@ -44,26 +68,27 @@ class Topic(NamedTuple):
 JOINT_STATES = Topic('joint_states', 'sensor_msgs/msg/JointState', 'control',
                      'simulator: encoder angles [rad], rates [rad/s], applied torques [N m]')
 WHEEL_TORQUES = Topic('wheel_torques', 'std_msgs/msg/Float64MultiArray', 'control',
-                      'controller: [tau_r, tau_l] [N m]; layout.dim[0].label names the '
+                      'controller: one torque per joint [N m] ([tau_r, tau_l] for the robot); '
+                      'layout.dim[0].label names the '
                       'JointState stamp it answers ("wheel <sec>.<nanosec>", "wheel" alone '
                       'for a zero of the watchdog or while not commanding)')
 DESIRED = Topic('desired_joint_states', 'sensor_msgs/msg/JointState', 'history',
-                "controller: the reference q^d [rad], q_dot^d [rad/s] per wheel")
+                "controller: the reference q^d [rad], q_dot^d [rad/s] per joint")
 STATE = Topic('~/state', 'sensor_msgs/msg/JointState', 'history',
-              "controller: every signal of a sample by name (position); the paper's units")
+              "controller: every signal of a sample by name (position); the law's units")
 ODOM = Topic('odom', 'nav_msgs/msg/Odometry', 'history',
              'simulator: encoder odometry through eq. (S)')
 GROUND_TRUTH = Topic('ground_truth', 'nav_msgs/msg/Odometry', 'history',
                      'simulator: the true pose, slip included')
 PAYLOAD = Topic('~/payload', 'sensor_msgs/msg/JointState', 'control',
-                'simulator: payload_on, payload_mass [kg], payload_x [m]')
+                'simulator: payload_on, payload_mass [kg], payload_x [m] (NaN: at the tip)')
 PATHS = tuple(Topic(f'path/{n}', 'nav_msgs/msg/Path', 'control', f'simulator: {n} path, 1 Hz')
               for n in ('odom', 'ground_truth', 'desired'))
 CMD_VEL = Topic('~/cmd_vel', 'geometry_msgs/msg/TwistStamped', 'input',
                 'controller (reference: cmd_vel): base velocity [m/s, rad/s]; '
-                'geometry_msgs/msg/Twist with cmd_vel_stamped: false')
+                'geometry_msgs/msg/Twist with cmd_vel.stamped: false')
 JOINT_TRAJECTORY = Topic('~/joint_trajectory', 'trajectory_msgs/msg/JointTrajectory', 'input',
-                         'controller (reference: joint_trajectory): wheel angle references')
+                         'controller (reference: joint_trajectory): joint angle references')
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'control',
               'simulator (publish_clock): simulated time')
 PARAMETER_EVENTS = Topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', 'control',

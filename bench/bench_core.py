@@ -150,7 +150,8 @@ def main() -> None:
 
     print('control-law step [us]')
     print(f'  ASRC special (paper robot)  {law_step_us(AsrcLaw()):7.2f}')
-    print(f'  ASRC general (C != 0)       {law_step_us(AsrcLaw(AsrcParams(structure="general"))):7.2f}')
+    general = AsrcLaw(AsrcParams(structure='general'))
+    print(f'  ASRC general (C != 0)       {law_step_us(general):7.2f}')
     print(f'  ASMC                        {law_step_us(AsmcLaw()):7.2f}')
     print(f'  PID                         {law_step_us(PidLaw()):7.2f}')
     print(f'  ASRC with numpy 2-vectors   {numpy_asrc_step_us():7.2f}   (for scale)')

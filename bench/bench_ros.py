@@ -214,7 +214,7 @@ def maxrate(args):
 
 
 def lockstep(args):
-    from asrc_ros.cli.experiment import run_ros
+    from asrc_ros.processes import run_ros
     from asrc_ros.core.config import load_params
     params = load_params([ROOT / 'config' / 'pioneer3.yaml', ROOT / 'config' / 'asrc1.yaml'])
     walls = []

@@ -1,13 +1,15 @@
 """
-Launch the simulated Pioneer 3 and the controller, optionally recorded (``ros2 launch``).
+Launch a simulated plant and the controller, optionally recorded (``ros2 launch``).
 
     ros2 launch asrc_ros asrc_sim.launch.py                       # ASRC1, free-running 50 Hz
     ros2 launch asrc_ros asrc_sim.launch.py config:=asmc lockstep:=true
     ros2 launch asrc_ros asrc_sim.launch.py record:=true bag:=bags/my_run   # + asrc_recorder
     ros2 launch asrc_ros asrc_sim.launch.py namespace:=robot1     # one robot of several
+    ros2 launch asrc_ros asrc_sim.launch.py config:=arm2           # the two-link arm, 1 kHz
 
-``config`` names a parameter file in share/asrc_ros/config (asrc1, asrc2, asmc, pid) or is a
-path to one, loaded over the default plant profile pioneer3.yaml, as ``asrc_run
+``config`` names a parameter file in share/asrc_ros/config (asrc1, asrc2, asmc, pid, arm2,
+arm2_asmc) or is a path to one, loaded over the default plant profile pioneer3.yaml (a file
+that sets ``plant: arm2`` simulates the arm instead), as ``asrc_run
 --params-file`` does (the shipped files are keyed ``/**/node``, so they apply under any
 namespace). With ``record:=true`` an ``asrc_recorder`` in the same namespace writes the run's
 topics to ``bag`` (empty: ``bags/<namespace or run>-<time>``) and the simulator waits for it
@@ -28,8 +30,9 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 ARGUMENTS = (
-    ('config', 'asrc1', 'parameter file of the controller: asrc1 | asrc2 | asmc | pid '
-                        '(share/asrc_ros/config), or a path to a .yaml'),
+    ('config', 'asrc1', 'parameter file: asrc1 | asrc2 | asmc | pid (the Pioneer 3), arm2 | '
+                        'arm2_asmc (the two-link arm) in share/asrc_ros/config, or a path to '
+                        'a .yaml'),
     ('namespace', '', 'namespace of the robot (its nodes and topics), e.g. robot1'),
     ('lockstep', 'false', 'true: advance the plant only when each command arrived '
                           '(deterministic, as fast as the nodes allow)'),

@@ -100,7 +100,8 @@ class Ros2:
 
     def run_all(self, commands, timeout: float = 60.0) -> list[subprocess.CompletedProcess]:
         """Independent ``ros2`` commands at once (each one's discovery takes seconds here);
-        each again while discovery has not caught up. Returned in order, not checked."""
+        each again while discovery has not caught up. Returned in order, not checked.
+        """
         from concurrent.futures import ThreadPoolExecutor
         with ThreadPoolExecutor(len(commands)) as pool:
             return list(pool.map(lambda args: self.run(*args, timeout=timeout, check=False),

@@ -160,6 +160,7 @@ class Loop:
         self.joints: list[tuple[float, list[float], list[float]]] = []
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         node = ros.node
+
         def on_state(m):
             state = dict(zip(m.name, m.position))
             state['_stamp'] = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
@@ -202,13 +203,14 @@ class Loop:
 
     def problem(self) -> str:
         """Why the loop is not running ('' when both processes run and the simulator
-        published within the last half second), with the end of the nodes' logs."""
+        published within the last second), with the end of the nodes' logs.
+        """
         why = ''
         for name, proc in (('simulator', self.sim), ('controller', self.ctrl)):
             if proc is None or proc.poll() is not None:
                 why = f'the {name} is not running ({proc and proc.returncode})'
-        if not why and (not self.joints or time.monotonic() - self.joints[-1][0] > 0.5):
-            why = 'no joint_states for half a second'
+        if not why and (not self.joints or time.monotonic() - self.joints[-1][0] > 1.0):
+            why = 'no joint_states for a second'
         if why:
             logs = ''.join(Path(p.log_path).read_text()[-600:] for p in self.ros.procs)
             return f'{why}\n{logs}'

@@ -4,8 +4,8 @@ The soak: a free-running pair for DURATION seconds with fault sequences on a sch
 Run by ``test_soak.py`` (started by ``conftest.py`` at the beginning of the test session, so it
 runs beside the other tests in a domain of its own): every PERIOD seconds the next fault of
 the faults is injected; after each, the RMS ``||e||`` of the window RECOVER..RECOVER+WINDOW s
-after it is noted (RECOVER_AFTER for a reset), and the resident memory of both nodes is sampled every 5 s. Writes one JSON file
-with all of it; the test judges it.
+after it is noted (RECOVER_AFTER for a reset), and the resident memory of both nodes is
+sampled every 5 s. Writes one JSON file with all of it; the test judges it.
 
     python test/soak_driver.py --domain 42 --duration 300 --out soak.json
 """
@@ -86,16 +86,17 @@ def main() -> int:
             loop.ctrl.send_signal(signal.SIGCONT)
 
         def bad_params():
-            for name, value in (('varpi', 1e308), ('gamma0', 150.0), ('kp', [1e308]),
-                                ('sensor_timeout', 1e-9)):
+            for name, value in (('asrc.varpi', 1e308), ('asrc.gamma0', 150.0),
+                                ('pid.kp', [1e308]), ('sensor_timeout', 1e-9)):
                 res = ros.call(lambda: params.set_parameters([Parameter(name, value=value)]))
                 if res.results[0].successful:
                     result['problems'].append(f'{name} = {value} was accepted')
 
         def trajectory():
-            ros.call(lambda: params.set_parameters([Parameter('circle_rates', value=[3.0, 2.0])]))
-            ros.spin_for(2.0)
-            ros.call(lambda: params.set_parameters([Parameter('circle_rates', value=[4.0, 3.0])]))
+            for rates, hold in (([3.0, 2.0], 2.0), ([4.0, 3.0], 0.0)):
+                ros.call(lambda: params.set_parameters(
+                    [Parameter('trajectory.circle_rates', value=rates)]))
+                ros.spin_for(hold)
 
         faults = [('reset', lambda: ros.call(lambda: reset.call_async(Trigger.Request()))),
                   ('disable 3 s', disable),

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from asrc_ros.analysis.bag import BagError, read_run
-from asrc_ros.analysis.report import PAPER_TABLE3, pick_roles, write_report
+from asrc_ros.analysis.report import pick_roles, write_report
+from asrc_ros.core.paper import TABLE3 as PAPER_TABLE3
 from asrc_ros.analysis.synth import write_run_bag
 from asrc_ros.core.config import apply_override, load_params
 from asrc_ros.core.experiment import run, settling_time
@@ -32,11 +33,24 @@ def runs(tmp_path_factory):
     """Short paper runs, computed and written as bags: (bag, params, result) by name."""
     root = tmp_path_factory.mktemp('bags')
     out = {}
-    for name, cfg, sets in (('asrc1', 'asrc1', ()), ('asrc1_varpi0.3', 'asrc1', ('varpi=0.3',)),
-                            ('asrc1_varpi0.1', 'asrc1', ('varpi=0.1',)),
+    for name, cfg, sets in (('asrc1', 'asrc1', ()),
+                            ('asrc1_varpi0.3', 'asrc1', ('asrc.varpi=0.3',)),
+                            ('asrc1_varpi0.1', 'asrc1', ('asrc.varpi=0.1',)),
                             ('asrc2', 'asrc2', ()), ('asmc', 'asmc', ())):
         params = params_of(cfg, *sets)
         result = run(params['asrc_controller'], params['asrc_simulator'], 6.0)
+        out[name] = (write_run_bag(result, params, root / name), params, result)
+    return out
+
+
+@pytest.fixture(scope='module')
+def arm_runs(tmp_path_factory):
+    """Short runs of the arm, ASRC and ASMC, written as bags: (bag, params, result)."""
+    root = tmp_path_factory.mktemp('arm_bags')
+    out = {}
+    for name in ('arm2', 'arm2_asmc'):
+        params = load_params([CONFIG / f'{name}.yaml'])
+        result = run(params['asrc_controller'], params['asrc_simulator'], 3.0)
         out[name] = (write_run_bag(result, params, root / name), params, result)
     return out
 
@@ -52,19 +66,37 @@ def test_settling_time_is_the_start_of_the_last_stay_inside_the_band():
     assert settling_time(t, np.r_[0.1, np.full(9, np.nan)], 0.5) is None  # NaN is not inside
 
 
-@pytest.mark.parametrize('name', ['asrc1', 'asmc'])
-def test_a_bag_of_a_computed_run_analyses_to_its_metrics(runs, name):
-    bag, params, result = runs[name]
+@pytest.mark.parametrize('name, kind, samples', [('asrc1', 'asrc', 300), ('asmc', 'asmc', 300),
+                                                 ('arm2', 'asrc', 3000),
+                                                 ('arm2_asmc', 'asmc', 3000)])
+def test_a_bag_of_a_computed_run_analyses_to_its_metrics(runs, arm_runs, name, kind, samples):
+    bag, params, result = {**runs, **arm_runs}[name]
     got = read_run(bag)
-    want = result.metrics
-    assert got.result.metrics['samples'] == want['samples'] == 300
+    want = result.metrics.as_dict()
+    assert got.result.metrics['samples'] == want['samples'] == samples
+    assert set(got.result.metrics) == set(want)
     for key, value in want.items():
         if isinstance(value, float):
             assert got.result.metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-12), key
         else:
             assert got.result.metrics[key] == value, key
-    assert got.params['asrc_controller']['controller'] == name[:4]
-    assert got.kind == name[:4]
+    assert got.params['asrc_controller']['controller'] == kind == got.kind
+    assert ('rms_ep_m' in want) == (name in runs)               # E_p: the robot's only
+
+
+def test_the_arm_report_draws_its_joints_and_gains(arm_runs, tmp_path):
+    recorded = [read_run(b) for b, _, _ in arm_runs.values()]
+    written = write_report(recorded, tmp_path / 'report')
+    assert sorted(p.name for p in written) == ['arm2_gain_1.png', 'arm2_gains_0.png',
+                                               'arm2_joints.png', 'metrics.json', 'report.md']
+    for p in written:
+        if p.suffix == '.png':
+            assert p.read_bytes()[:8] == PNG and p.stat().st_size > 10_000, p
+    md = (tmp_path / 'report' / 'report.md').read_text()
+    assert '![arm2: joint errors and torques](arm2_joints.png)' in md
+    assert 'No ASRC run among the bags.' not in md         # no robot sections without the robot
+    rms = arm_runs['arm2'][2].metrics.rms_e_rad
+    assert f'RMS ‖e‖ {rms:.4f} rad' in md
 
 
 def test_messages_off_the_common_layout_are_decoded_one_by_one(runs, tmp_path, monkeypatch):
@@ -133,8 +165,8 @@ def test_roles_table3_and_report(runs, tmp_path):
             assert p.read_bytes()[:8] == PNG and p.stat().st_size > 10_000, p
     doc = json.loads((tmp_path / 'report' / 'metrics.json').read_text())
     assert [c['varpi'] for c in doc['table3']] == [0.5, 0.3, 0.1]
-    assert [c['paper_rms_ep_m'] for c in doc['table3']] == [PAPER_TABLE3[v][0]
-                                                             for v in (0.5, 0.3, 0.1)]
+    assert [c['paper_rms_ep_m'] for c in doc['table3']] == \
+        [PAPER_TABLE3[v][0] for v in (0.5, 0.3, 0.1)]
     assert doc['table3'][1]['rms_ep_m'] == pytest.approx(
         runs['asrc1_varpi0.3'][2].metrics['rms_ep_m'])
     md = (tmp_path / 'report' / 'report.md').read_text()
@@ -182,9 +214,8 @@ def test_a_bag_of_another_robot_names_what_it_has(tmp_path):
     with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conn = writer.add_connection('/joint_states', 'sensor_msgs/msg/JointState', typestore=ts)
         msg = T['sensor_msgs/msg/JointState'](
-            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0,
-                                                                                 nanosec=0),
-                                            frame_id=''),
+            header=T['std_msgs/msg/Header'](
+                stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
             name=['front_left', 'front_right'], position=np.zeros(2), velocity=np.zeros(2),
             effort=np.zeros(0))
         writer.write(conn, 1, ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
@@ -203,12 +234,11 @@ def test_a_state_topic_of_other_fields_is_refused(tmp_path, runs):
         conn = writer.add_connection('/asrc_controller/state', 'sensor_msgs/msg/JointState',
                                      typestore=ts)
         msg = T['sensor_msgs/msg/JointState'](
-            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0,
-                                                                                 nanosec=0),
-                                            frame_id=''),
+            header=T['std_msgs/msg/Header'](
+                stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
             name=['a', 'b'], position=np.zeros(2), velocity=np.zeros(0), effort=np.zeros(0))
         writer.write(conn, 1, ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
-    with pytest.raises(BagError, match='has other fields than asrc_controller publishes'):
+    with pytest.raises(BagError, match=r"not a controller state \(no \['t', 'norm_e'"):
         read_run(bag)
 
 
@@ -275,7 +305,7 @@ def test_live_parameter_changes_in_the_bag_are_counted_and_noted(runs, tmp_path)
                              name='varpi', value=value)] * changed)
             writer.write(events, t, jazzy.serialize_cdr(msg, typ))
     got = read_run(out)
-    assert got.live_changes == 1 == got.result.metrics['live_parameter_changes']
+    assert got.live_changes == 1 == got.metrics()['live_parameter_changes']
     assert got.result.metrics['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'])
     assert live_notes([got, read_run(bag)]) == [
         'tuned: 1 live parameter change(s) of asrc_controller during the run (on '
@@ -287,3 +317,33 @@ def test_a_report_format_without_out_is_refused(runs):
     proc = _analyze(runs['asmc'][0], '--format', 'html')
     assert proc.returncode == 2 and proc.stdout == ''
     assert proc.stderr == 'asrc_analyze: error: --format html: a report needs --out DIR\n'
+
+
+def test_a_bag_with_lz4_chunks_reads_the_same(runs, tmp_path):
+    """Bags of other recorders (ros2 bag record with lz4) analyse as ours do."""
+    import shutil
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    bag, _, result = runs['asrc1']
+    out = tmp_path / 'asrc1'
+    out.mkdir()
+    shutil.copy(bag / 'metadata.yaml', out / 'metadata.yaml')
+    with (bag / 'asrc1.mcap').open('rb') as src, (out / 'asrc1.mcap').open('wb') as dst:
+        reader = make_reader(src)
+        writer = Writer(dst, compression=CompressionType.LZ4)
+        writer.start(profile='ros2', library='test')
+        summary = reader.get_summary()
+        schemas = {sid: writer.register_schema(s.name, s.encoding, s.data)
+                   for sid, s in summary.schemas.items()}
+        channels = {cid: writer.register_channel(ch.topic, ch.message_encoding,
+                                                 schemas[ch.schema_id], ch.metadata)
+                    for cid, ch in summary.channels.items()}
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            writer.add_message(channels[channel.id], message.log_time, message.data,
+                               message.publish_time, message.sequence)
+        writer.finish()
+    with (out / 'asrc1.mcap').open('rb') as fh:
+        assert {c.compression for c in make_reader(fh).get_summary().chunk_indexes} == {'lz4'}
+    got = read_run(out).result.metrics
+    assert got['rms_ep_m'] == pytest.approx(result.metrics['rms_ep_m'], rel=1e-12)
+    assert got.samples == result.metrics.samples

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from asrc_ros.cli.run import main
@@ -23,12 +24,13 @@ def asrc_run(*args, cwd=ROOT):
 def test_json_metrics_and_time_series(tmp_path):
     out = tmp_path / 'run'
     proc = asrc_run('--params-file', 'config/asrc1.yaml', '--duration', '5', '--json',
-                    '--set', 'varpi=0.3', '--out', str(out))
+                    '--set', 'asrc.varpi=0.3', '--out', str(out))
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads(proc.stdout)
     for key in ('rms_ep_m', 'rms_tau_nm', 'max_ep_m', 'rms_ep_truth_m'):
         assert metrics[key] > 0.0
     assert metrics['samples'] == 250 and metrics['controller'] == 'asrc'
+    assert metrics['plant'] == 'pioneer3' and metrics['max_e_rad'] >= metrics['rms_e_rad']
     assert json.loads((out / 'metrics.json').read_text()) == metrics
     with (out / 'timeseries.csv').open() as fh:
         rows = list(csv.DictReader(fh))
@@ -46,7 +48,7 @@ def test_bare_config_name_is_the_shipped_file_and_set_changes_the_run(capsys):
 
     by_path = metrics('--params-file', 'config/asrc1.yaml')
     assert metrics('--params-file', 'asrc1') == by_path
-    assert metrics('--params-file', 'asrc1', '--set', 'varpi=0.1')['rms_ep_m'] != \
+    assert metrics('--params-file', 'asrc1', '--set', 'asrc.varpi=0.1')['rms_ep_m'] != \
         by_path['rms_ep_m']
 
 
@@ -57,10 +59,16 @@ def test_paper_mode_prints_table(capsys):
 
 
 @pytest.mark.parametrize('args, fragment', [
-    (['--params-file', 'config/asrc1.yaml', '--set', 'varpy=0.3'], "did you mean 'varpi'"),
+    (['--params-file', 'config/asrc1.yaml', '--set', 'asrc.varpy=0.3'],
+     "did you mean 'asrc.varpi'"),
+    (['--params-file', 'config/asrc1.yaml', '--set', 'varpi=0.3'], 'now asrc.varpi'),
     (['--params-file', 'config/asrc1.yaml', '--duration', '-1'], 'must be a number of seconds'),
-    (['--params-file', 'config/asrc1.yaml', '--set', 'gamma0=0.05'], 'must be > beta'),
-    (['--params-file', 'config/asrc1.yaml', '--set', 'varpi=0'], 'varpi = 0.0: must be in [0.001, 10]'),
+    (['--params-file', 'config/asrc1.yaml', '--set', 'asrc.gamma0=0.05'],
+     'asrc.gamma0 = 0.05: must be > asrc.beta'),
+    (['--params-file', 'config/asrc1.yaml', '--set', 'asrc.varpi=0'],
+     'asrc.varpi = 0.0: must be in [0.001, 10]'),
+    (['--params-file', 'config/asrc1.yaml', '--set', 'asrc_simulator.plant=arm2'],
+     "joints = ['right_wheel_joint', 'left_wheel_joint']: must be the arm2 plant's joints"),
     (['--params-file', 'no/such.yaml'], 'cannot read parameter file'),
     (['--params-file', 'config/asrc1.yaml', '--out', '/proc/nope/x'], 'cannot write'),
     ([], 'give --params-file'),
@@ -76,7 +84,7 @@ def test_mistakes_give_one_line_and_exit_2(args, fragment):
 
 def test_malformed_yaml_file(tmp_path):
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('asrc_controller:\n  ros__parameters:\n    varpi: [0.5\n')
+    bad.write_text('asrc_controller:\n  ros__parameters:\n    asrc.varpi: [0.5\n')
     proc = asrc_run('--params-file', str(bad), '--duration', '1')
     assert proc.returncode == 2 and 'malformed YAML' in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
@@ -91,19 +99,27 @@ def test_paper_mode_writes_one_directory_per_run(tmp_path):
         assert json.loads((d / 'metrics.json').read_text())['samples'] == 50
 
 
-def test_result_from_samples_rebuilds_a_runs_metrics():
+@pytest.mark.parametrize('config', ['asrc1', 'arm2'])
+def test_result_from_arrays_rebuilds_a_runs_metrics(config):
     # what asrc_experiment and asrc_analyze do with recorded samples, without ROS
-    from asrc_ros.core.experiment import CONTROLLER_SIGNALS, result_from_samples, run
-    from asrc_ros.core.plant import PlantParams
-    from asrc_ros.core.schema import defaults
-    ref = run(defaults('asrc_controller'), defaults('asrc_simulator'), 5.0)
-    s = ref.signals
-    stamps = [int(round(t * 1e9)) for t in s['t']]
-    states = {k: [float(s[n][i]) for n in CONTROLLER_SIGNALS] for i, k in enumerate(stamps)}
-    truth = {k: (s['x_truth'][i], s['y_truth'][i], s['phi_truth'][i])
-             for i, k in enumerate(stamps)}
-    shuffled = dict(reversed(list(states.items())))          # order comes from the stamps
-    got = result_from_samples(shuffled, truth, PlantParams(), n=200).metrics
-    want = run(defaults('asrc_controller'), defaults('asrc_simulator'), 4.0).metrics
-    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'samples'):
-        assert got[key] == pytest.approx(want[key], rel=1e-12), key
+    from asrc_ros.core.config import load_params
+    from asrc_ros.core.experiment import result_from_arrays, run, settling_band
+    from asrc_ros.core.schema import validate
+    params = load_params([ROOT / 'config' / f'{config}.yaml'])
+    c, sim = params['asrc_controller'], params['asrc_simulator']
+    ref = run(c, sim, 2.0)
+    s, names = ref.signals, ref.state_names
+    stamps = np.array([int(round(t * 1e9)) for t in s['t']])
+    table = np.column_stack([s[n] for n in names])
+    poses = np.column_stack([s.get(k, np.zeros(len(stamps)))
+                             for k in ('x_truth', 'y_truth', 'phi_truth')])
+    order = np.arange(len(stamps))[::-1]                      # the order comes from the stamps
+    n = len(stamps) // 2
+    got = result_from_arrays(stamps[order], names, table[order], validate(
+        'asrc_simulator', sim).plant, c['controller'], stamps[order], poses[order], n=n,
+        band=settling_band(c)).metrics
+    want = run(c, sim, n * (s['t'][1] - s['t'][0])).metrics
+    assert got.samples == want.samples == n and got.plant == want.plant == sim['plant']
+    numbers = {k: v for k, v in want.as_dict().items() if isinstance(v, float)}
+    assert {k: got[k] for k in numbers} == pytest.approx(numbers, rel=1e-12)
+    assert (got.controller, got.settling_s) == (want.controller, want.settling_s)

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from asrc_ros.core.config import apply_override, load_params
+from asrc_ros.core.arm import Arm2Params
+from asrc_ros.core.config import LegacyParameterWarning, apply_override, load_params
 from asrc_ros.core.errors import ConfigError
 from asrc_ros.core.plant import PlantParams
 from asrc_ros.core.schema import CONTROLLER, NODES, SIMULATOR
@@ -22,52 +23,92 @@ def write(tmp_path, text, name='p.yaml'):
     return path
 
 
-def test_default_profile_file_equals_the_code_defaults():
-    doc = yaml.safe_load((CONFIG / 'pioneer3.yaml').read_text())
-    values = doc['/**/asrc_simulator']['ros__parameters']
-    assert set(values) == {f.name for f in fields(PlantParams)}
-    assert PlantParams.from_values(values) == PlantParams()
+@pytest.mark.parametrize('name, node, cls', [('pioneer3', 'pioneer3', PlantParams),
+                                             ('arm2', 'arm2', Arm2Params)])
+def test_plant_profile_files_equal_the_code_defaults(name, node, cls):
+    doc = yaml.safe_load((CONFIG / f'{name}.yaml').read_text())
+    body = doc['/**/asrc_simulator']['ros__parameters']
+    assert body['plant'] == node
+    assert set(body[node]) == {f.name for f in fields(cls) if f.metadata.get('spec')}
+    assert cls.from_values(load_params([CONFIG / f'{name}.yaml'])['asrc_simulator']) == cls()
 
 
-@pytest.mark.parametrize('name', ['asrc1', 'asrc2', 'asmc', 'pid', 'pioneer3'])
-def test_shipped_files_load(name):
+@pytest.mark.parametrize('name', ['asrc1', 'asrc2', 'asmc', 'pid', 'pioneer3', 'arm2',
+                                  'arm2_asmc'])
+def test_shipped_files_load_with_nested_names(name, recwarn):
     params = load_params([CONFIG / f'{name}.yaml'])
     assert set(params) == set(NODES)
+    assert not [w for w in recwarn if issubclass(w.category, LegacyParameterWarning)]
 
 
 def test_paper_gains_in_shipped_files():
     c1 = load_params([CONFIG / 'asrc1.yaml'])['asrc_controller']
     c2 = load_params([CONFIG / 'asrc2.yaml'])['asrc_controller']
     cm = load_params([CONFIG / 'asmc.yaml'])['asrc_controller']
-    assert (c1['varpi'], c1['theta_hat0'], c1['gamma0'], c1['alpha'], c1['alpha3'],
-            c1['beta'], c1['varsigma']) == (0.5, [20.0, 20.0], 20.0, [10.0, 10.0], 10.0, 0.1, 10.0)
-    assert (c2['theta_hat0'], c2['gamma0']) == ([10.0, 10.0], 10.0)
-    assert (cm['controller'], cm['K_bar'], cm['K0'], cm['epsilon']) == ('asmc', 10.0, 35.0, 0.5)
+    assert tuple(c1[f'asrc.{k}'] for k in ('varpi', 'theta_hat0', 'gamma0', 'alpha', 'alpha3',
+                                           'beta', 'varsigma')) == \
+        (0.5, [20.0, 20.0], 20.0, [10.0, 10.0], 10.0, 0.1, 10.0)
+    assert (c2['asrc.theta_hat0'], c2['asrc.gamma0']) == ([10.0, 10.0], 10.0)
+    assert (cm['controller'], cm['asmc.K_bar'], cm['asmc.K0'], cm['asmc.epsilon']) == \
+        ('asmc', 10.0, 35.0, 0.5)
+    assert c1['trajectory.kind'] == 'circle' and c1['trajectory.circle_rates'] == [4.0, 3.0]
+
+
+def test_nested_and_dotted_yaml_are_the_same_parameters(tmp_path):
+    nested = write(tmp_path, 'asrc_controller:\n  ros__parameters:\n    asrc:\n'
+                             '      varpi: 0.3\n    asmc:\n      beta: 0.2\n', 'a.yaml')
+    dotted = write(tmp_path, 'asrc_controller:\n  ros__parameters:\n    asrc.varpi: 0.3\n'
+                             '    asmc.beta: 0.2\n', 'b.yaml')
+    a, b = (load_params([f])['asrc_controller'] for f in (nested, dotted))
+    assert a == b and a['asrc.varpi'] == 0.3 and a['asmc.beta'] == 0.2
+    assert a['asrc.beta'] == 0.1                       # ASRC's beta is another parameter
+
+
+def test_flat_files_of_0_1_are_read_with_one_note(tmp_path):
+    old = write(tmp_path, 'asrc_controller:\n  ros__parameters:\n    varpi: 0.3\n'
+                          '    asmc_beta: 0.2\n    Omega: [2.0]\n    trajectory: straight\n'
+                          '    right_wheel_joint: r\nasrc_simulator:\n  ros__parameters:\n'
+                          '    payload_mass: 0.0\n    left_wheel_joint: l\n')
+    with pytest.warns(LegacyParameterWarning) as notes:
+        params = load_params([old])
+    c, s = params['asrc_controller'], params['asrc_simulator']
+    assert (c['asrc.varpi'], c['asmc.beta'], c['trajectory.kind']) == (0.3, 0.2, 'straight')
+    assert c['asrc.Omega'] == c['asmc.Omega'] == [2.0]          # it was both laws'
+    assert c['joints'] == ['r', 'left_wheel_joint']
+    assert s['pioneer3.payload_mass'] == 0.0
+    assert s['pioneer3.joints'] == ['right_wheel_joint', 'l']
+    assert len(notes) == 2                                       # one per file and node
+    assert all('\n' not in str(w.message) and 'varpi -> asrc.varpi' in str(notes[0].message)
+               for w in notes)
 
 
 def test_later_files_and_wildcards_win(tmp_path):
-    a = write(tmp_path, 'asrc_controller:\n  ros__parameters:\n    varpi: 0.3\n', 'a.yaml')
-    b = write(tmp_path, '/**:\n  ros__parameters:\n    varpi: 0.1\n    payload_mass: 0.0\n',
-              'b.yaml')
+    a = write(tmp_path, 'asrc_controller:\n  ros__parameters:\n    asrc:\n      varpi: 0.3\n',
+              'a.yaml')
+    b = write(tmp_path, '/**:\n  ros__parameters:\n    asrc.varpi: 0.1\n'
+                        '    pioneer3.payload_mass: 0.0\n', 'b.yaml')
     params = load_params([a, b])
-    assert params['asrc_controller']['varpi'] == 0.1
-    assert params['asrc_simulator']['payload_mass'] == 0.0
-    assert load_params([b, a])['asrc_controller']['varpi'] == 0.3
+    assert params['asrc_controller']['asrc.varpi'] == 0.1
+    assert params['asrc_simulator']['pioneer3.payload_mass'] == 0.0
+    assert load_params([b, a])['asrc_controller']['asrc.varpi'] == 0.3
 
 
 def test_namespaced_node_keys(tmp_path):
-    a = write(tmp_path, '/robot/asrc_controller:\n  ros__parameters:\n    varpi: 0.2\n')
-    assert load_params([a])['asrc_controller']['varpi'] == 0.2
+    a = write(tmp_path, '/robot/asrc_controller:\n  ros__parameters:\n    asrc.varpi: 0.2\n')
+    assert load_params([a])['asrc_controller']['asrc.varpi'] == 0.2
 
 
 @pytest.mark.parametrize('text, fragment', [
-    ('asrc_controller:\n  ros__parameters:\n    varpy: 0.3\n', "did you mean 'varpi'"),
-    ('asrc_controller:\n  ros__parameters:\n    varpi: 1\n', 'decimal point'),
-    ('asrc_controller:\n  ros__parameters:\n    alpha: [10, 10]\n', 'list of doubles'),
+    ('asrc_controller:\n  ros__parameters:\n    asrc.varpy: 0.3\n', "did you mean 'asrc.varpi'"),
+    ('asrc_controller:\n  ros__parameters:\n    asrc:\n      varpy: 0.3\n',
+     "did you mean 'asrc.varpi'"),
+    ('asrc_controller:\n  ros__parameters:\n    asrc.varpi: 1\n', 'decimal point'),
+    ('asrc_controller:\n  ros__parameters:\n    asrc.alpha: [10, 10]\n', 'list of doubles'),
     ('asrc_controller:\n  ros__parameters:\n    controller: lqr\n', "one of ['asrc'"),
-    ('asrc_controller:\n  ros__parameters:\n    varpi: [0.5\n', 'malformed YAML at line'),
-    ('ctrl:\n  ros__parameters:\n    varpi: 0.5\n', "unknown node 'ctrl'"),
-    ('asrc_controller:\n  varpi: 0.5\n', "exactly 'ros__parameters'"),
+    ('asrc_controller:\n  ros__parameters:\n    asrc.varpi: [0.5\n', 'malformed YAML at line'),
+    ('ctrl:\n  ros__parameters:\n    asrc.varpi: 0.5\n', "unknown node 'ctrl'"),
+    ('asrc_controller:\n  asrc.varpi: 0.5\n', "exactly 'ros__parameters'"),
+    ('asrc_simulator:\n  ros__parameters:\n    arm2.joints: []\n', 'non-empty list of strings'),
     ('- a\n- b\n', 'must map node names'),
 ])
 def test_bad_files_give_one_clear_line(tmp_path, text, fragment):
@@ -84,22 +125,26 @@ def test_missing_file(tmp_path):
 
 def test_overrides():
     params = load_params([])
-    assert apply_override(params, 'varpi=1') == ('asrc_controller', 'varpi')
-    assert params['asrc_controller']['varpi'] == 1.0                 # lenient on the CLI
-    apply_override(params, 'theta_hat0=[5, 6]')
-    assert params['asrc_controller']['theta_hat0'] == [5.0, 6.0]
-    apply_override(params, 'asrc_simulator.payload_mass=0.0')
-    assert params['asrc_simulator']['payload_mass'] == 0.0
+    assert apply_override(params, 'asrc.varpi=1') == ('asrc_controller', 'asrc.varpi')
+    assert params['asrc_controller']['asrc.varpi'] == 1.0           # lenient on the CLI
+    apply_override(params, 'asrc.theta_hat0=[5, 6]')
+    assert params['asrc_controller']['asrc.theta_hat0'] == [5.0, 6.0]
+    apply_override(params, 'pioneer3.payload_mass=0.0')
+    assert params['asrc_simulator']['pioneer3.payload_mass'] == 0.0
     apply_override(params, 'controller=asmc')
     assert params['asrc_controller']['controller'] == 'asmc'
+    assert apply_override(params, 'asrc_simulator.rate_hz=100') == ('asrc_simulator', 'rate_hz')
+    assert params['asrc_simulator']['rate_hz'] == 100.0
 
 
 @pytest.mark.parametrize('text, fragment', [
-    ('varpi', 'NAME=VALUE'),
-    ('varpy=0.3', "did you mean 'varpi'"),
-    ('varpi=abc', 'must be a double'),
+    ('asrc.varpi', 'NAME=VALUE'),
+    ('asrc.varpy=0.3', "did you mean 'asrc.varpi'"),
+    ('varpi=0.3', 'the flat name of asrc_ros 0.1, now asrc.varpi'),
+    ('asrc.varpi=abc', 'must be a double'),
     ('controller=lqr', 'one of'),
-    ('asrc_controller.payload_mass=1.0', 'unknown parameter'),
+    ('rate_hz=100', "a parameter of asrc_controller and asrc_simulator"),
+    ('asrc_controller.pioneer3.payload_mass=1.0', 'unknown parameter'),
 ])
 def test_bad_overrides(text, fragment):
     with pytest.raises(ConfigError, match=fragment.replace('(', r'\(')):

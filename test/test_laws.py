@@ -187,7 +187,7 @@ def test_asrc_invariants_hold_after_every_sample(seq, structure, varpi, beta, va
 @settings(max_examples=200, deadline=None)
 @given(samples, st.floats(0.01, 5.0), st.floats(0.01, 50.0))
 def test_asmc_gain_never_below_beta(seq, epsilon, beta):
-    law = AsmcLaw(AsmcParams(epsilon=epsilon, asmc_beta=beta, K0=beta + 0.5, K_bar=100.0))
+    law = AsmcLaw(AsmcParams(epsilon=epsilon, beta=beta, K0=beta + 0.5, K_bar=100.0))
     for er, el, vr, vl, dt in seq:
         tau = law.step([er, el], [vr, vl], dt)
         assert law.state.K >= beta
@@ -360,6 +360,12 @@ def test_non_finite_or_malformed_samples_are_refused_and_state_kept(law):
     assert repr(law.state) == before
 
 
-def test_make_law_ignores_other_laws_parameters():
-    law = make_law('asmc', {'K0': 40.0, 'varpi': 0.3, 'kp': [1.0]})
+def test_make_law_refuses_names_that_are_not_the_laws():
+    law = make_law('asmc', {'K0': 40.0})
     assert isinstance(law, AsmcLaw) and law.state.K == 40.0
+    # a typo, or another law's parameter, must not run on the default
+    with pytest.raises(ParameterError, match="varpii = 0.01: is not a parameter of asrc.*"
+                                             "did you mean 'varpi'"):
+        make_law('asrc', {'varpii': 0.01})
+    with pytest.raises(ParameterError, match='varpi = 0.3: is not a parameter of asmc'):
+        make_law('asmc', {'K0': 40.0, 'varpi': 0.3})

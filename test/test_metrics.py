@@ -34,7 +34,7 @@ def straight(lag_rad: np.ndarray, tau_r=None, tau_l=None, norm_e_f=None) -> dict
 
 def test_e_p_is_the_rms_and_max_of_the_position_distance():
     lag = 0.01 * np.arange(N)                         # the wheels fall behind linearly
-    m = metrics_of(straight(lag), PlantParams())
+    m, _ = metrics_of(straight(lag), PlantParams())
     # on a straight line E_p_k = r * lag_k exactly: RMS = r c sqrt(mean k^2), max = r c (N-1)
     k = np.arange(N)
     assert m['rms_ep_m'] == pytest.approx(R * 0.01 * math.sqrt(np.mean(k ** 2.0)), rel=1e-12)
@@ -48,14 +48,14 @@ def test_e_p_is_the_rms_and_max_of_the_position_distance():
 def test_rms_tau_and_max_tau():
     tau_r = np.where(np.arange(N) % 2 == 0, 3.0, -3.0)
     tau_l = np.full(N, 4.0)
-    m = metrics_of(straight(np.zeros(N), tau_r, tau_l), PlantParams())
+    m, _ = metrics_of(straight(np.zeros(N), tau_r, tau_l), PlantParams())
     assert m['rms_tau_nm'] == 5.0 and m['max_tau_nm'] == 5.0       # |(+-3, 4)| = 5
 
 
 def test_chattering_counts_the_sign_changes_per_second_and_wheel():
     tau_r = np.where(np.arange(N) % 2 == 0, 3.0, -3.0)              # N - 1 = 100 changes
     tau_l = np.where(np.arange(N) < 50, 2.0, -2.0)                  # 1 change
-    m = metrics_of(straight(np.zeros(N), tau_r, tau_l), PlantParams())
+    m, _ = metrics_of(straight(np.zeros(N), tau_r, tau_l), PlantParams())
     span = T * (N - 1)                                              # 2.0 s
     assert m['chatter_hz'] == pytest.approx((100 + 1) / 2 / span)
     # ripple: RMS of the sample-to-sample change over RMS |tau|
@@ -74,8 +74,8 @@ def test_settling_time_is_the_start_of_the_stay_inside_the_band():
     e_f[-1] = 0.7
     assert settling_time(t, e_f, 0.5) is None                       # ends outside
     assert settling_time(t, e_f, None) is None
-    m = metrics_of(straight(np.zeros(N), norm_e_f=np.where(np.arange(N) < 60, 1.0, 0.1)),
-                   PlantParams(), band=0.5)
+    m, _ = metrics_of(straight(np.zeros(N), norm_e_f=np.where(np.arange(N) < 60, 1.0, 0.1)),
+                      PlantParams(), band=0.5)
     assert m['settling_s'] == pytest.approx(60 * T)
 
 
@@ -89,3 +89,26 @@ def test_the_growth_condition_is_strict_at_e_dot_e_zero():
     law = AsrcLaw(AsrcParams())
     law.step([0.6, 0.0], [1e-9, 0.5], T)                # the least positive e . e_dot: grow
     assert law.state.branch is Branch.GROW and law.state.gamma > 20.0
+
+
+def test_a_plant_without_a_base_has_the_joint_metrics_and_no_e_p():
+    from asrc_ros.core.arm import Arm2Params
+    k = np.arange(N, dtype=float)
+    norm_e = 0.01 * k                                   # 0 .. 1 rad
+    tau = {f'tau_{j}': np.where(np.arange(N) % (i + 2) == 0, 1.0, -1.0)
+           for i, j in enumerate(('1', '2', '3'))}
+    s = {'t': T * k, 'norm_e': norm_e, 'norm_e_f': norm_e, **tau,
+         'norm_tau': np.sqrt(3.0) * np.ones(N), 'gamma': np.linspace(5.0, 2.0, N)}
+    m, derived = metrics_of(s, Arm2Params(), band=0.5, controller='asrc')
+    assert m.base is None and derived == {} and 'rms_ep_m' not in m
+    assert m.plant == 'arm2' and m.controller == 'asrc' and m.samples == N
+    assert m.rms_e_rad == pytest.approx(0.01 * math.sqrt(np.mean(k ** 2)), rel=1e-12)
+    assert m.max_e_rad == pytest.approx(1.0) and m.rms_tau_nm == pytest.approx(math.sqrt(3.0))
+    # sign changes: joint 1 every sample (100), joint 2 at each edge of its 1-in-3 pattern,
+    # joint 3 of its 1-in-4: counted from the signals themselves, per joint and second
+    changes = sum(int(np.count_nonzero(np.diff(np.sign(x)) != 0)) for x in tau.values())
+    assert m.chatter_hz == pytest.approx(changes / 3 / (T * (N - 1)))
+    assert m.final_gains == {'gamma': pytest.approx(2.0)}
+    assert m['final_gamma'] == m.final_gains['gamma']
+    assert m.settling_s is None                         # ends at 1.0 > 0.5: outside the band
+    assert dict(m) == m.as_dict() and 'base' not in m and 'final_gains' not in m

@@ -18,8 +18,8 @@ from asrc_ros.core.experiment import run
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RUNS = {
     'asrc_0.5': ('asrc1.yaml', ()),
-    'asrc_0.3': ('asrc1.yaml', ('varpi=0.3',)),
-    'asrc_0.1': ('asrc1.yaml', ('varpi=0.1',)),
+    'asrc_0.3': ('asrc1.yaml', ('asrc.varpi=0.3',)),
+    'asrc_0.1': ('asrc1.yaml', ('asrc.varpi=0.1',)),
     'asrc2': ('asrc2.yaml', ()),
     'asmc': ('asmc.yaml', ()),
 }
@@ -44,12 +44,12 @@ def test_a_asrc_beats_asmc_and_table3_order(runs):
     assert ep['asrc_0.1'] <= ep['asrc_0.3'] <= ep['asrc_0.5']
 
 
-@pytest.mark.parametrize('variant', ['disturbance_frequency=[0.4, 0.7]',
-                                     'payload_positions=[-0.1, 0.12, 0.05]',
-                                     'payload_first_on=2.0'])
+@pytest.mark.parametrize('variant', ['pioneer3.disturbance_frequency=[0.4, 0.7]',
+                                     'pioneer3.payload_positions=[-0.1, 0.12, 0.05]',
+                                     'pioneer3.payload_first_on=2.0'])
 def test_a_table3_order_survives_a_changed_profile(variant):
-    ep = {k: experiment(k, variant).metrics['rms_ep_m'] for k in ('asrc_0.1', 'asrc_0.3',
-                                                                   'asrc_0.5', 'asmc')}
+    ep = {k: experiment(k, variant).metrics['rms_ep_m']
+          for k in ('asrc_0.1', 'asrc_0.3', 'asrc_0.5', 'asmc')}
     assert ep['asrc_0.1'] <= ep['asrc_0.3'] <= ep['asrc_0.5'] < ep['asmc']
 
 
@@ -90,12 +90,12 @@ def test_c_asrc_gains_fall_while_error_falls_and_hold_inside_varpi(runs):
 
 def test_d_asrc2_reaches_asrc1_accuracy(runs):
     def last30(r):
-        s = r.signals
+        s = r.columns()
         return np.sqrt(np.mean(s['E_p'][s['t'] >= 30.0] ** 2))
     a1, a2 = last30(runs['asrc_0.5']), last30(runs['asrc2'])
     assert abs(a2 - a1) <= 0.2 * a1
     # and starts worse: the low initial gains let the error grow first (Fig. 7)
-    early = lambda r: r.signals['E_p'][r.signals['t'] <= 2.0].max()   # noqa: E731
+    early = lambda r: r.derived['E_p'][r.t <= 2.0].max()   # noqa: E731
     assert early(runs['asrc2']) > early(runs['asrc_0.5'])
 
 
@@ -125,7 +125,7 @@ def test_varpi_01_chatters_during_start_up(runs):
 @pytest.mark.parametrize('law', ['asrc1.yaml', 'asmc.yaml', 'pid.yaml'])
 def test_every_law_tracks_every_trajectory(law, trajectory):
     params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / law])
-    apply_override(params, f'trajectory={trajectory}')
+    apply_override(params, f'trajectory.kind={trajectory}')
     r = run(params['asrc_controller'], params['asrc_simulator'], 20.0)
     s = r.signals
     assert np.all(np.isfinite(s['tau_r'])) and np.all(np.isfinite(s['tau_l']))
@@ -134,3 +134,43 @@ def test_every_law_tracks_every_trajectory(law, trajectory):
     # boundary: 1.3 times it, after the start
     assert s['norm_e'][late].max() < 0.65
     assert r.metrics['max_ep_m'] < 0.45
+
+
+# ------------------------------------------------------------------ the theory on the arm
+
+def arm(file='arm2.yaml', *sets, duration=20.0):
+    params = load_params([CONFIG / file])
+    for text in sets:
+        apply_override(params, text)
+    return run(params['asrc_controller'], params['asrc_simulator'], duration)
+
+
+@pytest.fixture(scope='module')
+def arm_runs():
+    out = {f'asrc_{v}': arm('arm2.yaml', f'asrc.varpi={v}') for v in (0.1, 0.3, 0.5, 1.0)}
+    out['asmc'] = arm('arm2_asmc.yaml')
+    return out
+
+
+def test_arm_general_asrc_beats_asmc_and_the_error_shrinks_with_varpi(arm_runs):
+    e = {k: r.metrics.rms_e_rad for k, r in arm_runs.items()}
+    assert e['asrc_0.1'] <= e['asrc_0.3'] <= e['asrc_0.5'] <= e['asrc_1.0']
+    assert e['asrc_0.3'] < 0.5 * e['asmc']                     # measured: 0.019 vs 0.084
+    # with no more torque to do it (within 10 %)
+    assert arm_runs['asrc_0.3'].metrics.rms_tau_nm < 1.1 * arm_runs['asmc'].metrics.rms_tau_nm
+    assert e['asrc_0.3'] < 0.03 and arm_runs['asrc_0.3'].metrics.max_e_rad < 0.05
+
+
+def test_arm_runs_the_general_law_within_its_bounds(arm_runs):
+    for name, r in arm_runs.items():
+        s = r.signals
+        assert r.metrics.plant == 'arm2' and r.metrics.base is None
+        assert np.all(np.abs(s['tau_1']) <= 150.0) and np.all(np.abs(s['tau_2']) <= 15.0)
+        if name.startswith('asrc'):
+            assert 'theta_hat_2' in s                           # Y = [1, |xi|, |xi|^2]
+            gains = np.column_stack([s['theta_hat_0'], s['theta_hat_1'], s['theta_hat_2']])
+            assert gains.max() <= 2.0 and gains.min() >= 0.0 and s['gamma'].min() >= 0.1
+            assert s['saturated'].sum() == 0, name               # the sampled loop holds
+    # the smaller varpi, the more the input switches (the price of the tighter band)
+    chatter = [arm_runs[f'asrc_{v}'].metrics.chatter_hz for v in (0.1, 0.3, 0.5)]
+    assert chatter[0] > chatter[1] > chatter[2]

@@ -183,8 +183,11 @@ def test_loop_plays_again_and_clock_jumps_back_to_the_start_each_pass(ros, tmp_p
     assert 'passes' in out and '(stopped)' in out and 'jumps back' in out
 
 
-def test_a_use_sim_time_controller_follows_the_players_clock(ros, bag100):
-    bag, _, _ = bag100
+def test_a_use_sim_time_controller_follows_the_players_clock(ros, tmp_path):
+    # 8 s of bag: the controller's readers may match the player's writers up to 2.5 s late
+    # (discovery), and what they miss is gone (volatile)
+    bag = tmp_path / 'bag400'
+    write_bag(bag, {'/joint_states': (VOLATILE, ramp(400))})
     ctrl = ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {
         'use_sim_time': True, 'publish_on': 'timer', 'sensor_timeout': 0.5}})
     states = listen(ros, '/asrc_controller/state', KEEP_ALL_LATCHED, JointState, raw=False)
@@ -193,7 +196,7 @@ def test_a_use_sim_time_controller_follows_the_players_clock(ros, bag100):
     finish(ros, proc, lambda: len(states) >= 20)
     # the timer commands are stamped with the controller's clock: the bag's log time, 1000 s
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in states]
-    assert all(1000.0 <= s <= 1002.0 for s in stamps), stamps[:5]
+    assert all(1000.0 <= s <= 1008.0 for s in stamps), stamps[:5]
     assert ctrl.poll() is None
 
 
@@ -248,12 +251,13 @@ def by_stamp(msgs) -> dict[int, np.ndarray]:
             for _, _, m in msgs}
 
 
-def ep_of(bag: dict[str, list]) -> dict:
-    from asrc_ros.core.experiment import CONTROLLER_SIGNALS, result_from_samples
+def ep_of(bag: dict[str, list]):
+    from asrc_ros.core.experiment import result_from_arrays
     from asrc_ros.core.plant import PlantParams
-    states = {k: list(v[:len(CONTROLLER_SIGNALS)]) for k, v in by_stamp(
-        bag['/asrc_controller/state']).items()}
-    return result_from_samples(states, {}, PlantParams()).metrics
+    msgs = bag['/asrc_controller/state']
+    states = by_stamp(msgs)
+    return result_from_arrays(np.array(list(states)), list(msgs[0][2].name),
+                              np.array(list(states.values())), PlantParams()).metrics
 
 
 def whatif(*args) -> dict:
@@ -266,9 +270,10 @@ def whatif(*args) -> dict:
 
 def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, tmp_path):
     from asrc_ros.core.config import load_params
-    from asrc_ros.nodes.controller import STATE_NAMES
+    from asrc_ros.core.session import ControlSession
     files = [ROOT / 'config' / 'pioneer3.yaml', ROOT / 'config' / 'asrc1.yaml']
     params = load_params(files)
+    names = list(ControlSession(params['asrc_controller']).signal_names)
     bag = tmp_path / 'asrc1'
     rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {'bag': str(bag)}})
     sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
@@ -291,9 +296,9 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
     # every command the controller sent for a sample, to the bit
     want, got = answered(recorded['/wheel_torques']), answered(replay['/wheel_torques'])
     assert len(want) > 200 and all(got[label] == tau for label, tau in want.items())
-    # the state the node published, sample for sample (NaN where the law has no such gain)
-    assert [list(m.name) for _, _, m in replay['/asrc_controller/state']] == \
-        [list(STATE_NAMES)] * 250
+    # the state the node published, sample for sample, with the same names
+    assert [list(m.name) for _, _, m in replay['/asrc_controller/state']] == [names] * 250
+    assert [list(m.name) for _, _, m in recorded['/asrc_controller/state']] == [names] * 250
     want_s, got_s = by_stamp(recorded['/asrc_controller/state']), \
         by_stamp(replay['/asrc_controller/state'])
     assert list(got_s) == sorted(want_s)
@@ -307,7 +312,7 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
     # without --params-file: the recorded run's own parameters, the same answers
     own = whatif(bag, '--out', tmp_path / 'own')
     assert own['max_tau_difference'] == 0.0 and own['matched'] == 250
-    other = whatif(bag, '--set', 'varpi=0.1', '--out', tmp_path / 'varpi01')
+    other = whatif(bag, '--set', 'asrc.varpi=0.1', '--out', tmp_path / 'varpi01')
     asmc = whatif(bag, '--params-file', 'asmc', '--out', tmp_path / 'asmc')
     assert other['max_tau_difference'] > 1.0 and asmc['max_tau_difference'] > 1.0
     assert asmc['controller'] == 'asmc'
@@ -318,7 +323,7 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
     # asrc_analyze reads a what-if bag as a run of the what-if controller
     from asrc_ros.analysis.bag import read_run
     analysed = read_run(tmp_path / 'varpi01')
-    assert analysed.controller['varpi'] == 0.1 and analysed.kind == 'asrc'
+    assert analysed.controller['asrc.varpi'] == 0.1 and analysed.kind == 'asrc'
     assert analysed.result.metrics['rms_ep_m'] == pytest.approx(ep, abs=1e-12)
     assert analysed.result.metrics['rms_tau_nm'] == pytest.approx(other['rms_tau_whatif'],
                                                                   rel=1e-12)
@@ -327,7 +332,6 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
 def test_whatif_answers_a_resent_sample_again_and_refuses_what_the_node_refuses(tmp_path):
     from asrc_ros.core.config import load_params
     from asrc_ros.core.session import ControlSession
-    from asrc_ros.nodes.controller import STATE_NAMES
     ts = _typestore()
     period = PERIOD_NS
     samples = [(k * period, [0.08 * k, 0.06 * k], [4.0 - 0.01 * k, 3.0]) for k in range(30)]
@@ -352,7 +356,7 @@ def test_whatif_answers_a_resent_sample_again_and_refuses_what_the_node_refuses(
     torques = [list(m.data) for _, _, m in read_bag(tmp_path / 'out')['/wheel_torques']]
     assert torques == want[:11] + [want[10]] + want[11:]
     states = read_bag(tmp_path / 'out')['/asrc_controller/state']
-    rejected = STATE_NAMES.index('rejected_samples')
+    rejected = session.signal_names.index('rejected_samples')
     assert [m.position[rejected] for _, _, m in states] == [0.0] * 21 + [2.0] * 9
 
 
@@ -365,13 +369,13 @@ def test_whatif_refuses_bad_input_in_one_line(tmp_path, bag100, capsys):
          'asrc1)'),
         ([str(tmp_path / 'nope'), '--params-file', 'asrc1', '--out', str(tmp_path / 'o')],
          f'{tmp_path}/nope: no such bag'),
-        ([bag, '--params-file', 'asrc1', '--set', 'varpi=-1', '--out', str(tmp_path / 'o')],
-         'varpi = -1.0: must be in [0.001, 10]'),
-        ([bag, '--params-file', 'asrc1', '--set', 'varpo=1', '--out', str(tmp_path / 'o')],
-         "--set 'varpo=1': unknown parameter 'varpo'; did you mean 'varpi'?"),
+        ([bag, '--params-file', 'asrc1', '--set', 'asrc.varpi=-1', '--out',
+          str(tmp_path / 'o')], 'asrc.varpi = -1.0: must be in [0.001, 10]'),
+        ([bag, '--params-file', 'asrc1', '--set', 'asrc.varpo=1', '--out', str(tmp_path / 'o')],
+         "--set 'asrc.varpo=1': unknown parameter 'asrc.varpo'; did you mean 'asrc.varpi'?"),
         ([bag, '--params-file', 'asrc1', '--out', str(tmp_path)],
          f'--out {tmp_path}: exists already, not overwriting'),
-        ([bag, '--params-file', 'asrc1', '--set', 'asrc_controller.right_wheel_joint=r',
+        ([bag, '--params-file', 'asrc1', '--set', 'joints=[r, left_wheel_joint]',
           '--out', str(tmp_path / 'o')],
          f"{bag}: no usable /joint_states sample (100 refused; the last: missing joint: need "
          "['r', 'left_wheel_joint'], got ['right_wheel_joint', 'left_wheel_joint'])"),
@@ -383,5 +387,6 @@ def test_whatif_refuses_bad_input_in_one_line(tmp_path, bag100, capsys):
     nojs = write_bag(tmp_path / 'nojs', {'/odom_like': (VOLATILE, ramp(3))})
     assert main([str(nojs), '--params-file', 'asrc1', '--out', str(tmp_path / 'o')]) == 2
     assert capsys.readouterr().err == \
-        f'asrc_whatif: error: {nojs}: need one .../joint_states topic, the bag has none (topics: /odom_like)\n'
+        f'asrc_whatif: error: {nojs}: need one .../joint_states topic, the bag has none ' \
+        '(topics: /odom_like)\n'
     assert not (tmp_path / 'o').exists()

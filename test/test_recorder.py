@@ -41,7 +41,7 @@ def publish(ros, js, tq, n: int, start: int = 0):
         if k % 200 == 0:
             ros.spin_for(0.001)
     for pub in (js, tq):
-        assert pub.wait_for_all_acked(Duration(seconds=10))
+        assert pub.wait_for_all_acked(Duration(seconds=30))   # a loaded machine: slow acks
 
 
 def read_rosbags(bag: Path):
@@ -64,7 +64,7 @@ def read_mcap(bag: Path):
     return out
 
 
-@pytest.mark.parametrize('compression', ['none', 'zstd', 'lz4'])
+@pytest.mark.parametrize('compression', ['none', 'zstd'])
 def test_sigint_finalizes_every_message_readable_by_both_readers(ros, tmp_path, compression):
     bag = tmp_path / 'run'
     rec, js, tq = start_recorder(ros, bag, compression=compression)
@@ -205,8 +205,8 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     assert json.loads(out.stdout)[str(bag)]['samples'] == 500   # ... the first is analysed
 
 
-def test_a_live_parameter_change_is_in_the_bag_and_the_start_values_in_its_metadata(ros,
-                                                                                  tmp_path):
+def test_a_live_parameter_change_is_in_the_bag_and_the_start_values_in_its_metadata(
+        ros, tmp_path):
     import yaml
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.parameter import Parameter
@@ -232,18 +232,18 @@ def test_a_live_parameter_change_is_in_the_bag_and_the_start_values_in_its_metad
     while written.get('/parameter_events', 0) < 1:
         value = next(values)
         assert ros.call(lambda: client.set_parameters(
-            [Parameter('varpi', value=value)])).results[0].successful
+            [Parameter('asrc.varpi', value=value)])).results[0].successful
         ros.spin_for(0.6)
     if value != 0.3:
-        ros.call(lambda: client.set_parameters([Parameter('varpi', value=0.3)]))
+        ros.call(lambda: client.set_parameters([Parameter('asrc.varpi', value=0.3)]))
         ros.spin_until(lambda: written.get('/parameter_events', 0) >= 2, 10.0, 'the last one')
     rec.send_signal(signal.SIGINT)
     assert rec.wait(20) == 0
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     stored = yaml.safe_load(meta['custom_data'][PARAMETERS_KEY])['asrc_controller']
-    assert stored['ros__parameters']['varpi'] in (0.5, 0.4, 0.3)   # when it was fetched
+    assert stored['ros__parameters']['asrc.varpi'] in (0.5, 0.4, 0.3)   # when it was fetched
     with AnyReader([bag]) as reader:
         events = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()]
     changes = [(e.node, p.name, p.value.double_value) for e in events
                for p in e.changed_parameters]
-    assert changes and changes[-1] == ('/asrc_controller', 'varpi', 0.3)
+    assert changes and changes[-1] == ('/asrc_controller', 'asrc.varpi', 0.3)

@@ -129,37 +129,41 @@ def test_launch_show_args_documents_every_argument(ros2):
 
 def test_param_describe_shows_the_range_and_the_description(robot):
     cli, _, _ = robot
-    out = cli.run('param', 'describe', '/asrc_controller', 'varpi', 'theta_hat0',
+    out = cli.run('param', 'describe', '/asrc_controller', 'asrc.varpi', 'asrc.theta_hat0',
                   'controller').stdout
-    varpi = out[out.index('Parameter name: varpi'):out.index('Parameter name: theta_hat0')]
+    varpi = out[out.index('Parameter name: asrc.varpi'):
+                out.index('Parameter name: asrc.theta_hat0')]
     assert 'Type: double' in varpi and 'eq. (input)' in varpi
     assert 'Min value: 0.001' in varpi and 'Max value: 10.0' in varpi
-    theta = out[out.index('Parameter name: theta_hat0'):out.index('Parameter name: controller')]
+    theta = out[out.index('Parameter name: asrc.theta_hat0'):
+                out.index('Parameter name: controller')]
     assert 'Type: double array' in theta and 'every entry in [1e-06, 10000]' in theta
     assert 'Read only: true' in out[out.index('Parameter name: controller'):]
-    sim = cli.run('param', 'describe', '/asrc_simulator', 'encoder_ppr').stdout
+    sim = cli.run('param', 'describe', '/asrc_simulator', 'pioneer3.encoder_ppr').stdout
     assert 'Min value: 1' in sim and 'Max value: 1000000' in sim and 'Step: 1' in sim
 
 
 def test_param_set_accepts_refuses_with_the_reason_and_keeps_read_only(robot):
     cli, _, _ = robot
-    assert 'Set parameter successful' in cli.run('param', 'set', '/asrc_controller', 'varpi',
-                                                 '0.3').stdout
-    assert cli.run('param', 'get', '/asrc_controller', 'varpi').stdout.strip() == \
+    assert 'Set parameter successful' in cli.run('param', 'set', '/asrc_controller',
+                                                 'asrc.varpi', '0.3').stdout
+    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
         'Double value is: 0.3'
-    cases = {('varpi', '-1.0'): 'Parameter varpi out of range Min: 0.001, Max: 10.0, value: -1.0',
-             ('gamma0', '150.0'): 'gamma0 = 150.0: must be <= gamma_max = 100',
-             ('kp', '[1.0e+308, 1.0]'): 'kp = [1e+308, 1.0]: every entry must be in [0, 100000]',
+    cases = {('asrc.varpi', '-1.0'): 'Parameter asrc.varpi out of range Min: 0.001, Max: 10.0, '
+                                     'value: -1.0',
+             ('asrc.gamma0', '150.0'): 'asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100',
+             ('pid.kp', '[1.0e+308, 1.0]'): 'pid.kp = [1e+308, 1.0]: every entry must be in '
+                                            '[0, 100000]',
              ('controller', 'asmc'): 'Trying to set a read-only parameter: controller',
-             ('varpi', 'wide'): 'Wrong parameter type'}
+             ('asrc.varpi', 'wide'): 'Wrong parameter type'}
     outs = cli.run_all([('param', 'set', '/asrc_controller', name, value)
                         for name, value in cases])
     for ((name, _), reason), out in zip(cases.items(), outs):
         text = out.stdout + out.stderr
         assert 'Setting parameter failed' in text and reason in text, (name, text)
-    assert cli.run('param', 'get', '/asrc_controller', 'varpi').stdout.strip() == \
+    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
         'Double value is: 0.3'
-    cli.run('param', 'set', '/asrc_controller', 'varpi', '0.5')
+    cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
 
 
 def test_param_dump_is_a_params_file_asrc_run_and_param_load_take(robot, tmp_path):
@@ -169,7 +173,8 @@ def test_param_dump_is_a_params_file_asrc_run_and_param_load_take(robot, tmp_pat
     params = doc['/asrc_controller']['ros__parameters']
     assert params['use_sim_time'] is False and 'start_type_description_service' in params
     dump_file = tmp_path / 'dump.yaml'
-    doc['/asrc_controller']['ros__parameters']['varpi'] = 0.3
+    assert params['asrc']['varpi'] == 0.5              # ros2 param dump nests the groups
+    doc['/asrc_controller']['ros__parameters']['asrc']['varpi'] = 0.3
     dump_file.write_text(yaml.safe_dump(doc))
     # asrc_run takes the dump as it is (the node's standard parameters skipped, no others)
     run = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.run', '--params-file', 'pioneer3',
@@ -177,20 +182,21 @@ def test_param_dump_is_a_params_file_asrc_run_and_param_load_take(robot, tmp_pat
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     ref = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.run', '--params-file', 'asrc1',
-                          '--set', 'varpi=0.3', '--duration', '2', '--json'],
+                          '--set', 'asrc.varpi=0.3', '--duration', '2', '--json'],
                          capture_output=True, text=True, timeout=120)
     assert json.loads(run.stdout) == json.loads(ref.stdout)
     # and ros2 param load sets what may change (read-only ones are refused, as ROS does)
     out = cli.run('param', 'load', '/asrc_controller', dump_file, check=False)
-    assert 'Set parameter varpi successful' in out.stdout + out.stderr
-    assert cli.run('param', 'get', '/asrc_controller', 'varpi').stdout.strip() == \
+    assert 'Set parameter asrc.varpi successful' in out.stdout + out.stderr
+    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
         'Double value is: 0.3'
-    cli.run('param', 'set', '/asrc_controller', 'varpi', '0.5')
+    cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
     bad = dump_file.with_name('bad.yaml')
-    bad.write_text(yaml.safe_dump({'/asrc_controller': {'ros__parameters': {'varpy': 0.3}}}))
+    bad.write_text(yaml.safe_dump({'/asrc_controller': {'ros__parameters': {'asrc': {
+        'varpy': 0.3}}}}))
     run = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.run', '--params-file', str(bad)],
                          capture_output=True, text=True, timeout=60)
-    assert run.returncode == 2 and "unknown parameter 'varpy'" in run.stderr
+    assert run.returncode == 2 and "unknown parameter 'asrc.varpy'" in run.stderr
 
 
 def test_service_calls_reset_and_enable(robot):
@@ -373,12 +379,13 @@ def test_ros2_run_both_nodes_and_drive_the_lifecycle(ros2, tmp_path):
         assert 'Transitioning successful' in ros2.run('lifecycle', 'set', '/asrc_controller',
                                                       'deactivate').stdout
         n_off = len(torques)
-        session.spin_for(1.0)
-        # (commands published before the transition may still be arriving: from the zero the
-        # deactivation sends on, every command is zero)
+        session.spin_for(1.5)
+        # commands published before the transition may still be arriving (and on a loaded
+        # machine a stale-sensor zero may come before them): the simulator's 50 Hz JointStates
+        # are answered with zero torque from the deactivation on, so the last 0.5 s is all zero
         after = [t for _, t in torques[n_off:]]
-        assert [0.0, 0.0] in after
-        assert all(t == [0.0, 0.0] for t in after[after.index([0.0, 0.0]):])
+        assert len(after) >= 50
+        assert all(t == [0.0, 0.0] for t in after[-25:]), after[-25:]
         ros2.run('lifecycle', 'set', '/asrc_controller', 'activate')
         n = len(states)
         session.spin_until(lambda: len(states) > n + 50, 10.0, 'commanding again')
@@ -393,7 +400,7 @@ def test_teleop_twist_drives_the_robot_and_a_stale_command_brings_it_to_rest(ros
                CONFIG / 'pioneer3.yaml', log=tmp_path / 'sim.log')
     ros2.start('run', 'asrc_ros', 'asrc_controller', '--ros-args', '--params-file',
                CONFIG / 'asrc1.yaml', '-p', 'reference:=cmd_vel', '-p',
-               'cmd_vel_stamped:=false', log=tmp_path / 'ctrl.log')
+               'cmd_vel.stamped:=false', log=tmp_path / 'ctrl.log')
     session, states, truth, _ = _states(ros2)
     try:
         wait_nodes(ros2, ['/asrc_controller', '/asrc_simulator'],
@@ -418,7 +425,7 @@ def test_teleop_twist_drives_the_robot_and_a_stale_command_brings_it_to_rest(ros
         assert rate == pytest.approx(omega, rel=0.05)
         Ros2.interrupt(teleop)
         t_stop = truth[-1][0]
-        session.spin_for(3.0)                 # 0.5 s cmd_vel_timeout, then the ramp to rest
+        session.spin_for(3.0)                 # 0.5 s cmd_vel.timeout, then the ramp to rest
         rest = np.array([x for x in truth if x[0] >= t_stop + 2.0])
         moved = np.hypot(*(rest[-1, 1:3] - rest[0, 1:3]))
         assert moved / (rest[-1, 0] - rest[0, 0]) < 0.01          # at rest: < 1 cm/s
@@ -429,7 +436,8 @@ def test_teleop_twist_drives_the_robot_and_a_stale_command_brings_it_to_rest(ros
 
 def test_a_joint_trajectory_moves_the_wheels_to_its_points(ros2, tmp_path):
     ros2.start('run', 'asrc_ros', 'asrc_simulator', '--ros-args', '--params-file',
-               CONFIG / 'pioneer3.yaml', '-p', 'payload_mass:=0.0', log=tmp_path / 'sim.log')
+               CONFIG / 'pioneer3.yaml', '-p', 'pioneer3.payload_mass:=0.0',
+               log=tmp_path / 'sim.log')
     ros2.start('run', 'asrc_ros', 'asrc_controller', '--ros-args', '--params-file',
                CONFIG / 'asrc1.yaml', '-p', 'reference:=joint_trajectory',
                log=tmp_path / 'ctrl.log')

@@ -17,11 +17,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool, Trigger
 
-from asrc_ros.cli.experiment import run_ros
+from asrc_ros.processes import run_ros
 from asrc_ros.core.config import load_params
 from asrc_ros.core.experiment import run
 from asrc_ros.core.schema import CONTROLLER
-from asrc_ros.nodes.controller import STATE_NAMES
+from asrc_ros.core.session import ControlSession
 
 from rosutil import RosSession
 
@@ -68,8 +68,8 @@ def handshake(ros, pub, states, t: float = 0.0) -> float:
     return t + 1.0
 
 
-def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint',
-                                                              'left_wheel_joint')):
+def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0),
+                names=('right_wheel_joint', 'left_wheel_joint')):
     msg = JointState(name=list(names), position=list(q), velocity=list(w))
     ns = int(round(t * 1e9))
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
@@ -78,19 +78,33 @@ def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint'
 
 # ------------------------------------------------------------------------ lockstep closed loop
 
-def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch):
+@pytest.mark.parametrize('files, duration, samples', [
+    (('pioneer3', 'asrc1'), 10.0, 500),
+    (('arm2',), 2.0, 2000),                     # the general law on the arm, at 1 kHz
+])
+def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch, files, duration, samples):
     session = RosSession()          # only for a private domain id
     session.close()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(session.domain))
-    params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / 'asrc1.yaml'])
-    ros_result = run_ros(params, 10.0)
-    ref = run(params['asrc_controller'], params['asrc_simulator'], 10.0)
-    assert len(ros_result.signals['t']) == len(ref.signals['t']) == 500
-    for name in ('t', 'q_r', 'q_l', 'q_dot_r', 'q_dot_l', 'tau_r', 'tau_l', 'theta_hat_0',
-                 'theta_hat_1', 'gamma', 'rho_hat', 'branch', 'x_truth', 'y_truth'):
+    params = load_params([CONFIG / f'{f}.yaml' for f in files])
+    ros_result = run_ros(params, duration)
+    ref = run(params['asrc_controller'], params['asrc_simulator'], duration)
+    assert len(ros_result.signals['t']) == len(ref.signals['t']) == samples
+    # every signal of the controller's state, sample for sample
+    assert ros_result.state_names == ref.state_names
+    for name in ref.state_names:
         np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,
                                    atol=1e-9, err_msg=name)
-    assert ros_result.metrics['rms_ep_m'] == pytest.approx(ref.metrics['rms_ep_m'], abs=1e-9)
+    if 'x_truth' in ref.signals:
+        for name in ('x_truth', 'y_truth'):
+            np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,
+                                       atol=1e-9, err_msg=name)
+    want = ref.metrics.as_dict()
+    got = ros_result.metrics.as_dict()
+    assert got.keys() == want.keys()
+    for key, value in want.items():
+        assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
+                            else value), key
 
 
 def test_lockstep_resends_a_dropped_joint_state_instead_of_zero_torque(ros):
@@ -158,8 +172,8 @@ def _valid_and_invalid(spec):
     d = spec.default
     if spec.kind == 'double':
         bad = math.nan
-        good = {'gamma0': 25.0, 'K0': 40.0, 'beta': 0.2, 'asmc_beta': 0.2,
-                'torque_limit': 500.0}.get(spec.name, d * 1.25 if d else 1.0)
+        good = {'asrc.gamma0': 25.0, 'asmc.K0': 40.0, 'asrc.beta': 0.2,
+                'asmc.beta': 0.2}.get(spec.name, d * 1.25 if d else 1.0)
         return good, bad
     if spec.kind == 'double_array':
         good = [x * 1.25 if x else 1.0 for x in d]
@@ -169,6 +183,8 @@ def _valid_and_invalid(spec):
         return good, 'no-such-choice' if spec.choices else None
     if spec.kind == 'bool':
         return not d, 'text'
+    if spec.kind == 'string_array':
+        return list(d), None
     raise AssertionError(spec)
 
 
@@ -209,24 +225,33 @@ def test_rejections_name_the_constraint_and_multi_set_is_atomic(ros):
         return ros.call(lambda: client.set_parameters_atomically(params))
 
     # out of the descriptor's range: rclpy refuses it before the node sees it, naming both
-    res = ros.call(lambda: client.set_parameters([Parameter('varpi', value=-1.0)])).results[0]
+    def set_one(name, value):
+        return ros.call(lambda: client.set_parameters([Parameter(name, value=value)])).results[0]
+
+    res = set_one('asrc.varpi', -1.0)
     assert not res.successful and res.reason == \
-        'Parameter varpi out of range Min: 0.001, Max: 10.0, value: -1.0'
+        'Parameter asrc.varpi out of range Min: 0.001, Max: 10.0, value: -1.0'
     # in range but breaking a precondition of the whole set: the core's reason
-    res = ros.call(lambda: client.set_parameters([Parameter('gamma0', value=150.0)])).results[0]
-    assert not res.successful and res.reason == 'gamma0 = 150.0: must be <= gamma_max = 100'
-    res = ros.call(lambda: client.set_parameters([Parameter('gamma0', value=0.05)])).results[0]
-    assert not res.successful and 'must be > beta = 0.1 (eq. init)' in res.reason
-    res = ros.call(lambda: client.set_parameters([Parameter('varpi', value='wide')])).results[0]
+    res = set_one('asrc.gamma0', 150.0)
+    assert not res.successful and \
+        res.reason == 'asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100'
+    res = set_one('asrc.gamma0', 0.05)
+    assert not res.successful and 'must be > asrc.beta = 0.1 (eq. init)' in res.reason
+    res = set_one('asmc.K0', 0.05)
+    assert not res.successful and res.reason == 'asmc.K0 = 0.05: must be > asmc.beta = 0.1'
+    res = set_one('asrc.varpi', 'wide')
     assert not res.successful and 'type' in res.reason.lower()
-    res = ros.call(lambda: client.set_parameters([Parameter('G', value=[1.0, 2.0, 2.0, 1.0])]))
-    assert not res.results[0].successful and 'positive definite' in res.results[0].reason
+    res = set_one('asrc.G', [1.0, 2.0, 2.0, 1.0])
+    assert not res.successful and 'positive definite' in res.reason
+    res = set_one('varpi', 0.3)                      # the flat name of 0.1: not a parameter
+    assert not res.successful
     # beta = 25 alone breaks gamma0 = 20 > beta; with gamma0 = 30 in the same atomic set it holds
-    assert not set_atomic(beta=25.0).result.successful
-    assert set_atomic(beta=25.0, gamma0=30.0).result.successful
+    assert not set_atomic(**{'asrc.beta': 25.0}).result.successful
+    assert set_atomic(**{'asrc.beta': 25.0, 'asrc.gamma0': 30.0}).result.successful
     # one bad value in an atomic set: nothing changes
-    assert not set_atomic(varpi=0.2, alpha3=-1.0).result.successful
-    values = ros.call(lambda: client.get_parameters(['varpi', 'beta', 'gamma0', 'alpha3'])).values
+    assert not set_atomic(**{'asrc.varpi': 0.2, 'asrc.alpha3': -1.0}).result.successful
+    values = ros.call(lambda: client.get_parameters(
+        ['asrc.varpi', 'asrc.beta', 'asrc.gamma0', 'asrc.alpha3'])).values
     assert [v.double_value for v in values] == [0.5, 25.0, 30.0, 10.0]
     assert all(v.type == ParameterType.PARAMETER_DOUBLE for v in values)
 
@@ -266,7 +291,7 @@ def test_bad_joint_states_are_counted_and_never_give_a_non_finite_torque(ros):
     assert states[2]['q_dot_r'] == pytest.approx(-4.0)
     ros.spin_for(0.2)
     assert states[-1]["rejected_samples"] == 3
-    assert list(STATE_NAMES) == list(states[0])
+    assert list(ControlSession({}).signal_names) == list(states[0])
 
 
 def test_sensor_silence_gives_zero_torque_and_commanding_resumes(ros):
@@ -387,24 +412,33 @@ def test_asrc_experiment_matches_asrc_run_records_and_refuses_bad_input(tmp_path
     for key, value in want.items():
         assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
                             else value), key
-    bad = _cli(['asrc_ros.cli.experiment', '--params-file', 'asrc1', '--set', 'varpi=-1',
+    bad = _cli(['asrc_ros.cli.experiment', '--params-file', 'asrc1', '--set', 'asrc.varpi=-1',
                 '--duration', '1', '--bags', str(tmp_path)], domain)
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines()[-1] == \
-        'asrc_experiment: error: varpi = -1.0: must be in [0.001, 10]'
+        'asrc_experiment: error: asrc.varpi = -1.0: must be in [0.001, 10]'
     assert sorted(p.name for p in tmp_path.iterdir()) == [bags[0].name]   # nothing left over
 
 
 @pytest.mark.parametrize('module, arg, message', [
-    ('asrc_ros.nodes.controller', 'varpi:=-1.0', 'asrc_controller: error: varpi = -1.0: must '
-                                                 'be in [0.001, 10]'),
-    ('asrc_ros.nodes.simulator', 'payload_mass:=-3.5', 'asrc_simulator: error: payload_mass = '
-                                                       '-3.5: must be in [0, 1000]'),
-    ('asrc_ros.nodes.controller', 'gamma0:=150.0', 'asrc_controller: error: gamma0 = 150.0: '
-                                                   'must be <= gamma_max = 100'),
-    ('asrc_ros.nodes.controller', 'varpi:=1', 'asrc_controller: error: varpi = 1: must be a '
-                                              'double (write it with a decimal point, e.g. '
-                                              '1.0: ROS refuses an integer here)'),
+    ('asrc_ros.nodes.controller', 'asrc.varpi:=-1.0',
+     'asrc_controller: error: asrc.varpi = -1.0: must be in [0.001, 10]'),
+    ('asrc_ros.nodes.simulator', 'pioneer3.payload_mass:=-3.5',
+     'asrc_simulator: error: pioneer3.payload_mass = -3.5: must be in [0, 1000]'),
+    ('asrc_ros.nodes.simulator', 'arm2.link_masses:=[1.0, -1.0]',
+     'asrc_simulator: error: arm2.link_masses = [1.0, -1.0]: every entry must be in [0.01, '
+     '1000]'),
+    ('asrc_ros.nodes.controller', 'asrc.gamma0:=150.0',
+     'asrc_controller: error: asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100'),
+    ('asrc_ros.nodes.controller', 'asrc.varpi:=1',
+     'asrc_controller: error: asrc.varpi = 1: must be a double (write it with a decimal '
+     'point, e.g. 1.0: ROS refuses an integer here)'),
+    ('asrc_ros.nodes.controller', 'asrc.varpy:=0.3',
+     "asrc_controller: error: asrc.varpy = 0.3: is not a parameter of asrc_controller; did "
+     "you mean 'asrc.varpi'?"),
+    ('asrc_ros.nodes.controller', 'joints:=[a, b, c]',
+     "asrc_controller: error: joint_labels = ['r', 'l']: must be 3 different names of "
+     'letters, digits and _, one per joint'),
     ('asrc_ros.nodes.controller', 'sensor_timeout:=-1.0', 'asrc_controller: error: '
                                                           'sensor_timeout = -1.0: must be in '
                                                           '[0.001, 5]'),
@@ -419,6 +453,17 @@ def test_a_node_with_a_bad_start_up_parameter_says_so_in_one_line(module, arg, m
     proc = _cli([module, '--ros-args', '-p', arg], RosSession.next_domain())
     assert proc.returncode == 2
     assert proc.stderr.strip() == message
+
+
+def test_a_flat_name_of_0_1_is_taken_as_its_name_now_with_one_warning():
+    # read, and checked as the new one: one warning, then the one-line error
+    proc = _cli(['asrc_ros.nodes.controller', '--ros-args', '-p', 'varpi:=-1.0', '-p',
+                 'right_wheel_joint:=r'], RosSession.next_domain())
+    assert proc.returncode == 2
+    warning, error = proc.stderr.strip().splitlines()
+    assert 'flat parameter names of asrc_ros 0.1 taken as their names now (varpi, ' \
+        'right_wheel_joint)' in warning
+    assert error == 'asrc_controller: error: asrc.varpi = -1.0: must be in [0.001, 10]'
 
 
 def test_launch_file_compiles_and_builds_when_launch_is_installed():
@@ -441,24 +486,30 @@ def test_simulator_parameters_live(ros):
     def set_one(name, value):
         return ros.call(lambda: client.set_parameters([Parameter(name, value=value)])).results[0]
 
-    assert set_one('payload_mass', 5.0).successful
-    assert set_one('disturbance_amplitude', [0.01, 0.02]).successful
-    res = set_one('payload_positions', [0.1, 2.0])
+    assert set_one('pioneer3.payload_mass', 5.0).successful
+    assert set_one('pioneer3.disturbance_amplitude', [0.01, 0.02]).successful
+    res = set_one('pioneer3.payload_positions', [0.1, 2.0])
+    assert not res.successful and res.reason == \
+        'pioneer3.payload_positions = [0.1, 2.0]: every entry must be in [-0.3, 0.3]'
+    res = set_one('pioneer3.slip_ratio', 0.5)            # above slip_max = 0.2
     assert not res.successful and \
-        res.reason == 'payload_positions = [0.1, 2.0]: every entry must be in [-0.3, 0.3]'
-    res = set_one('slip_ratio', 0.5)                     # above slip_max = 0.2
-    assert not res.successful and 'slip_ratio' in res.reason
-    assert not set_one('encoder_ppr', 1000).successful   # read-only
-    values = ros.call(lambda: client.get_parameters(['payload_mass', 'slip_ratio'])).values
+        res.reason == 'pioneer3.slip_ratio = 0.5: must be <= pioneer3.slip_max = 0.2'
+    assert not set_one('pioneer3.encoder_ppr', 1000).successful   # read-only
+    assert not set_one('plant', 'arm2').successful                 # read-only
+    # the plant not simulated is validated too: a value it would refuse is refused
+    res = set_one('arm2.com_distances', [0.1, 0.3])
+    assert not res.successful and 'arm2.com_distances' in res.reason
+    values = ros.call(lambda: client.get_parameters(['pioneer3.payload_mass',
+                                                     'pioneer3.slip_ratio'])).values
     assert [v.double_value for v in values] == [5.0, 0.005]
 
 
 def test_clock_and_a_timer_controller_on_sim_time(ros):
     from rosgraph_msgs.msg import Clock
-    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'publish_clock': True,
-                                                                'wait_for_subscribers': 2}})
-    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'publish_on': 'timer',
-                                                                  'use_sim_time': True}})
+    ros.launch('asrc_ros.nodes.simulator',
+               {'asrc_simulator': {'publish_clock': True, 'wait_for_subscribers': 2}})
+    ros.launch('asrc_ros.nodes.controller',
+               {'asrc_controller': {'publish_on': 'timer', 'use_sim_time': True}})
     clocks, stamps, efforts = [], [], []
     ros.node.create_subscription(Clock, '/clock', lambda m: clocks.append(
         m.clock.sec + m.clock.nanosec * 1e-9), QOS)
@@ -501,3 +552,33 @@ def test_asrc_experiment_paper_records_every_run_replaces_old_bags_and_reports(t
     report = (paper / 'report' / 'report.md').read_text()
     assert '## Table 3: performance of ASRC for various varpi' in report
     assert len(list((paper / 'report').glob('fig*.png'))) == 7
+
+
+def test_the_arm_through_every_tool(tmp_path):
+    """asrc_experiment (both nodes, lockstep, recorded) = asrc_run to 1e-9; the bag analyses
+    to the same metrics; asrc_whatif with the recorded gains reproduces it bit for bit."""
+    import json
+    from asrc_ros.analysis.bag import read_run
+    domain = RosSession.next_domain()
+    ros = _cli(['asrc_ros.cli.experiment', '--params-file', 'arm2', '--duration', '2',
+                '--json', '--bags', str(tmp_path)], domain)
+    assert ros.returncode == 0, ros.stderr
+    ref = _cli(['asrc_ros.cli.run', '--params-file', 'arm2', '--duration', '2', '--json'],
+               domain)
+    got, want = json.loads(ros.stdout), json.loads(ref.stdout)
+    assert got.keys() == want.keys() and want['plant'] == 'arm2' and 'rms_ep_m' not in want
+    for key, value in want.items():
+        assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
+                            else value), key
+    bag, = tmp_path.glob('arm2-*')
+    recorded = read_run(bag)
+    assert recorded.result.metrics.plant == 'arm2' and recorded.kind == 'asrc'
+    assert recorded.result.metrics['rms_e_rad'] == pytest.approx(want['rms_e_rad'], abs=1e-9)
+    assert recorded.result.metrics.samples == 2000
+    whatif = _cli(['asrc_ros.cli.whatif', str(bag), '--out', str(tmp_path / 'same'), '--json'],
+                  domain)
+    assert whatif.returncode == 0, whatif.stderr
+    same = json.loads(whatif.stdout)
+    assert (same['samples'], same['matched'], same['max_tau_difference']) == (2000, 2000, 0.0)
+    replayed = read_run(tmp_path / 'same')
+    assert replayed.result.metrics.as_dict() == recorded.result.metrics.as_dict()

@@ -24,9 +24,9 @@ PI10 = math.pi / 10
 def msg(t_ns, q=(0.0, 0.0), w=(0.0, 0.0), names=('right_wheel_joint', 'left_wheel_joint')):
     """A JointState-like message, as rosbags deserializes one."""
     sec, nanosec = divmod(t_ns, 1_000_000_000)
-    return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec,
-                                                                          nanosec=nanosec)),
-                           name=list(names), position=list(q), velocity=list(w))
+    stamp = SimpleNamespace(sec=sec, nanosec=nanosec)
+    return SimpleNamespace(header=SimpleNamespace(stamp=stamp), name=list(names),
+                           position=list(q), velocity=list(w))
 
 
 def session(**values):
@@ -38,8 +38,8 @@ def test_first_sample_is_the_papers_start():
     out = s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
     r = dict(zip(('t', 'qd_r', 'qd_l', 'qd_dot_r', 'qd_dot_l'), s.record()))
     assert out.kind == 'command'
-    assert (r['t'], r['qd_r'], r['qd_l'], r['qd_dot_r'], r['qd_dot_l']) == (0.0, PI10, PI10,
-                                                                             4.0, 3.0)
+    assert (r['t'], r['qd_r'], r['qd_l'], r['qd_dot_r'], r['qd_dot_l']) == \
+        (0.0, PI10, PI10, 4.0, 3.0)
     # the law saw the paper's e and e_dot: the same command as the bare law, in N m on the wire
     law = AsrcLaw(AsrcParams())
     command = law.step([-PI10, -PI10], [-4.0, -3.0], 0.02)
@@ -175,19 +175,15 @@ def test_reset_restores_the_gains_and_the_trajectory_carries_on():
     s.reset()
     s.on_sample(20 * T_NS, (0.0, 0.0), (0.0, 0.0))
     r = s.record()
-    assert r[r_index('gamma')] == 20.0 and r[0] == pytest.approx(0.4)
-
-
-def r_index(name):
-    from asrc_ros.core.session import CONTROLLER_SIGNALS, SESSION_SIGNALS
-    return (CONTROLLER_SIGNALS + SESSION_SIGNALS).index(name)
+    assert r[s.signal_names.index('gamma')] == 20.0 and r[0] == pytest.approx(0.4)
 
 
 def test_a_live_change_takes_effect_at_the_next_sample():
     from asrc_ros.core.session import ControllerConfig
     s = session()
     s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
-    s.update(ControllerConfig.from_values({'varpi': 0.1, 'circle_rates': [2.0, 2.0]}))
+    s.update(ControllerConfig.from_values({'asrc.varpi': 0.1,
+                                           'trajectory.circle_rates': [2.0, 2.0]}))
     assert s.law.params.varpi == 0.5                          # not yet
     s.on_sample(T_NS, (0.0, 0.0), (0.0, 0.0))
     assert s.law.params.varpi == 0.1
@@ -195,7 +191,13 @@ def test_a_live_change_takes_effect_at_the_next_sample():
     with pytest.raises(ParameterError, match='controller'):
         s.update(ControllerConfig.from_values({'controller': 'asmc'}))
     with pytest.raises(ParameterError, match='structure'):
-        s.update(ControllerConfig.from_values({'structure': 'general'}))
+        s.update(ControllerConfig.from_values({'asrc.structure': 'general'}))
+    # a velocity reference's limit changes without a re-anchor (cmd_vel.* is not the trajectory)
+    s.update(ControllerConfig.from_values({'asrc.varpi': 0.1,
+                                           'trajectory.circle_rates': [2.0, 2.0],
+                                           'cmd_vel.max_wheel_acceleration': 5.0}))
+    s.on_sample(2 * T_NS, (0.0, 0.0), (0.0, 0.0))
+    assert s.reanchors == 1
 
 
 def test_without_velocities_the_rates_are_differenced():
@@ -212,7 +214,7 @@ def test_the_torque_is_clipped_to_the_limit_and_counted():
     out = s.on_sample(0, (0.0, 0.0), (0.0, 0.0))             # the paper's start: ~200 units
     assert max(map(abs, out.tau)) == pytest.approx(0.2) and s.saturated == 1
     assert max(abs(x) for x in s.record()[18:20]) == pytest.approx(60.0)
-    assert s.record()[r_index('saturated')] == 1.0
+    assert s.record()[s.signal_names.index('saturated')] == 1.0
 
 
 def test_repeats_are_answered_again_without_a_step():
@@ -255,13 +257,22 @@ def test_session_parameters_are_checked_as_a_whole():
         SessionParams(sensor_timeout=0.01)
     with pytest.raises(ParameterError, match='sensor_timeout'):
         SessionParams(sensor_timeout=1e308)
-    with pytest.raises(ParameterError, match="right wheel's"):
-        SessionParams(left_wheel_joint='right_wheel_joint')
-    # the laws not in use are validated too
-    with pytest.raises(ParameterError, match='kp'):
-        ControlSession({'controller': 'asrc', 'kp': [1e308]})
-    with pytest.raises(ParameterError, match='theta_hat0'):
-        ControlSession({'controller': 'pid', 'theta_hat0': [1e308]})
+    with pytest.raises(ParameterError, match='joints .* different names'):
+        SessionParams(joints=('right_wheel_joint', 'right_wheel_joint'))
+    with pytest.raises(ParameterError, match='joint_labels .* 3 different names'):
+        SessionParams(joints=('a', 'b', 'c'), joint_labels=('r', 'l'))
+    with pytest.raises(ParameterError, match='torque_limit .* 1 or 2 entries'):
+        SessionParams(torque_limit=(1.0, 2.0, 3.0))
+    # the laws not in use are validated too, each named by its group
+    with pytest.raises(ParameterError, match=r'pid\.kp = '):
+        ControlSession({'controller': 'asrc', 'pid.kp': [1e308]})
+    with pytest.raises(ParameterError, match=r'asrc\.theta_hat0 = '):
+        ControlSession({'controller': 'pid', 'asrc.theta_hat0': [1e308]})
+    with pytest.raises(ParameterError, match=r'asmc\.K0 = 0.05: must be > asmc\.beta = 0.1'):
+        ControlSession({'asmc.K0': 0.05})
+    # the trajectory must fit the joints
+    with pytest.raises(ParameterError, match='trajectory.kind .* drives two wheels'):
+        ControlSession({'joints': ['a', 'b', 'c'], 'joint_labels': ['1', '2', '3']})
 
 
 def test_the_reference_without_anchor_is_the_trajectory():

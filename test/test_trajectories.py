@@ -51,8 +51,12 @@ def test_lawnmower_turns_by_180_degrees_alternately():
 
 
 def test_bad_trajectory_parameters():
-    with pytest.raises(ParameterError, match='trajectory'):
-        make_trajectory({'trajectory': 'spiral'})
+    with pytest.raises(ParameterError, match=r"trajectory.kind = 'spiral': must be one of"):
+        make_trajectory({'trajectory.kind': 'spiral'})
+    with pytest.raises(ParameterError, match='trajectory.kind .* drives two wheels'):
+        make_trajectory({'trajectory.kind': 'circle'}, n=3)
+    with pytest.raises(ParameterError, match='trajectory.offset .* 1 or 3 entries'):
+        make_trajectory({'trajectory.kind': 'sinusoid', 'trajectory.offset': [0.0, 1.0]}, n=3)
     with pytest.raises(ParameterError, match='lawnmower_ramp_time'):
         LawnMower(turn_time=1.0, ramp_time=0.8)
     with pytest.raises(ParameterError, match='circle_rates'):

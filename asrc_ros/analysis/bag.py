@@ -2,7 +2,7 @@
 Read one recorded run back: the controller's samples, the ground truth and the parameters.
 
 A bag of ``asrc_recorder`` carries the controller's ``~/state`` (every signal of every
-controller sample, :data:`~asrc_ros.core.experiment.CONTROLLER_SIGNALS` by name: by default
+controller sample, by name (the controller's ``signal_names``): by default
 ``/asrc_controller/state``, ``/robot1/asrc_controller/state`` for a namespaced robot, whatever
 the controller's node is called), the robot's ``ground_truth`` beside it and, in
 ``metadata.yaml``, the parameters of the controller and the simulator. :func:`read_run`
@@ -27,22 +27,23 @@ import numpy as np
 import yaml
 
 from .. import contract as c
+from ..bagio import BagError, require_finished
 from ..contract import PARAMETERS_KEY
 from ..core.errors import AsrcError
-from ..core.experiment import (CONTROLLER_SIGNALS, ExperimentResult, result_from_arrays,
-                               settling_band)
+from ..core.config import flatten, upgrade
+from ..core.experiment import ExperimentResult, result_from_arrays, settling_band
 from ..core.plant import PlantParams
+from ..core.schema import NODES, validate
 
 __all__ = ['BagError', 'RecordedRun', 'read_run', 'read_metadata', 'recorded_params',
            'require_finished', 'STATE_TOPIC', 'TRUTH_TOPIC', 'PARAMETERS_KEY', 'find_topics']
 
+#: the signals every controller state has (the rest are the law's and the session's)
+_REQUIRED = ('t', 'norm_e', 'norm_e_f', 'norm_tau')
+
 #: where a run in the root namespace keeps them
 STATE_TOPIC = '/' + c.node_topic(c.CONTROLLER_NODE, c.STATE)
 TRUTH_TOPIC = '/' + c.GROUND_TRUTH.name
-
-
-class BagError(AsrcError):
-    """A bag that cannot be analysed; the message says why."""
 
 
 @dataclass
@@ -64,10 +65,21 @@ class RecordedRun:
     def controller(self) -> dict[str, Any]:
         return self.params.get('asrc_controller', {})
 
+    def metrics(self) -> dict[str, Any]:
+        """The run's metrics by their flat names, with the bag and its live parameter
+        changes (``asrc_analyze --json``).
+        """
+        out = self.result.metrics.as_dict()
+        if not out['controller']:
+            out['controller'] = self.kind
+        out.update(bag=str(self.bag), live_parameter_changes=self.live_changes)
+        return out
+
     @property
     def kind(self) -> str:
-        """asrc | asmc | pid: recorded, else told by the signals (a recovered bag has no
-        parameters): ASMC's K or ASRC's gamma is a number, the other NaN."""
+        """The law (asrc | asmc | pid): recorded, else told by the signals (a recovered bag has no
+        parameters): ASMC's K or ASRC's gamma is a number, the other NaN.
+        """
         if 'controller' in self.controller:
             return str(self.controller['controller'])
         s = self.result.signals
@@ -75,15 +87,6 @@ class RecordedRun:
             if name in s and np.isfinite(s[name]).any():
                 return kind
         return 'pid' if len(s.get('t', ())) else 'unknown'
-
-
-def require_finished(bag: Path) -> None:
-    """Raise :class:`BagError` if ``bag`` is missing, or a directory without metadata.yaml."""
-    if not bag.exists():
-        raise BagError(f'{bag}: no such bag')
-    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
-        hint = '; its recorder was killed? try asrc_recover' if any(bag.glob('*.mcap')) else ''
-        raise BagError(f'{bag}: no metadata.yaml, not a finished bag{hint}')
 
 
 def read_metadata(bag: Path) -> dict:
@@ -96,13 +99,21 @@ def read_metadata(bag: Path) -> dict:
 
 
 def recorded_params(meta: dict) -> dict[str, dict[str, Any]]:
-    """The parameter snapshot ``asrc_recorder`` stored, as ``{node: {name: value}}``."""
+    """
+    The parameter snapshot ``asrc_recorder`` stored, as ``{node: {name: value}}`` with the
+    names of today (a bag of asrc_ros 0.1 has the flat names: read as their names now).
+    """
     text = (meta.get('custom_data') or {}).get(PARAMETERS_KEY)
     if not text:
         return {}
     doc = yaml.safe_load(text) or {}
-    return {node.lstrip('/'): dict((v or {}).get('ros__parameters', {}))
-            for node, v in doc.items()}
+    out = {}
+    for node, v in doc.items():
+        node = node.lstrip('/')
+        flat: dict[str, Any] = {}
+        flatten('', (v or {}).get('ros__parameters', {}), flat)
+        out[node] = upgrade(node, flat)[0] if node in NODES else flat
+    return out
 
 
 # --------------------------------------------------------------------------- bulk decoding
@@ -143,14 +154,26 @@ def _bulk(raws: list[bytes], idx: list[int], probe, find: bytes, count: int,
     return stamp_ns, values
 
 
-def decode_states(raws: list[bytes], deserialize) -> tuple[np.ndarray, np.ndarray]:
-    """Stamps [ns] and the ``CONTROLLER_SIGNALS`` columns of ``~/state`` messages."""
-    width = len(CONTROLLER_SIGNALS)
+def decode_states(raws: list[bytes], deserialize) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """
+    Stamps [ns], the signal names and the signals (one row per message) of ``~/state``
+    messages: every message of a run names the same signals (the controller's
+    ``signal_names``), in the same order.
+    """
+    names: list[str] | None = None
     stamps, rows = [], []
     for length, idx in _group_by_length(raws).items():
         msg = deserialize(raws[idx[0]])
-        if list(msg.name[:width]) != list(CONTROLLER_SIGNALS):
-            raise BagError('the state topic has other fields than asrc_controller publishes')
+        if names is None:
+            names = list(msg.name)
+            missing = [n for n in _REQUIRED if n not in names]
+            if missing or len(names) != len(msg.position):
+                raise BagError(f'the state topic is not a controller state (no {missing})'
+                               if missing else 'the state topic has positions and names of '
+                               'different lengths')
+        if list(msg.name) != names:
+            raise BagError('the state topic changes its signals within the run')
+        width = len(names)
 
         def probe(raw: bytes) -> np.ndarray:
             return np.asarray(deserialize(raw).position[:width], dtype=float)
@@ -159,16 +182,15 @@ def decode_states(raws: list[bytes], deserialize) -> tuple[np.ndarray, np.ndarra
                     width, lambda off: off - 4)
         if got is None:                          # not one layout: message by message
             msgs = [deserialize(raws[i]) for i in idx]
-            if any(list(m.name[:width]) != list(CONTROLLER_SIGNALS) for m in msgs):
-                raise BagError('the state topic has other fields than asrc_controller '
-                               'publishes')
+            if any(list(m.name) != names or len(m.position) != width for m in msgs):
+                raise BagError('the state topic changes its signals within the run')
             got = (np.array([_stamp_ns(m) for m in msgs], dtype=np.int64),
                    np.array([m.position[:width] for m in msgs], dtype=float))
         stamps.append(got[0])
         rows.append(got[1])
-    if not rows:
-        return np.zeros(0, dtype=np.int64), np.zeros((0, width))
-    return np.concatenate(stamps), np.concatenate(rows)
+    if not rows or names is None:
+        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
+    return np.concatenate(stamps), names, np.concatenate(rows)
 
 
 def decode_poses(raws: list[bytes], deserialize) -> tuple[np.ndarray, np.ndarray]:
@@ -226,7 +248,8 @@ def find_topics(connections) -> tuple[str, str]:
 
 def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object, str, str]:
     """The raw messages of the topics analysis needs, their types, the bag's typestore, and
-    the names of its state and ground-truth topics."""
+    the names of its state and ground-truth topics.
+    """
     from rosbags.highlevel import AnyReader
 
     try:
@@ -265,8 +288,9 @@ def _indexed_raw(file: Path, topics: set[str]) -> dict[str, list[bytes]] | None:
     The raw CDR messages of ``topics`` in log-time order, by the MCAP chunk and message
     indexes: the mcap library reads the summary, the chunks and decompresses them; the
     message index of a chunk (``(log_time u64, offset u64)`` pairs) and the fixed Message
-    record header (opcode 0x05, length u64, then 22 bytes: channel u16, sequence u32, log and publish time
-    u64, then the data) are read with numpy. None when the file has no usable index.
+    record header (opcode 0x05, length u64, then 22 bytes: channel u16, sequence u32, log
+    and publish time u64, then the data) are read with numpy. None when the file has no
+    usable index.
     """
     from mcap.reader import make_reader
     from mcap.records import Chunk
@@ -283,8 +307,8 @@ def _indexed_raw(file: Path, topics: set[str]) -> dict[str, list[bytes]] | None:
             if not mine:
                 continue
             fh.seek(ci.chunk_start_offset + 1 + 8)
-            stream, _ = get_chunk_data_stream(Chunk.read(ReadDataStream(fh)))
-            data = stream._stream.getbuffer()
+            stream, length = get_chunk_data_stream(Chunk.read(ReadDataStream(fh)))
+            data = memoryview(stream.read(length))
             u8 = np.frombuffer(data, dtype=np.uint8)
             for cid in mine:
                 fh.seek(ci.message_index_offsets[cid])
@@ -332,13 +356,14 @@ def _live_changes(raws: list[bytes], deserialize, node: str) -> int:
     return n
 
 
-def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
+def read_run(bag: Path, plant=None) -> RecordedRun:
     """
     Signals and metrics of one recorded run.
 
-    The robot geometry comes from the recorded simulator parameters (``plant`` overrides
-    it; the Pioneer 3 defaults when the bag has none), the settling band from the recorded
-    controller parameters.
+    The plant (the robot's geometry, the arm's ...) comes from the recorded simulator
+    parameters (``plant`` overrides it; a bag without them is the Pioneer 3 with its defaults
+    when its joints are the wheels, r and l), the settling band from the recorded controller
+    parameters.
     """
     bag = Path(bag)
     require_finished(bag)
@@ -351,7 +376,7 @@ def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
     def deserializer(topic):
         return lambda raw: typestore.deserialize_cdr(raw, types[topic])
     try:
-        s_ns, table = decode_states(raws[state], deserializer(state))
+        s_ns, names, table = decode_states(raws[state], deserializer(state))
         t_ns, poses = decode_poses(raws.get(truth, []), deserializer(truth)) \
             if truth in raws else (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
     except BagError as exc:
@@ -361,15 +386,13 @@ def read_run(bag: Path, plant: PlantParams | None = None) -> RecordedRun:
     if plant is None:
         sim = params.get('asrc_simulator')
         try:
-            plant = PlantParams.from_values(sim) if sim else PlantParams()
+            plant = validate('asrc_simulator', sim).plant if sim else \
+                PlantParams() if {'tau_r', 'tau_l'} <= set(names) else None
         except AsrcError as exc:
             raise BagError(f'{bag}: recorded simulator parameters: {exc}') from None
-    result = result_from_arrays(s_ns, table, t_ns, poses, plant,
-                                band=settling_band(params.get('asrc_controller')))
-    result.metrics['bag'] = str(bag)  # type: ignore[assignment]
-    if params.get('asrc_controller'):
-        result.metrics['controller'] = params['asrc_controller'].get('controller')  # type: ignore
+    controller = params.get('asrc_controller') or {}
+    result = result_from_arrays(s_ns, names, table, plant, str(controller.get('controller', '')),
+                                t_ns, poses, band=settling_band(controller))
     changes = _live_changes(raws.get(c.PARAMETER_EVENTS.name, []),
                             deserializer(c.PARAMETER_EVENTS.name), state.rsplit('/', 1)[0])
-    result.metrics['live_parameter_changes'] = changes
     return RecordedRun(bag=bag, result=result, params=params, live_changes=changes)

@@ -13,6 +13,9 @@ the path. What each figure shows follows Section III of the paper:
   ``||e_f|| < varpi`` (the gains are held);
 - Fig. 5: ``rho_hat`` with magnified windows at 1-5 s and 20-25 s;
 - Figs. 7-8: ASRC1 vs ASRC2 (and ASMC), and the gains of ASRC2 (drawn as Fig. 4).
+
+For a plant other than the robot (the two-link arm), :func:`fig_joints` draws each joint's
+error and ``||tau||`` of several runs; the gains are drawn as Figs. 3 and 4.
 """
 
 from __future__ import annotations
@@ -22,7 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ['fig_path', 'fig_compare', 'fig_asmc_gain', 'fig_asrc_gains', 'fig_rho']
+__all__ = ['fig_path', 'fig_compare', 'fig_asmc_gain', 'fig_asrc_gains', 'fig_rho',
+           'fig_joints']
 
 
 def _plt():
@@ -46,7 +50,7 @@ def _save(fig, out: Path, axes=()) -> Path:
 def fig_path(run, out: Path) -> Path:
     """Fig. 1: the desired and the actual (x_c, y_c) of one run."""
     plt = _plt()
-    s = run.result.signals
+    s = run.result.columns()
     fig, ax = plt.subplots(figsize=(5.0, 4.4), constrained_layout=True)
     ax.plot(s['x_des'], s['y_des'], 'k--', lw=1.2, label='desired')
     ax.plot(s['x_enc'], s['y_enc'], 'C0', lw=1.0, label='actual (encoders)')
@@ -64,7 +68,7 @@ def fig_compare(runs: Sequence, out: Path, title: str) -> Path:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
                                  constrained_layout=True)
     for i, run in enumerate(runs):
-        s = run.result.signals
+        s = run.result.columns()
         a1.plot(s['t'], s['E_p'], f'C{i}', lw=1.0, label=run.name)
         a2.plot(s['t'], s['norm_tau'], f'C{i}', lw=0.8, label=run.name)
     a1.set(ylabel='$E_p$ [m]', title=title)
@@ -76,8 +80,8 @@ def fig_compare(runs: Sequence, out: Path, title: str) -> Path:
 def fig_asmc_gain(run, out: Path) -> Path:
     """Fig. 3: the ASMC switching gain ``K`` with ``||s||`` and ``epsilon``."""
     plt = _plt()
-    s = run.result.signals
-    eps = run.controller.get('epsilon')
+    s = run.result.columns()
+    eps = run.controller.get('asmc.epsilon')
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 4.6), sharex=True,
                                  constrained_layout=True)
     a1.plot(s['t'], s['K'], 'C3', lw=1.0)
@@ -93,14 +97,15 @@ def fig_asmc_gain(run, out: Path) -> Path:
 def fig_asrc_gains(run, out: Path, title: str) -> Path:
     """Figs. 4 and 8: ``theta_hat_i`` and ``gamma`` with ``||e_R||``; B_varpi shaded."""
     plt = _plt()
-    s = run.result.signals
+    s = run.result.columns()
     t = s['t']
-    varpi = run.controller.get('varpi')
+    varpi = run.controller.get('asrc.varpi')
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
                                  constrained_layout=True)
-    a1.plot(t, s['theta_hat_0'], 'C0', lw=1.0, label=r'$\hat\theta_0$')
-    a1.plot(t, s['theta_hat_1'], 'C1', lw=1.0, label=r'$\hat\theta_1$')
-    a1.plot(t, s['gamma'], 'C2', lw=1.0, ls='--', label=r'$\gamma$')
+    for i in range(3):
+        if f'theta_hat_{i}' in s:
+            a1.plot(t, s[f'theta_hat_{i}'], f'C{i}', lw=1.0, label=rf'$\hat\theta_{i}$')
+    a1.plot(t, s['gamma'], 'C5', lw=1.0, ls='--', label=r'$\gamma$')
     a1.set(ylabel='gains', title=title)
     a1.legend(fontsize=8)
     a2.plot(t, s['norm_e'], 'C3', lw=0.8, label=r'$\|e_R\|$')
@@ -119,7 +124,7 @@ def fig_asrc_gains(run, out: Path, title: str) -> Path:
 def fig_rho(run, out: Path) -> Path:
     """Fig. 5: ``rho_hat`` over the run, magnified at 1-5 s and 20-25 s."""
     plt = _plt()
-    s = run.result.signals
+    s = run.result.columns()
     t, rho = s['t'], s['rho_hat']
     fig = plt.figure(figsize=(7.0, 4.6), constrained_layout=True)
     grid = fig.add_gridspec(2, 2)
@@ -133,3 +138,23 @@ def fig_rho(run, out: Path) -> Path:
         ax.set(xlabel='t [s]', title=f'{a:g}-{b:g} s', xlim=(a, b))
         top.axvspan(a, b, color='0.9')
     return _save(fig, out, fig.axes)
+
+
+def fig_joints(runs: Sequence, out: Path, title: str) -> Path:
+    """Each joint's tracking error ``e_i`` and ``||tau||`` over time, for several runs."""
+    from ..core.experiment import joint_labels
+    plt = _plt()
+    labels = joint_labels(list(runs[0].result.signals))
+    fig, axes = plt.subplots(len(labels) + 1, 1, figsize=(7.0, 2.0 + 1.6 * len(labels)),
+                             sharex=True, constrained_layout=True)
+    for i, run in enumerate(runs):
+        s = run.result.signals
+        for ax, label in zip(axes, labels):
+            ax.plot(s['t'], s[f'e_{label}'], f'C{i}', lw=0.8, label=run.name)
+        axes[-1].plot(s['t'], s['norm_tau'], f'C{i}', lw=0.8, label=run.name)
+    for ax, label in zip(axes, labels):
+        ax.set(ylabel=f'$e_{{{label}}}$ [rad]')
+    axes[0].set(title=title)
+    axes[0].legend(fontsize=8)
+    axes[-1].set(xlabel='t [s]', ylabel=r'$\|\tau\|$')
+    return _save(fig, out, axes)

@@ -18,16 +18,14 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..core.paper import TABLE3
 from . import figures
 from .bag import RecordedRun
 
-__all__ = ['write_report', 'table3', 'pick_roles', 'live_notes', 'PAPER_TABLE3']
+__all__ = ['write_report', 'table3', 'pick_roles', 'live_notes']
 
-#: Table 3 of the paper: varpi -> (RMS E_p [m], RMS ‖τ‖ [N m])
-PAPER_TABLE3: dict[float, tuple[float, float]] = {0.5: (0.053, 89.78), 0.3: (0.0421, 75.46),
-                                                  0.1: (0.0362, 67.13)}
-
-_INIT = ('theta_hat0', 'gamma0')
+_INIT = ('asrc.theta_hat0', 'asrc.gamma0')
+_VARPI = 'asrc.varpi'
 
 
 def _key(run: RecordedRun, without: Sequence[str]) -> str:
@@ -36,7 +34,7 @@ def _key(run: RecordedRun, without: Sequence[str]) -> str:
 
 
 def _init_gain(run: RecordedRun) -> float:
-    return float(run.controller.get('gamma0', 0.0))
+    return float(run.controller.get('asrc.gamma0', 0.0))
 
 
 def pick_roles(runs: Sequence[RecordedRun]) -> dict[str, Any]:
@@ -47,13 +45,13 @@ def pick_roles(runs: Sequence[RecordedRun]) -> dict[str, Any]:
                              'sweep': [], 'init': []}
     if asrc:
         roles['asrc1'] = max(asrc, key=lambda r: (_init_gain(r),
-                                                  float(r.controller.get('varpi', 0.0))))
+                                                  float(r.controller.get(_VARPI, 0.0))))
         groups: dict[str, list[RecordedRun]] = {}
         for r in asrc:
-            groups.setdefault(_key(r, ('varpi',)), []).append(r)
+            groups.setdefault(_key(r, (_VARPI,)), []).append(r)
         sweep = max(groups.values(), key=len)
-        if len({r.controller.get('varpi') for r in sweep}) >= 2:
-            roles['sweep'] = sorted(sweep, key=lambda r: -float(r.controller['varpi']))
+        if len({r.controller.get(_VARPI) for r in sweep}) >= 2:
+            roles['sweep'] = sorted(sweep, key=lambda r: -float(r.controller[_VARPI]))
         same = [r for r in asrc if _key(r, _INIT) == _key(roles['asrc1'], _INIT)]
         if len({_init_gain(r) for r in same}) >= 2:
             roles['init'] = sorted(same, key=lambda r: -_init_gain(r))
@@ -64,8 +62,8 @@ def table3(sweep: Sequence[RecordedRun]) -> list[dict[str, Any]]:
     """Table 3 from a varpi sweep: one column per run, measured and (where known) paper."""
     cols = []
     for r in sweep:
-        varpi = float(r.controller['varpi'])
-        paper = PAPER_TABLE3.get(round(varpi, 6)) if _init_gain(r) == 20.0 else None
+        varpi = float(r.controller[_VARPI])
+        paper = TABLE3.get(round(varpi, 6)) if _init_gain(r) == 20.0 else None
         cols.append({'varpi': varpi, 'run': r.name, 'rms_ep_m': r.result.metrics['rms_ep_m'],
                      'rms_tau_nm': r.result.metrics['rms_tau_nm'],
                      'chatter_hz': r.result.metrics['chatter_hz'],
@@ -77,7 +75,7 @@ def table3(sweep: Sequence[RecordedRun]) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- observations
 
 def _window_rms(run: RecordedRun, name: str, t0: float, t1: float = math.inf) -> float:
-    s = run.result.signals
+    s = run.result.columns()
     w = (s['t'] >= t0) & (s['t'] < t1)
     return float(np.sqrt(np.mean(np.square(s[name][w])))) if w.any() else math.nan
 
@@ -123,7 +121,9 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
     """Write ``metrics.json``, the figures and ``report.md`` / ``report.html`` into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    roles = pick_roles(runs)
+    robot = [r for r in runs if r.result.metrics.base is not None]
+    others = [r for r in runs if r.result.metrics.base is None]
+    roles = pick_roles(robot)
     written: list[Path] = []
     sections: list[tuple[str, str | None, list[str]]] = []    # title, figure, lines
 
@@ -132,6 +132,48 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
             written.append(fig)
         sections.append((title, fig.name if fig else None, lines))
 
+    if robot:
+        _robot_sections(roles, out, add)
+    if others:
+        _plant_sections(others, out, add)
+    t3 = table3(roles['sweep']) if roles['sweep'] else []
+    metrics = {str(r.bag): r.metrics() for r in runs}
+    (out / 'metrics.json').write_text(json.dumps({'runs': metrics, 'table3': t3},
+                                                 sort_keys=True, indent=1))
+    written.append(out / 'metrics.json')
+    render = _html if fmt == 'html' else _markdown
+    report = out / f'report.{fmt}'
+    report.write_text(render(runs, sections, t3))
+    written.append(report)
+    return written
+
+
+def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
+    """The sections of the runs on plants other than the robot (the arm): each plant's
+    joint errors and torques, then each run's gains.
+    """
+    by_plant: dict[str, list[RecordedRun]] = {}
+    for r in runs:
+        by_plant.setdefault(r.result.metrics.plant or 'plant', []).append(r)
+    for plant, group in by_plant.items():
+        lines = [f'{r.name} ({r.kind}): RMS ‖e‖ {r.result.metrics.rms_e_rad:.4f} rad, max '
+                 f'{r.result.metrics.max_e_rad:.4f} rad, RMS ‖τ‖ '
+                 f'{r.result.metrics.rms_tau_nm:.2f}, chattering '
+                 f'{r.result.metrics.chatter_hz:.1f}/s' for r in group]
+        add(f'{plant}: joint errors and torques', figures.fig_joints(
+            group, out / f'{plant}_joints.png', f'{plant}: joint errors and ‖τ‖'), lines)
+        for i, r in enumerate(group):
+            if 'gamma' in r.result.signals:
+                add(f'{plant}: gains of {r.name}', figures.fig_asrc_gains(
+                    r, out / f'{plant}_gains_{i}.png', f'switching gains of ASRC, {r.name}'),
+                    [f'Here: {_asrc_observation(r)}.'])
+            elif 'K' in r.result.signals:
+                add(f'{plant}: gain of {r.name}', figures.fig_asmc_gain(
+                    r, out / f'{plant}_gain_{i}.png'), [f'Here: {_asmc_observation(r)}.'])
+
+
+def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
+    """The paper's figures of Section III from the robot's runs."""
     a1, asmc = roles['asrc1'], roles['asmc']
     if a1 is not None:
         add('Fig. 1: circular path tracking with ASRC', figures.fig_path(a1, out / 'fig1.png'),
@@ -143,9 +185,11 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
     if compared:
         lines = [f'{r.name}: RMS E_p {r.result.metrics["rms_ep_m"]:.4f} m, RMS ‖τ‖ '
                  f'{r.result.metrics["rms_tau_nm"]:.2f}' for r in compared]
-        lines.append('Paper: ASRC tracks better than ASMC.'
-                     + (f' Here: {"yes" if a1.result.metrics["rms_ep_m"] < asmc.result.metrics["rms_ep_m"] else "no"}.'
-                        if a1 is not None and asmc is not None else ''))
+        here = ''
+        if a1 is not None and asmc is not None:
+            better = a1.result.metrics['rms_ep_m'] < asmc.result.metrics['rms_ep_m']
+            here = f' Here: {"yes" if better else "no"}.'
+        lines.append('Paper: ASRC tracks better than ASMC.' + here)
         add('Fig. 2: ASRC vs ASMC', figures.fig_compare(
             compared, out / 'fig2.png', 'Fig. 2: performance comparison, ASRC vs ASMC'), lines)
     if asmc is not None:
@@ -180,17 +224,6 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
     else:
         add('Figs. 7-8', None, ['No pair of ASRC runs that differ only in their initial gains.'])
 
-    t3 = table3(roles['sweep']) if roles['sweep'] else []
-    metrics = {str(r.bag): r.result.metrics for r in runs}
-    (out / 'metrics.json').write_text(json.dumps({'runs': metrics, 'table3': t3},
-                                                 sort_keys=True, indent=1))
-    written.append(out / 'metrics.json')
-    render = _html if fmt == 'html' else _markdown
-    report = out / f'report.{fmt}'
-    report.write_text(render(runs, sections, t3))
-    written.append(report)
-    return written
-
 
 def _t3_rows(t3: list[dict[str, Any]]) -> list[list[str]]:
     def f(v, spec):
@@ -206,16 +239,15 @@ def _t3_rows(t3: list[dict[str, Any]]) -> list[list[str]]:
 def _metric_rows(runs: Sequence[RecordedRun]) -> list[list[str]]:
     def f(v, spec):
         return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
-    rows = [['run', 'law', 'RMS E_p [m]', 'max E_p [m]', 'RMS ‖τ‖', 'settling [s]',
-             'chattering [1/s]', 'final gains']]
+    rows = [['run', 'law', 'plant', 'RMS E_p [m]', 'max E_p [m]', 'RMS ‖e‖ [rad]', 'RMS ‖τ‖',
+             'settling [s]', 'chattering [1/s]', 'final gains']]
     for r in runs:
         m = r.result.metrics
-        gains = ', '.join(f'{k[6:]} {m[k]:.2f}' for k in
-                          ('final_theta_hat_0', 'final_theta_hat_1', 'final_gamma', 'final_K')
-                          if k in m and not math.isnan(m[k]))
-        rows.append([r.name, r.kind, f(m['rms_ep_m'], '.4f'), f(m['max_ep_m'], '.4f'),
-                     f(m['rms_tau_nm'], '.2f'), f(m.get('settling_s'), '.2f'),
-                     f(m['chatter_hz'], '.2f'), gains or '-'])
+        gains = ', '.join(f'{k} {v:.2f}' for k, v in m.final_gains.items() if not math.isnan(v))
+        rows.append([r.name, r.kind, m.plant or '-', f(m.get('rms_ep_m'), '.4f'),
+                     f(m.get('max_ep_m'), '.4f'), f(m.rms_e_rad, '.4f'),
+                     f(m.rms_tau_nm, '.2f'), f(m.settling_s, '.2f'),
+                     f(m.chatter_hz, '.2f'), gains or '-'])
     return rows
 
 
@@ -233,7 +265,7 @@ def live_notes(runs: Sequence[RecordedRun]) -> list[str]:
 
 
 def _markdown(runs, sections, t3) -> str:
-    out = ['# ASRC on the simulated Pioneer 3: recorded runs against the paper', '',
+    out = ['# ASRC on the simulated plants: recorded runs against the paper', '',
            '## Runs', '', _md_table(_metric_rows(runs)), '',
            *(f'- {line}' for line in live_notes(runs)), '']
     if t3:
@@ -262,7 +294,7 @@ def _html(runs, sections, t3) -> str:
              '<style>body{font-family:sans-serif;max-width:60em;margin:auto}'
              'table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}'
              '</style></head><body>',
-             '<h1>ASRC on the simulated Pioneer 3: recorded runs against the paper</h1>',
+             '<h1>ASRC on the simulated plants: recorded runs against the paper</h1>',
              '<h2>Runs</h2>', _html_table(_metric_rows(runs)),
              ''.join(f'<p>{html.escape(line)}</p>' for line in live_notes(runs))]
     parts += ['<h2>Table 3: performance of ASRC for various varpi</h2>',

@@ -2,10 +2,10 @@
 Write a computed run (:func:`asrc_ros.core.experiment.run`) as the bag a recording makes.
 
 The same topics, types, names and stamps as ``asrc_recorder`` writes from the nodes in
-lockstep (``/asrc_controller/state`` with the controller's names, ``/ground_truth``,
-``/joint_states``, ``/wheel_torques``, ``/odom``, ``/asrc_controller/desired``,
-``/asrc_simulator/payload``; simulated-time stamps; log times ``t0 + t``), and the
-parameters in ``metadata.yaml``. For tests with known answers and for benchmarks on long
+lockstep (``/asrc_controller/state`` with the controller's names, ``/joint_states``,
+``/wheel_torques``, ``/desired_joint_states``, ``/asrc_simulator/payload`` and, for the
+robot, ``/ground_truth`` and ``/odom``; simulated-time stamps; log times ``t0 + t``), and
+the parameters in ``metadata.yaml``. For tests with known answers and for benchmarks on long
 bags without running the nodes for an hour.
 """
 
@@ -18,14 +18,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..core.experiment import CONTROLLER_SIGNALS, ExperimentResult
-from ..contract import PARAMETERS_KEY
+from .. import contract as c
+from ..contract import PARAMETERS_KEY, stamp_label
+from ..core.experiment import ExperimentResult, joint_labels
 from .bag import STATE_TOPIC, TRUTH_TOPIC
 
-__all__ = ['write_run_bag', 'STATE_EXTRA']
-
-#: the counters the node appends to the signals on ``~/state`` (enabled, rejected, stale)
-STATE_EXTRA = ('enabled', 'rejected_samples', 'stale')
+__all__ = ['write_run_bag']
 
 
 def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], bag: Path, *,
@@ -39,19 +37,21 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
     ts = get_typestore(Stores.ROS2_JAZZY)
     T = ts.types
     Time, Header = T['builtin_interfaces/msg/Time'], T['std_msgs/msg/Header']
-    JointState, Odometry = T['sensor_msgs/msg/JointState'], T['nav_msgs/msg/Odometry']
-    Point, Quat = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Quaternion']
-    Pose, PoseCov = T['geometry_msgs/msg/Pose'], T['geometry_msgs/msg/PoseWithCovariance']
-    Vec3, Twist = T['geometry_msgs/msg/Vector3'], T['geometry_msgs/msg/Twist']
-    TwistCov = T['geometry_msgs/msg/TwistWithCovariance']
+    JointState = T['sensor_msgs/msg/JointState']
     F64Array, Layout = T['std_msgs/msg/Float64MultiArray'], T['std_msgs/msg/MultiArrayLayout']
     Dim = T['std_msgs/msg/MultiArrayDimension']
 
     s = result.signals
     n = len(s['t'])
-    names = [*CONTROLLER_SIGNALS, *STATE_EXTRA]
-    table = np.column_stack([s[k] for k in CONTROLLER_SIGNALS] +
-                            [np.ones(n), np.zeros(n), np.zeros(n)])
+    names = list(result.state_names)
+    table = np.column_stack([s[k] for k in names])
+    labels = joint_labels(names)
+    joints = list(params.get('asrc_controller', {}).get('joints') or
+                  ['right_wheel_joint', 'left_wheel_joint'])
+    mobile = 'x_truth' in s
+
+    def per_joint(group: str, k: int) -> np.ndarray:
+        return np.array([s[f'{group}_{label}'][k] for label in labels])
     period = float(s['t'][1] - s['t'][0]) if n > 1 else 0.02
     writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
     if compression == 'zstd':
@@ -59,16 +59,17 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
     writer.set_custom_data(PARAMETERS_KEY, yaml.safe_dump(
         {node: {'ros__parameters': v} for node, v in params.items()}, sort_keys=True))
     writer.open()
-    c_state = writer.add_connection(STATE_TOPIC, JointState.__msgtype__, typestore=ts)
-    c_truth = writer.add_connection(TRUTH_TOPIC, Odometry.__msgtype__, typestore=ts)
-    c_js = writer.add_connection('/joint_states', JointState.__msgtype__, typestore=ts)
-    c_tau = writer.add_connection('/wheel_torques', F64Array.__msgtype__, typestore=ts)
-    c_des = writer.add_connection('/asrc_controller/desired', JointState.__msgtype__,
-                                  typestore=ts)
-    c_odom = writer.add_connection('/odom', Odometry.__msgtype__, typestore=ts)
-    c_pay = writer.add_connection('/asrc_simulator/payload', JointState.__msgtype__,
-                                  typestore=ts)
-    zeros36 = np.zeros(36)
+
+    def topic(name: str, msgtype: str):
+        return writer.add_connection(name, msgtype, typestore=ts)
+    c_state = topic(STATE_TOPIC, c.STATE.type)
+    c_js = topic('/' + c.JOINT_STATES.name, c.JOINT_STATES.type)
+    c_tau = topic('/' + c.WHEEL_TORQUES.name, c.WHEEL_TORQUES.type)
+    c_des = topic('/' + c.DESIRED.name, c.DESIRED.type)
+    c_pay = topic('/' + c.node_topic(c.SIMULATOR_NODE, c.PAYLOAD), c.PAYLOAD.type)
+    if mobile:
+        c_truth = topic(TRUTH_TOPIC, c.GROUND_TRUTH.type)
+        c_odom = topic('/' + c.ODOM.name, c.ODOM.type)
     empty = np.zeros(0)
     try:
         for k in range(n):
@@ -76,39 +77,23 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
             header = Header(stamp=Time(sec=ns // 10 ** 9, nanosec=ns % 10 ** 9),
                             frame_id=frame_id)
             log = t0_ns + ns
-            js = JointState(header=header, name=['right_wheel_joint', 'left_wheel_joint'],
-                            position=np.array([s['q_r'][k], s['q_l'][k]]),
-                            velocity=np.array([s['q_dot_r'][k], s['q_dot_l'][k]]),
-                            effort=np.array([s['tau_r'][k], s['tau_l'][k]]))
+            js = JointState(header=header, name=joints, position=per_joint('q', k),
+                            velocity=per_joint('q_dot', k), effort=per_joint('tau', k))
             writer.write(c_js, log, ts.serialize_cdr(js, JointState.__msgtype__))
-            phi = float(s['phi_truth'][k]) if 'phi_truth' in s else 0.0
-            odom = Odometry(
-                header=header, child_frame_id='base_link',
-                pose=PoseCov(pose=Pose(position=Point(x=float(s['x_truth'][k]),
-                                                      y=float(s['y_truth'][k]), z=0.0),
-                                       orientation=Quat(x=0.0, y=0.0, z=math.sin(phi / 2),
-                                                        w=math.cos(phi / 2))),
-                             covariance=zeros36),
-                twist=TwistCov(twist=Twist(linear=Vec3(x=0.0, y=0.0, z=0.0),
-                                           angular=Vec3(x=0.0, y=0.0, z=0.0)),
-                               covariance=zeros36))
-            raw_odom = ts.serialize_cdr(odom, Odometry.__msgtype__)
-            writer.write(c_truth, log + 1000, raw_odom)
-            writer.write(c_odom, log + 1500, raw_odom)    # the encoder odometry: same layout
-            des = JointState(header=header, name=['right_wheel_joint', 'left_wheel_joint'],
-                             position=np.array([s['qd_r'][k], s['qd_l'][k]]),
-                             velocity=np.array([s['qd_dot_r'][k], s['qd_dot_l'][k]]),
-                             effort=empty)
+            if mobile:
+                _write_odometry(writer, ts, (c_truth, c_odom), header, log, s, k)
+            des = JointState(header=header, name=joints, position=per_joint('qd', k),
+                             velocity=per_joint('qd_dot', k), effort=empty)
             writer.write(c_des, log + 4000, ts.serialize_cdr(des, JointState.__msgtype__))
             pay = JointState(header=header, name=['payload_on', 'payload_mass', 'payload_x'],
                              position=np.array([float(s['payload_on'][k]) if 'payload_on' in s
                                                 else 0.0, 0.0, 0.0]),
                              velocity=empty, effort=empty)
             writer.write(c_pay, log + 5000, ts.serialize_cdr(pay, JointState.__msgtype__))
-            label = f'wheel {ns // 10 ** 9}.{ns % 10 ** 9:09d}'
-            tau = F64Array(layout=Layout(dim=[Dim(label=label, size=2, stride=2)],
+            tau = F64Array(layout=Layout(dim=[Dim(label=stamp_label(header.stamp),
+                                                  size=len(labels), stride=len(labels))],
                                          data_offset=0),
-                           data=np.array([s['tau_r'][k], s['tau_l'][k]]))
+                           data=per_joint('tau', k))
             writer.write(c_tau, log + 2000, ts.serialize_cdr(tau, F64Array.__msgtype__))
             state = JointState(header=header, name=names, position=table[k].copy(),
                                velocity=empty, effort=empty)
@@ -116,3 +101,28 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
     finally:
         writer.close()
     return bag
+
+
+def _write_odometry(writer, ts, conns, header, log: int, s, k: int) -> None:
+    """The robot's ground truth (and, the same layout, its odometry) of sample ``k``."""
+    T = ts.types
+    Odometry = T['nav_msgs/msg/Odometry']
+    Point, Quat = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Quaternion']
+    Pose, PoseCov = T['geometry_msgs/msg/Pose'], T['geometry_msgs/msg/PoseWithCovariance']
+    Vec3, Twist = T['geometry_msgs/msg/Vector3'], T['geometry_msgs/msg/Twist']
+    TwistCov = T['geometry_msgs/msg/TwistWithCovariance']
+    zeros36 = np.zeros(36)
+    phi = float(s['phi_truth'][k]) if 'phi_truth' in s else 0.0
+    odom = Odometry(
+        header=header, child_frame_id='base_link',
+        pose=PoseCov(pose=Pose(position=Point(x=float(s['x_truth'][k]),
+                                              y=float(s['y_truth'][k]), z=0.0),
+                               orientation=Quat(x=0.0, y=0.0, z=math.sin(phi / 2),
+                                                w=math.cos(phi / 2))),
+                     covariance=zeros36),
+        twist=TwistCov(twist=Twist(linear=Vec3(x=0.0, y=0.0, z=0.0),
+                                   angular=Vec3(x=0.0, y=0.0, z=0.0)),
+                       covariance=zeros36))
+    raw_odom = ts.serialize_cdr(odom, Odometry.__msgtype__)
+    writer.write(conns[0], log + 1000, raw_odom)
+    writer.write(conns[1], log + 1500, raw_odom)    # the encoder odometry: same layout

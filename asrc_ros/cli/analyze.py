@@ -2,7 +2,8 @@
 ``asrc_analyze BAG [BAG ...]``: the paper's metrics, figures and Table 3 from recorded runs.
 
 Reads each bag (``/asrc_controller/state``, ``/ground_truth`` and the recorded parameters;
-no ROS graph needed) and prints, per bag, RMS E_p, max E_p, RMS ||tau||, the settling time
+no ROS graph needed) and prints, per bag, RMS E_p and max E_p (the robot's), RMS ||e||
+(any plant's), RMS ||tau||, the settling time
 (``||e_f||`` inside B_varpi, or ``||s|| < epsilon`` for ASMC, to the end), the final adaptive
 gains and the chattering index (sign changes of tau per second), as a table or ``--json``.
 ``--out DIR`` also writes ``metrics.json``, the paper's figures as PNG and ``report.md`` (or
@@ -31,13 +32,12 @@ from typing import Sequence
 
 from ..analysis.bag import BagError, RecordedRun, read_run
 from ..core.experiment import ExperimentResult
-from ..core.plant import PlantParams
 from .common import fail
 
 __all__ = ['main', 'analyze_bag', 'BagError', 'table']
 
 
-def analyze_bag(bag: Path, plant: PlantParams | None = None) -> ExperimentResult:
+def analyze_bag(bag: Path, plant=None) -> ExperimentResult:
     """Signals and metrics of one recorded run (see :func:`asrc_ros.analysis.bag.read_run`)."""
     return read_run(Path(bag), plant).result
 
@@ -52,7 +52,8 @@ def table(runs: Sequence[RecordedRun]) -> str:
     """The per-bag metrics as a fixed-width table."""
     cols = (('bag', 'name', '', 28), ('law', 'kind', '', 5),
             ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
-            ('RMS |tau|', 'rms_tau_nm', '.2f', 9), ('settle [s]', 'settling_s', '.2f', 10),
+            ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau_nm', '.2f', 9),
+            ('settle [s]', 'settling_s', '.2f', 10),
             ('chatter/s', 'chatter_hz', '.2f', 9), ('theta_0', 'final_theta_hat_0', '.2f', 7),
             ('theta_1', 'final_theta_hat_1', '.2f', 7), ('gamma', 'final_gamma', '.2f', 6),
             ('K', 'final_K', '.2f', 6))
@@ -60,7 +61,7 @@ def table(runs: Sequence[RecordedRun]) -> str:
                     for i, (title, _, _, w) in enumerate(cols))
     lines = [head, '-' * len(head)]
     for run in runs:
-        m = run.result.metrics
+        m = run.metrics()
         cells = [f'{run.name[:28]:<28s}', f'{run.kind[:5]:<5s}']
         cells += [f'{_fmt(m.get(key), spec):>{w}s}' for _, key, spec, w in cols[2:]]
         lines.append(' '.join(cells))
@@ -87,7 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except BagError as exc:
             fail('asrc_analyze', str(exc))
             failed = True
-    metrics = {str(r.bag): r.result.metrics for r in runs}
+    metrics = {str(r.bag): r.metrics() for r in runs}
     if args.json:
         print(json.dumps(metrics, sort_keys=True))
     elif runs:

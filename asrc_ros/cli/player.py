@@ -43,17 +43,15 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Sequence
 
-from ..analysis.bag import BagError, require_finished
+from ..bagio import BagError, open_bag
 from .common import fail
 
 __all__ = ['main', 'open_bag', 'BagError', 'PlayOptions', 'CLOCK_TOPIC']
 
 PROG = 'asrc_player'
 CLOCK_TOPIC = '/clock'
-TRANSIENT_DEPTH = 1000          # HISTORY_QOS depth: a late reader still gets the history
-VOLATILE_DEPTH = 10             # the run's nodes' (and rmw's) depth of a volatile topic
 FLUSH_TIMEOUT = 0.5             # s; readers often acknowledge only on the 3-s heartbeat
 
 
@@ -69,60 +67,10 @@ class PlayOptions:
     wait_for_subscribers: int = 0
 
 
-def open_bag(bag: Path, prog: str = PROG) -> Any:
-    """
-    An opened rosbags ``AnyReader`` of the rosbag2 bag ``bag`` (close it when done).
-
-    Raises
-    ------
-    BagError
-        ``bag`` is missing, unfinished, not a bag, a ROS 1 bag or empty.
-
-    """
-    from rosbags.highlevel import AnyReader
-
-    require_finished(bag)
-    if bag.suffix == '.bag':
-        raise BagError(f'{bag}: a ROS 1 bag; {prog} reads rosbag2 bags (CDR)')
-    try:
-        reader = AnyReader([bag])
-        reader.open()
-    except Exception as exc:  # rosbags raises several types for a non-bag
-        raise BagError(f'{bag}: not a readable bag ({exc})') from None
-    if not reader.message_count:
-        reader.close()
-        raise BagError(f'{bag}: has no messages')
-    return reader
-
-
-def msg_class(msgtype: str) -> Any:
-    """The rclpy message class of ``pkg/msg/Name``; ImportError or AttributeError if none."""
-    pkg, _, name = msgtype.split('/')
-    return getattr(__import__(f'{pkg}.msg', fromlist=[name]), name)
-
-
-def qos_of(conn) -> Any:
-    """The QoS to republish ``conn`` with, from what its recorded publishers offered."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rosbags.interfaces import QosDurability, QosReliability
-
-    offered = list(getattr(conn.ext, 'offered_qos_profiles', None) or [])
-    best_effort = bool(offered) and all(q.reliability == QosReliability.BEST_EFFORT
-                                        for q in offered)
-    transient = bool(offered) and all(q.durability == QosDurability.TRANSIENT_LOCAL
-                                      for q in offered)
-    depth = max([q.depth for q in offered] + [0])   # the graph reports 0: not recorded
-    if depth <= 0:
-        depth = TRANSIENT_DEPTH if transient else VOLATILE_DEPTH
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
-
-
 def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> list:
     """The connections to play: ``topics`` (all by default), the bag's /clock left out if
-    the player publishes its own."""
+    the player publishes its own.
+    """
     have = sorted({c.topic for c in reader.connections})
     if topics:
         wanted = {t if t.startswith('/') else f'/{t}' for t in topics}
@@ -143,126 +91,12 @@ def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> lis
             raise BagError(f'{conn.topic}: serialization {conn.ext.serialization_format!r}, '
                            'only cdr is played')
         try:
+            from ..nodes.common import msg_class
             msg_class(conn.msgtype)
         except (ImportError, AttributeError, ValueError):
             raise BagError(f'{conn.topic}: message type {conn.msgtype} is not installed '
                            '(leave the topic out with --topics)') from None
     return conns
-
-
-def _player_class():
-    """The player node class (rclpy imported only once the arguments are good)."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
-
-    class AsrcPlayer(Node):
-        """Publishes a bag's messages on time; see the module docstring."""
-
-        def __init__(self, reader, conns: list, opts: PlayOptions) -> None:
-            super().__init__('asrc_player')
-            self._reader, self._conns, self._opts = reader, conns, opts
-            self._pubs = {c.id: self.create_publisher(msg_class(c.msgtype), c.topic, qos_of(c))
-                          for c in conns}
-            self._clock_pub = self.create_publisher(
-                Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-            ) if opts.clock else None
-            self._clock_msg = Clock()
-            self._executor = SingleThreadedExecutor(context=self.context)
-            self._executor.add_node(self)
-            self.start_ns = reader.start_time + opts.start_offset_ns
-            self.published = 0
-            self.clocks = 0
-            self.passes = 0
-            self.bag_ns = 0                   # bag time covered, summed over passes
-            self._last_clock = -1
-
-        # -- time -----------------------------------------------------------------------
-
-        def _ok(self) -> bool:
-            return rclpy.ok(context=self.context)
-
-        def _sleep_until(self, deadline_ns: int) -> bool:
-            """Spin (parameter services, signals) until ``deadline_ns`` of time.monotonic_ns;
-            False if ROS shut down meanwhile."""
-            while self._ok():
-                left = deadline_ns - time.monotonic_ns()
-                if left <= 0:
-                    return True
-                self._executor.spin_once(timeout_sec=min(left * 1e-9, 0.1))
-            return False
-
-        def _publish_clock(self, t_ns: int) -> None:
-            if self._clock_pub is None or t_ns <= self._last_clock:
-                return
-            self._last_clock = t_ns
-            stamp = self._clock_msg.clock
-            stamp.sec, stamp.nanosec = divmod(t_ns, 1_000_000_000)
-            self._clock_pub.publish(self._clock_msg)
-            self.clocks += 1
-
-        # -- playing --------------------------------------------------------------------
-
-        def wait_for_subscribers(self) -> bool:
-            """Spin until the played topics and /clock have ``wait_for_subscribers``
-            subscriptions in all."""
-            want = self._opts.wait_for_subscribers
-            if want <= 0:
-                return True
-            self.get_logger().info(f'waiting for {want} subscription(s) on the played topics'
-                                   f'{" and /clock" if self._clock_pub else ""}')
-            pubs = [p for p in (*self._pubs.values(), self._clock_pub) if p is not None]
-            while self._ok():
-                if sum(p.get_subscription_count() for p in pubs) >= want:
-                    return True
-                self._executor.spin_once(timeout_sec=0.02)
-            return False
-
-        def play_pass(self) -> bool:
-            """Play the bag once from the start offset; False if stopped before its end."""
-            opts = self._opts
-            if self.passes and opts.clock:
-                self.get_logger().info(f'loop {self.passes + 1}: /clock jumps back to '
-                                       f'{self.start_ns * 1e-9:.3f} s')
-            self.passes += 1
-            self._last_clock = -1
-            wall0 = time.monotonic_ns()
-
-            def wall(t_ns: int) -> int:
-                return wall0 + int((t_ns - self.start_ns) / opts.rate)
-
-            tick = self.start_ns
-            last = self.start_ns
-            for conn, t_ns, raw in self._reader.messages(connections=self._conns,
-                                                         start=self.start_ns):
-                while opts.clock and tick < t_ns:
-                    if not self._sleep_until(wall(tick)):
-                        return False
-                    self._publish_clock(tick)
-                    tick += opts.clock_period_ns
-                if not self._sleep_until(wall(t_ns)):
-                    return False
-                self._publish_clock(t_ns)
-                self._pubs[conn.id].publish(bytes(raw))
-                self.published += 1
-                self.bag_ns += t_ns - last
-                last = t_ns
-            return True
-
-        def flush(self, timeout_s: float = FLUSH_TIMEOUT) -> None:
-            """Wait (bounded) until every subscriber has acknowledged what was published,
-            so the last messages are not lost with the publishers."""
-            from rclpy.duration import Duration
-
-            deadline = time.monotonic() + timeout_s
-            for pub in (*self._pubs.values(), self._clock_pub):
-                left = deadline - time.monotonic()
-                if pub is not None and self._ok() and left > 0.0:
-                    pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-
-    return AsrcPlayer
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -330,7 +164,8 @@ def _play(reader, conns: list, opts: PlayOptions, ros_args: list[str]) -> str:
     wall0 = time.monotonic()
     wall = None
     try:
-        node = _player_class()(reader, conns, opts)
+        from ..nodes.player import AsrcPlayer
+        node = AsrcPlayer(reader, conns, opts, FLUSH_TIMEOUT)
         if node.wait_for_subscribers():
             wall0 = time.monotonic()
             while node.play_pass() and opts.loop:
@@ -374,7 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if reason:
         return fail(PROG, reason)
     try:
-        reader = open_bag(args.bag)
+        reader = open_bag(args.bag, PROG)
     except BagError as exc:
         return fail(PROG, str(exc))
     try:

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from ..core.errors import AsrcError
 from .common import fail
 
 __all__ = ['main', 'recover']
@@ -24,7 +25,7 @@ __all__ = ['main', 'recover']
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
-class RecoverError(Exception):
+class RecoverError(AsrcError):
     """The input is not a recoverable bag."""
 
 

@@ -6,13 +6,15 @@ Examples
 ::
 
     asrc_run --params-file config/asrc1.yaml --json
-    asrc_run --params-file asrc1 --set varpi=0.3 --duration 30 --out runs/varpi03
+    asrc_run --params-file asrc1 --set asrc.varpi=0.3 --duration 30 --out runs/varpi03
+    asrc_run --params-file arm2 --json
     asrc_run --paper --out runs/paper
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import sys
@@ -20,16 +22,26 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+import numpy as np
+
 from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
 from ..core.experiment import ExperimentResult, run
+from ..core.paper import TABLE3
 from .common import add_run_arguments, config_path, fail
 
-#: Table 3 of the paper and the runs it compares; values as published.
+
+def _paper(varpi: float) -> dict[str, float]:
+    rms_ep, rms_tau = TABLE3[varpi]
+    return {'rms_ep_m': rms_ep, 'rms_tau_nm': rms_tau}
+
+
+#: the paper's runs (Table 3's varpi sweep of ASRC1, ASRC2, ASMC): name, parameter file,
+#: overrides, the published values
 PAPER_RUNS: tuple[tuple[str, str, tuple[str, ...], dict], ...] = (
-    ('ASRC1 varpi=0.5', 'asrc1', (), {'rms_ep_m': 0.053, 'rms_tau_nm': 89.78}),
-    ('ASRC1 varpi=0.3', 'asrc1', ('varpi=0.3',), {'rms_ep_m': 0.0421, 'rms_tau_nm': 75.46}),
-    ('ASRC1 varpi=0.1', 'asrc1', ('varpi=0.1',), {'rms_ep_m': 0.0362, 'rms_tau_nm': 67.13}),
+    ('ASRC1 varpi=0.5', 'asrc1', (), _paper(0.5)),
+    ('ASRC1 varpi=0.3', 'asrc1', ('asrc.varpi=0.3',), _paper(0.3)),
+    ('ASRC1 varpi=0.1', 'asrc1', ('asrc.varpi=0.1',), _paper(0.1)),
     ('ASRC2', 'asrc2', (), {}),
     ('ASMC', 'asmc', (), {}),
 )
@@ -38,7 +50,8 @@ PAPER_RUNS: tuple[tuple[str, str, tuple[str, ...], dict], ...] = (
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='asrc_run',
-        description='Run the ASRC / ASMC / PID closed loop on the simulated Pioneer 3, '
+        description='Run the ASRC / ASMC / PID closed loop on a simulated plant (the Pioneer 3 '
+                    'or the two-link arm), '
                     'without ROS, and print the paper\'s metrics.')
     add_run_arguments(ap)
     return ap
@@ -58,9 +71,10 @@ def _table(rows: list[tuple[str, dict, dict]]) -> str:
 
 
 def _summary(m: dict) -> str:
-    keys = ('controller', 'rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_ep_rates_m',
-            'rms_tau_nm', 'max_tau_nm', 'tau_ripple', 'chatter_hz', 'final_theta_hat_0',
-            'final_theta_hat_1', 'final_gamma', 'final_K', 'duration_s', 'samples')
+    keys = ('controller', 'plant', 'rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_ep_rates_m',
+            'rms_e_rad', 'max_e_rad', 'rms_tau_nm', 'max_tau_nm', 'tau_ripple', 'chatter_hz',
+            'settling_s', 'final_theta_hat_0', 'final_theta_hat_1', 'final_theta_hat_2',
+            'final_gamma', 'final_K', 'duration_s', 'samples')
     width = max(len(k) for k in keys)
     out = []
     for k in keys:
@@ -70,11 +84,24 @@ def _summary(m: dict) -> str:
     return '\n'.join(out)
 
 
-def _save(result: ExperimentResult, out: Path) -> None:
+def save(result: ExperimentResult, out: Path) -> list[Path]:
+    """Write ``timeseries.csv`` (one column per series) and ``metrics.json`` into ``out``."""
     try:
-        result.save(out)
+        out.mkdir(parents=True, exist_ok=True)
+        columns = result.columns()
+        ts = out / 'timeseries.csv'
+        with ts.open('w', newline='') as fh:
+            writer = csv.writer(fh)
+            writer.writerow(list(columns))
+            arrays = list(columns.values())
+            n = len(arrays[0]) if arrays else 0
+            for a in range(0, n, 10_000):           # in blocks: bounded memory for long runs
+                writer.writerows(np.column_stack([c[a:a + 10_000] for c in arrays]).tolist())
+        mj = out / 'metrics.json'
+        mj.write_text(json.dumps(result.metrics.as_dict(), indent=2, sort_keys=True) + '\n')
     except OSError as exc:
         raise AsrcError(f'--out {out}: cannot write ({exc.strerror})') from None
+    return [ts, mj]
 
 
 #: runner(params, duration, progress, slug): ``slug`` names the run (``run``, or the paper
@@ -115,10 +142,11 @@ def drive(prog: str, args: argparse.Namespace, runner: Runner) -> int:
             result = runner(params, args.duration, progress, slug(name))
             if args.paper and not args.json:
                 print(f'\r{name:18s} done in {time.perf_counter() - t0:.2f} s', file=sys.stderr)
-            rows.append((name, result.metrics, paper))
-            report[name] = {**result.metrics, 'paper': paper}
+            metrics = result.metrics.as_dict()
+            rows.append((name, metrics, paper))
+            report[name] = {**metrics, 'paper': paper}
             if args.out:
-                _save(result, Path(args.out) / slug(name) if args.paper else Path(args.out))
+                save(result, Path(args.out) / slug(name) if args.paper else Path(args.out))
     except AsrcError as exc:
         return fail(prog, str(exc))
     except KeyboardInterrupt:

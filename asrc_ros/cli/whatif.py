@@ -5,7 +5,7 @@ Examples
 --------
 ::
 
-    asrc_whatif bags/run1 --params-file asrc1 --set varpi=0.1 --out bags/run1-varpi01
+    asrc_whatif bags/run1 --params-file asrc1 --set asrc.varpi=0.1 --out bags/run1-varpi01
     asrc_whatif bags/run1 --params-file asmc --out bags/run1-asmc --json
     asrc_analyze bags/run1-varpi01
 
@@ -19,8 +19,8 @@ run's own parameters the result is the recorded ``/wheel_torques``, to the last 
 ``NEWBAG`` holds the recorded ``/joint_states`` (and ``/ground_truth`` if the bag has it), each
 at its recorded log time, and what the controller would have published, at the log time of
 the sample it answers: ``/wheel_torques`` (std_msgs/Float64MultiArray, layout label
-``wheel <sec>.<nanosec>``), ``/asrc_controller/state`` (sensor_msgs/JointState, names
-``asrc_ros.nodes.controller.STATE_NAMES``) and ``/asrc_controller/desired``, so
+``wheel <sec>.<nanosec>``), ``/asrc_controller/state`` (sensor_msgs/JointState, names the
+session's ``signal_names``, as the node publishes them) and ``desired_joint_states``, so
 ``asrc_analyze NEWBAG`` gives the what-if RMS |tau| and adaptive gains.
 
 This is an open-loop replay: the what-if torques do not move the recorded robot. The wheel
@@ -45,14 +45,14 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .. import contract as c
+from ..bagio import BagError, open_bag, rosbags_qos
 from ..contract import WHATIF_KEY, stamp_label
 from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
-from ..core.session import CONTROLLER_SIGNALS, ControlSession
+from ..core.session import ControlSession
 from .common import config_path, fail
-from .player import BagError, open_bag
 
-__all__ = ['main', 'whatif', 'WhatIfError']
+__all__ = ['main', 'whatif', 'WhatIfError', 'tau_columns']
 
 PROG = 'asrc_whatif'
 
@@ -77,7 +77,11 @@ class Topics:
             raise WhatIfError(f'need one .../{c.JOINT_STATES.name} topic, the bag has '
                               f'{found or "none"} (topics: {" ".join(sorted(topics))})')
         return cls(found[0])
-_TAU = (CONTROLLER_SIGNALS.index('tau_r'), CONTROLLER_SIGNALS.index('tau_l'))
+
+
+def tau_columns(names: Sequence[str]) -> list[int]:
+    """Where a controller state's joint torques are (``tau_r``, ``tau_l`` ...)."""
+    return [i for i, name in enumerate(names) if name.startswith('tau_')]
 
 
 class WhatIfError(AsrcError):
@@ -98,24 +102,26 @@ class Summary:
     rms_tau_whatif: float = math.nan
     max_tau_difference: float = math.nan
     recorded_from: str = ''
-    _recorded: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict,
-                                                                 repr=False)
-    _whatif: dict[str, tuple[float, float]] = field(default_factory=dict, repr=False)
+    _recorded: dict[str, dict[str, tuple[float, ...]]] = field(
+        default_factory=dict, repr=False)
+    _whatif: dict[str, tuple[float, ...]] = field(default_factory=dict, repr=False)
 
     def note_recorded(self, kind: str, msg, units_per_nm: float) -> None:
         """Keep the torque (the paper's units) of a recorded ~/state sample (``kind``
         'state') or of a recorded command answering a sample (not a watchdog zero; N m on the
-        wire, times ``units_per_nm``), once per sample."""
+        wire, times ``units_per_nm``), once per sample.
+        """
         if kind == 'state':
             label = stamp_label(msg.header.stamp)
-            if list(msg.name[:len(CONTROLLER_SIGNALS)]) != list(CONTROLLER_SIGNALS):
+            at = tau_columns(msg.name)
+            if not at or len(msg.position) != len(msg.name):
                 return
-            tau = (float(msg.position[_TAU[0]]), float(msg.position[_TAU[1]]))
+            tau = tuple(float(msg.position[i]) for i in at)
         else:
             label = msg.layout.dim[0].label if len(msg.layout.dim) else ''
-            if not label.startswith('wheel ') or len(msg.data) != 2:
+            if not label.startswith('wheel ') or not len(msg.data):
                 return
-            tau = (float(msg.data[0]) * units_per_nm, float(msg.data[1]) * units_per_nm)
+            tau = tuple(float(x) * units_per_nm for x in msg.data)
         self._recorded.setdefault(kind, {}).setdefault(label, tau)
 
     def finish(self) -> None:
@@ -123,11 +129,12 @@ class Summary:
 
         The recorded torques are the recorded ~/state's (every sample, as asrc_analyze reads
         them), else the recorded wheel_torques' (a recorder may miss the first commands),
-        both in the paper's units."""
+        both in the paper's units.
+        """
         def rms(taus) -> float:
             taus = list(taus)
-            return math.sqrt(sum(a * a + b * b for a, b in taus) / len(taus)) if taus \
-                else math.nan
+            return math.sqrt(sum(sum(x * x for x in tau) for tau in taus) / len(taus)) \
+                if taus else math.nan
         self.recorded_from = next((t for t in ('state', 'torque') if self._recorded.get(t)), '')
         recorded = self._recorded.get(self.recorded_from, {})
         self.rms_tau_recorded = rms(recorded.values())
@@ -147,14 +154,12 @@ class Summary:
 class _Out:
     """The new bag: its connections and the rosbags serializer."""
 
-    def __init__(self, path: Path, copied: list, topics: 'Topics') -> None:
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+    def __init__(self, path: Path, copied: list, topics: 'Topics',
+                 names: Sequence[str]) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import Stores, get_typestore
 
-        from ..nodes.common import HISTORY_QOS
-        from ..nodes.recorder import to_rosbags_qos
-
+        self.names = list(names)
         self.ts = get_typestore(Stores.ROS2_JAZZY)
         self.writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
@@ -162,27 +167,27 @@ class _Out:
         self.copies = {c.id: add(c.topic, c.msgtype, typestore=self.ts,
                                  offered_qos_profiles=list(c.ext.offered_qos_profiles))
                        for c in copied}
-        control = [to_rosbags_qos(QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))]
-        history = [to_rosbags_qos(HISTORY_QOS)]
-        self.torque = add(topics.torque, c.WHEEL_TORQUES.type, typestore=self.ts,
-                          offered_qos_profiles=control)
-        self.state = add(topics.state, c.STATE.type, typestore=self.ts,
-                         offered_qos_profiles=history)
-        self.desired = add(topics.desired, c.DESIRED.type, typestore=self.ts,
-                           offered_qos_profiles=history)
+
+        def topic(name: str, of: c.Topic):
+            return add(name, of.type, typestore=self.ts,
+                       offered_qos_profiles=[rosbags_qos(of.qos)])
+        self.torque = topic(topics.torque, c.WHEEL_TORQUES)
+        self.state = topic(topics.state, c.STATE)
+        self.desired = topic(topics.desired, c.DESIRED)
 
     def write_answer(self, t_ns: int, header, tau, state: list[float] | None,
                      joints: Sequence[str]) -> None:
         """The command answering the sample stamped ``header.stamp`` and, unless it is a
-        repeat (``state`` None), the controller's ~/state and ~/desired for it."""
+        repeat (``state`` None), the controller's ~/state and ~/desired for it.
+        """
         import numpy as np
-        from ..nodes.controller import STATE_NAMES
 
         T = self.ts.types
         write, ser = self.writer.write, self.ts.serialize_cdr
+        n = len(tau)
         layout = T['std_msgs/msg/MultiArrayLayout'](
             dim=[T['std_msgs/msg/MultiArrayDimension'](label=stamp_label(header.stamp),
-                                                       size=2, stride=2)],
+                                                       size=n, stride=n)],
             data_offset=0)
         torque = T['std_msgs/msg/Float64MultiArray'](layout=layout,
                                                      data=np.array(tau, dtype=float))
@@ -196,9 +201,9 @@ class _Out:
                 header=T['std_msgs/msg/Header'](stamp=header.stamp, frame_id=''),
                 name=list(names), position=np.array(position, dtype=float),
                 velocity=np.array(velocity, dtype=float), effort=empty)
-        msg = joint_state(STATE_NAMES, state)
+        msg = joint_state(self.names, state)
         write(self.state, t_ns, bytes(ser(msg, msg.__msgtype__)))
-        desired = joint_state(joints, state[1:3], state[3:5])
+        desired = joint_state(joints, state[1:1 + n], state[1 + n:1 + 2 * n])  # t, q^d, ...
         write(self.desired, t_ns, bytes(ser(desired, desired.__msgtype__)))
 
 
@@ -235,7 +240,8 @@ def whatif(bag: Path, params: dict[str, dict[str, Any]], out: Path,
 
 def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
     """The new bag's parameter snapshot, as asrc_recorder stores one: the what-if
-    controller, and the simulator the run was recorded with (else the one of ``params``)."""
+    controller, and the simulator the run was recorded with (else the one of ``params``).
+    """
     import yaml
 
     from ..analysis.bag import read_metadata, recorded_params
@@ -258,11 +264,11 @@ def _replay(reader, session: ControlSession, topics: Topics, out: Path,
                                                                     topics.truth)]
     kinds = {topics.torque: 'torque', topics.state: 'state'}
     recorded = [conn for conn in reader.connections if conn.topic in kinds]
-    bag = _Out(out, copied, topics)
+    bag = _Out(out, copied, topics, session.signal_names)
     summary = Summary(out=str(out), controller=session.law.kind)
     joints = session.sampler.joints
     units = session.config.session.command_units_per_nm
-    tau_at = slice(CONTROLLER_SIGNALS.index('tau_r'), CONTROLLER_SIGNALS.index('tau_l') + 1)
+    tau_at = tau_columns(session.signal_names)
     try:
         bag.writer.set_custom_data(WHATIF_KEY, yaml.safe_dump(
             {**note, 'source': str(reader.paths[0])}, sort_keys=False))
@@ -284,7 +290,8 @@ def _replay(reader, session: ControlSession, topics: Topics, out: Path,
                 record = session.record()
                 bag.write_answer(t_ns, msg.header, out.tau, record, joints)
                 summary.samples += 1
-                summary._whatif[stamp_label(msg.header.stamp)] = tuple(record[tau_at])
+                summary._whatif[stamp_label(msg.header.stamp)] = tuple(record[i]
+                                                                       for i in tau_at)
     except ReaderError as exc:
         raise WhatIfError(f'{reader.paths[0]}: truncated or damaged ({exc}); '
                           'try asrc_recover') from None
@@ -303,7 +310,7 @@ def _parser() -> argparse.ArgumentParser:
                          'files win). A bare name (asrc1, asmc ...) is looked up in config/. '
                          'Default: the recorded run\'s own parameters (from metadata.yaml).')
     ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
-                    help='override one parameter (repeatable), e.g. varpi=0.1')
+                    help='override one parameter (repeatable), e.g. asrc.varpi=0.1')
     ap.add_argument('--out', type=Path, required=True, metavar='NEWBAG',
                     help='bag directory to create')
     ap.add_argument('--json', action='store_true', help='print one JSON object')

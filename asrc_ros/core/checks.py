@@ -22,6 +22,7 @@ range ``ros2 param describe`` shows is the range the core enforces::
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal, Sequence, Union
 
@@ -30,7 +31,7 @@ import numpy as np
 from .errors import ParameterError
 
 __all__ = ['number', 'vector', 'matrix', 'GainMatrix', 'Spec', 'param', 'spec_of',
-           'validate_fields', 'in_range', 'from_values']
+           'validate_fields', 'in_range', 'from_values', 'joint_names', 'payload_schedule']
 
 GainMatrix = Union[float, Sequence[float], Sequence[Sequence[float]]]
 
@@ -130,6 +131,21 @@ def matrix(name: str, value: GainMatrix, n: int, *, lo: float | None = None,
         raise ParameterError(name, value, f'eigenvalues must be in [{lo:g}, {hi:g}] '
                                           f'(largest {lam_max:.6g})')
     return mat.tolist()
+
+
+def joint_names(name: str, names: Sequence[str], n: int | None = None) -> None:
+    """``names`` are different, non-empty JointState names (``n`` of them, if given)."""
+    if (n is not None and len(names) != n) or not names or len(set(names)) != len(names) \
+            or not all(names):
+        count = {None: 'one or more', 2: 'two'}.get(n, str(n))
+        raise ParameterError(name, list(names), f'must be {count} different names')
+
+
+def payload_schedule(mass: float, on_time: float, off_time: float) -> None:
+    """A payload that switches (``mass > 0``) needs a period: ``on_time + off_time > 0``."""
+    if mass > 0.0 and on_time + off_time <= 0.0:
+        raise ParameterError('payload_on_time', on_time,
+                             'payload_on_time + payload_off_time must be > 0')
 
 
 # --------------------------------------------------------------------------- declared fields
@@ -255,12 +271,33 @@ def validate_fields(obj) -> None:
         object.__setattr__(obj, name, value)
 
 
-def from_values(cls, values: dict, **fixed):
+def from_values(cls, values: dict, prefix: str = '', **fixed):
     """
     An instance of the parameter dataclass ``cls`` from a flat ``name -> value`` mapping.
 
-    Names that are not fields of ``cls`` are left out (one node's flat parameter set serves
-    several dataclasses); ``fixed`` sets fields the mapping cannot (``n``).
+    ``prefix`` is the group of ``cls``' parameters (``'asrc'``: its field ``varpi`` is the
+    parameter ``asrc.varpi``; nested YAML ``asrc: {varpi: 0.5}`` in a ROS parameter file);
+    names of other groups are left out (one node's parameter set serves several dataclasses),
+    and a :class:`ParameterError` names the parameter as the files do (``asrc.varpi``).
+    ``fixed`` sets fields the mapping cannot (``n``).
     """
-    names = {f.name for f in fields(cls)}
-    return cls(**{k: v for k, v in values.items() if k in names and k not in fixed}, **fixed)
+    lead = f'{prefix}.' if prefix else ''
+    names = {f.name for f in fields(cls) if f.name not in fixed}
+    picked = {k[len(lead):]: v for k, v in values.items()
+              if k.startswith(lead) and k[len(lead):] in names}
+    try:
+        return cls(**picked, **fixed)
+    except ParameterError as exc:
+        if lead and not exc.name.startswith(lead):
+            raise ParameterError(lead + exc.name, exc.value,
+                                 _prefixed(exc.constraint, lead, names)) from None
+        raise
+
+
+def _prefixed(text: str, lead: str, names) -> str:
+    """``text`` with the group's field names in it written as parameters (``asmc.beta``)."""
+    if not names:
+        return text
+    alternatives = '|'.join(sorted(map(re.escape, names), key=len, reverse=True))
+    return re.sub(r'(?<![\w.])(' + alternatives + r')(?![\w])', lambda m: lead + m.group(1),
+                  text)

@@ -1,16 +1,24 @@
 """
 ROS 2 parameter files and ``NAME=VALUE`` overrides, read without ROS.
 
-The files are the ones ``--ros-args --params-file`` loads::
+The files are the ones ``--ros-args --params-file`` loads; a law's, a trajectory's and a
+plant's parameters are in their own groups, nested in YAML (``asrc.varpi``)::
 
     asrc_controller:
       ros__parameters:
-        varpi: 0.5
+        controller: asrc
+        asrc:
+          varpi: 0.5
     asrc_simulator:
       ros__parameters:
-        payload_mass: 3.5
+        pioneer3:
+          payload_mass: 3.5
     /**:                      # every node
       ros__parameters: {}
+
+The flat names of asrc_ros 0.1 (``varpi``, ``asmc_beta``, ``payload_mass``,
+``right_wheel_joint`` ...) are still read, each as its nested name now
+(:func:`upgrade`), with one :class:`LegacyParameterWarning` per file.
 
 Types are checked as rclpy checks them, so a file that passes here also loads in ROS: a
 ``double`` must be written with a decimal point (``1.0``; rclpy refuses ``1``), an array must
@@ -23,15 +31,98 @@ ROS node has (:data:`NODE_STANDARD`: ``use_sim_time``, ``start_type_description_
 from __future__ import annotations
 
 import difflib
+import warnings
+from dataclasses import fields
 from pathlib import Path
 from typing import Any, Iterable
 
 import yaml
 
 from .errors import ConfigError
-from .schema import NODES, ParamSpec
+from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
-__all__ = ['load_params', 'apply_override', 'check_value']
+__all__ = ['load_params', 'apply_override', 'check_value', 'upgrade', 'legacy_names', 'flatten',
+           'unknown_name', 'LegacyParameterWarning']
+
+
+class LegacyParameterWarning(UserWarning):
+    """A parameter file uses the flat names of asrc_ros 0.1; they are read as the new ones."""
+
+
+#: fields whose 0.1 name was not the field's own: (group, field) -> the flat name of 0.1
+_RENAMED = {('asmc', 'beta'): 'asmc_beta', ('trajectory', 'kind'): 'trajectory',
+            ('trajectory', 'offset'): 'trajectory_offset',
+            ('cmd_vel', 'timeout'): 'cmd_vel_timeout',
+            ('cmd_vel', 'stamped'): 'cmd_vel_stamped'}
+#: groups that did not exist in 0.1 (no flat names to read)
+_NEW_GROUPS = ('arm2',)
+#: the 0.1 names of the two wheels' JointState names, now one list
+_WHEELS = ('right_wheel_joint', 'left_wheel_joint')
+_JOINTS = {'asrc_controller': 'joints', 'asrc_simulator': 'pioneer3.joints'}
+_GROUPS = {'asrc_controller': CONTROLLER_GROUPS, 'asrc_simulator': SIMULATOR_GROUPS}
+
+
+def legacy_names(node: str) -> dict[str, tuple[str, ...]]:
+    """The flat parameter names of asrc_ros 0.1 of ``node`` -> the names they are now (Omega:
+    ``asrc.Omega`` and ``asmc.Omega``, which it was for both).
+    """
+    out: dict[str, tuple[str, ...]] = {}
+    for group, cls in _GROUPS[node]:
+        if not group or group in _NEW_GROUPS:
+            continue
+        for f in fields(cls):
+            if f.metadata.get('spec') is None or f.name == 'joints':
+                continue
+            old = _RENAMED.get((group, f.name), f.name)
+            out[old] = out.get(old, ()) + (f'{group}.{f.name}',)
+    return out
+
+
+def upgrade(node: str, values: dict[str, Any],
+            joints: Iterable[str] | None = None) -> tuple[dict[str, Any], list[str]]:
+    """
+    ``values`` with the flat names of asrc_ros 0.1 replaced by their names now, and the old
+    names found (empty: nothing to upgrade). ``right_wheel_joint`` / ``left_wheel_joint``
+    become the entries of the joint list (``joints`` gives the list they go into: the values'
+    own, or the current one). Names that are neither are kept, for the caller to refuse.
+    """
+    known = {spec.name for spec in NODES[node]}
+    legacy = legacy_names(node)
+    out: dict[str, Any] = {}
+    old: list[str] = []
+    for name, value in values.items():
+        if name in known or (name not in legacy and name not in _WHEELS):
+            out[name] = value
+        elif name in legacy:
+            old.append(name)
+            for new in legacy[name]:
+                out.setdefault(new, value)
+    wheels = [name for name in _WHEELS if name in values and name not in known]
+    if wheels:
+        key = _JOINTS[node]
+        current = list(out.get(key) or joints or _default(node, key))
+        for i, name in enumerate(_WHEELS):
+            if name in values:
+                current[i] = values[name]
+        out[key] = current
+        old.extend(wheels)
+    return out, old
+
+
+def _default(node: str, name: str) -> Any:
+    spec = _spec(node, name)
+    return spec.default if spec is not None else None
+
+
+def _legacy_note(path, old: list[str], node: str) -> None:
+    legacy = legacy_names(node)
+    shown = ', '.join(f'{o} -> {legacy[o][0] if o in legacy else _JOINTS[node]}'
+                      for o in old[:3])
+    more = f' and {len(old) - 3} more' if len(old) > 3 else ''
+    warnings.warn(LegacyParameterWarning(
+        f'{path}: {node}: flat parameter names of asrc_ros 0.1 read as their names now '
+        f'({shown}{more}); write them nested (config/*.yaml shows how)'), stacklevel=3)
+
 
 _WILDCARDS = ('/**', '**')
 #: parameters rclpy declares on every node: a ``ros2 param dump`` has them, the core has no
@@ -52,10 +143,11 @@ def _node_of(key: str) -> list[str]:
     return [name] if name in NODES else []
 
 
-def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+def flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+    """Nested YAML mappings as dotted names: ``{asrc: {varpi: 0.5}}`` -> ``asrc.varpi``."""
     if isinstance(value, dict):
         for k, v in value.items():
-            _flatten(f'{prefix}.{k}' if prefix else str(k), v, out)
+            flatten(f'{prefix}.{k}' if prefix else str(k), v, out)
     else:
         out[prefix] = value
 
@@ -67,11 +159,34 @@ def _spec(node: str, name: str) -> ParamSpec | None:
     return None
 
 
-def _unknown(node: str, name: str) -> str:
-    known = [s.name for s in NODES[node]]
+def _hint(name: str, known: list[str]) -> str:
+    """``; did you mean 'X'?`` for the closest of ``known`` (by the whole name, else by its
+    last part: ``varpy`` -> ``asrc.varpi``), or ''.
+    """
     close = difflib.get_close_matches(name, known, n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ''
-    return f"unknown parameter '{name}' of {node}{hint}"
+    if not close:
+        tails: dict[str, str] = {}
+        for k in known:
+            tails.setdefault(k.rsplit('.', 1)[-1], k)
+        near = difflib.get_close_matches(name.rsplit('.', 1)[-1], list(tails), n=1)
+        close = [tails[near[0]]] if near else []
+    return f"; did you mean '{close[0]}'?" if close else ''
+
+
+def unknown_name(node: str, name: str) -> str:
+    """Why ``name`` is refused as a parameter of ``node``: a flat name of 0.1 says its name
+    now, any other the closest parameter.
+    """
+    legacy = legacy_names(node)
+    if name in legacy or name in _WHEELS:
+        now = ' and '.join(legacy.get(name, (_JOINTS[node],)))
+        return f'is not a parameter of {node}: the flat name of asrc_ros 0.1, now {now}'
+    return f'is not a parameter of {node}' + _hint(name, [s.name for s in NODES[node]])
+
+
+def _unknown(node: str, name: str) -> str:
+    return f"unknown parameter '{name}' of {node}" + \
+        unknown_name(node, name)[len(f'is not a parameter of {node}'):]
 
 
 def check_value(spec: ParamSpec, value: Any, *, lenient: bool = False) -> Any:
@@ -126,6 +241,11 @@ def check_value(spec: ParamSpec, value: Any, *, lenient: bool = False) -> Any:
         if not isinstance(value, bool):
             raise bad('true or false')
         return value
+    if kind == 'string_array':
+        if not isinstance(value, list) or not value or \
+                not all(isinstance(v, str) for v in value):
+            raise bad('a non-empty list of strings')
+        return list(value)
     raise AssertionError(kind)
 
 
@@ -169,11 +289,13 @@ def load_params(paths: Iterable[str | Path]) -> dict[str, dict[str, Any]]:
             if not isinstance(body, dict) or set(body) != {'ros__parameters'}:
                 raise ConfigError(f"{path}: '{key}' must contain exactly 'ros__parameters'")
             flat: dict[str, Any] = {}
-            _flatten('', body['ros__parameters'] or {}, flat)
-            for name, value in flat.items():
-                if _standard(name):
-                    continue
-                for node in nodes:
+            flatten('', body['ros__parameters'] or {}, flat)
+            flat = {k: v for k, v in flat.items() if not _standard(k)}
+            for node in nodes:
+                items, old = upgrade(node, flat, params[node].get(_JOINTS[node]))
+                if old:
+                    _legacy_note(path, old, node)
+                for name, value in items.items():
                     spec = _spec(node, name)
                     if spec is None:
                         if str(key) in _WILDCARDS:
@@ -207,10 +329,11 @@ def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, s
     else:
         nodes = [n for n in NODES if _spec(n, name) is not None]
         if not nodes:
-            all_names = [s.name for specs in NODES.values() for s in specs]
-            close = difflib.get_close_matches(name, all_names, n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ''
-            raise ConfigError(f"--set {text!r}: unknown parameter '{name}'{hint}")
+            legacy = [n for n in NODES if name in legacy_names(n) or name in _WHEELS]
+            why = unknown_name(legacy[0], name).split(': ', 1)[1] if legacy else \
+                _hint(name, [s.name for specs in NODES.values() for s in specs])[2:]
+            raise ConfigError(f"--set {text!r}: unknown parameter '{name}'"
+                              + (f'; {why}' if why else ''))
         if len(nodes) > 1:
             raise ConfigError(f"--set {text!r}: '{name}' is a parameter of {' and '.join(nodes)};"
                               f' write NODE.{name}=VALUE')

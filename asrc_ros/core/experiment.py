@@ -1,106 +1,135 @@
 """
-A headless closed-loop run: controller and simulated Pioneer 3 in one process, no ROS.
+A headless closed-loop run: a controller and a simulated plant in one process, no ROS.
 
 The schedule is the real loop's: at each sample ``t_k = k T`` the encoders are read, the
 sample goes through the controller's :class:`~asrc_ros.core.session.ControlSession` (stamped
 ``k T``, as the lockstep simulator stamps it), and the plant integrates with the command held
 for ``T`` (zero-order hold). The ROS nodes run this same schedule over DDS in lockstep, through
-the same session, so the two agree sample for sample.
+the same session, so the two agree sample for sample. Any plant of
+:mod:`asrc_ros.core.plants` runs through it: the record of a sample is the session's signals
+(the controller's, the law's, the session's) followed by the plant's, each by name.
 
 Usage::
 
     params = load_params(['config/pioneer3.yaml', 'config/asrc1.yaml'])
     result = run(params['asrc_controller'], params['asrc_simulator'], duration=60.0)
-    result.metrics['rms_ep_m']
+    result.metrics['rms_ep_m'], result.metrics.rms_e_rad
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import os
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from dataclasses import asdict, dataclass, field
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from . import odometry
 from .errors import AsrcError, ParameterError
-from .plant import Pioneer3, PlantParams
-from .session import CONTROLLER_SIGNALS, SESSION_SIGNALS, Controller, ControlSession
+from .plant import PlantParams
+from .plants import make_plant
+from .session import SESSION_SIGNALS, Controller, ControlSession
 
-__all__ = ['Controller', 'CONTROLLER_SIGNALS', 'SESSION_SIGNALS', 'PLANT_SIGNALS',
-           'plant_record', 'ExperimentResult', 'run', 'metrics_of', 'result_from_samples',
-           'result_from_arrays', 'settling_band', 'settling_time', 'max_samples']
+__all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
+           'run', 'metrics_of', 'result_from_arrays', 'settling_band', 'settling_time',
+           'max_samples', 'joint_labels']
 
 #: bytes of memory one sample of a headless run needs: its row of signals, the metrics'
 #: arrays (poses, E_p ...) and the CSV writer's buffer, measured with margin
 BYTES_PER_SAMPLE = 1200
 
 
-#: signals of the plant recorded with every sample
-PLANT_SIGNALS: tuple[str, ...] = (
-    'q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
-    'phi_truth', 'payload_on', 'payload_x', 'mass', 'slip_r', 'slip_l')
+@dataclass(frozen=True)
+class BaseMetrics:
+    """The wheeled robot's metrics (Section III): E_p, the distance of the desired and the
+    actual reference point ``(x_c, y_c)`` [m] (see :func:`metrics_of`).
+    """
+
+    rms_ep_m: float
+    max_ep_m: float
+    rms_ep_truth_m: float
+    max_ep_truth_m: float
+    rms_ep_rates_m: float
+    rms_ep_last_half_m: float
 
 
-def plant_record(plant: Pioneer3) -> list[float]:
-    """The plant's signals (:data:`PLANT_SIGNALS`) at its current time."""
-    pose = plant.pose
-    px = plant.payload_x
-    return [plant.q[0], plant.q[1], plant.w[0], plant.w[1], pose.x, pose.y, pose.phi,
-            float(plant.payload_on), px if px is not None else math.nan, plant.mass.m,
-            plant.slip[0], plant.slip[1]]
+@dataclass(frozen=True)
+class Metrics(Mapping):
+    """
+    A run's metrics, typed; also a read-only mapping of their flat names (``rms_e_rad``,
+    ``rms_ep_m``, ``final_gamma`` ...), as ``--json`` and ``metrics.json`` carry them.
+
+    Every plant: ``rms_e_rad`` / ``max_e_rad`` (the joint-error norm ``||e||``), ``rms_tau_nm``
+    / ``max_tau_nm`` (``||tau||`` in the law's units, the paper's Table 3), ``chatter_hz``,
+    ``tau_ripple``, ``settling_s`` (None: ends outside the band or no band). The wheeled
+    robot's E_p metrics are in ``base`` (None for other plants).
+    """
+
+    controller: str
+    plant: str
+    samples: int
+    duration_s: float
+    rms_e_rad: float
+    max_e_rad: float
+    rms_tau_nm: float
+    max_tau_nm: float
+    chatter_hz: float
+    tau_ripple: float
+    settling_s: float | None
+    final_gains: dict[str, float] = field(default_factory=dict)
+    base: BaseMetrics | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The flat mapping (the robot's E_p metrics only for the robot)."""
+        out: dict[str, Any] = {k: v for k, v in asdict(self).items()
+                               if k not in ('final_gains', 'base')}
+        out.update({f'final_{k}': v for k, v in self.final_gains.items()})
+        if self.base is not None:
+            out.update(asdict(self.base))
+        return out
+
+    def __getitem__(self, key: str) -> Any:
+        return self.as_dict()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.as_dict())
+
+    def __len__(self) -> int:
+        return len(self.as_dict())
 
 
 @dataclass
 class ExperimentResult:
-    """Time series of every signal of the loop (one row per sample) and the run's metrics."""
+    """
+    Time series of every signal of the loop (one row per sample, by name; ``t`` is the
+    trajectory time) and the run's metrics. The metrics' derived series (the robot's poses
+    and E_p) are in ``derived``.
+    """
 
     signals: dict[str, np.ndarray]
-    metrics: dict[str, float]
+    metrics: Metrics
+    derived: dict[str, np.ndarray] = field(default_factory=dict)
+    #: the names of the controller's signals among ``signals`` (its ``~/state``), in order
+    state_names: tuple[str, ...] = ()
 
-    def save(self, out: str | Path) -> list[Path]:
-        """Write ``timeseries.csv`` (one column per signal) and ``metrics.json`` into ``out``."""
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        names = list(self.signals)
-        columns = [self.signals[n] for n in names]
-        ts = out / 'timeseries.csv'
-        with ts.open('w', newline='') as fh:
-            writer = csv.writer(fh)
-            writer.writerow(names)
-            n = len(columns[0]) if columns else 0
-            for a in range(0, n, 10_000):           # in blocks: bounded memory for long runs
-                block = np.column_stack([c[a:a + 10_000] for c in columns])
-                writer.writerows(block.tolist())
-        mj = out / 'metrics.json'
-        mj.write_text(json.dumps(self.metrics, indent=2, sort_keys=True) + '\n')
-        return [ts, mj]
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.signals['t']
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every series, recorded then derived: what ``timeseries.csv`` holds."""
+        return {**self.signals, **self.derived}
 
 
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if x.size else float('nan')
 
 
-def result_from_samples(states: dict, truth: dict, plant: PlantParams,
-                        n: int | None = None, band: float | None = None) -> ExperimentResult:
-    """
-    Signals and metrics from recorded samples, keyed by their stamps.
-
-    ``states`` maps a stamp to the values of :data:`CONTROLLER_SIGNALS` (as the controller's
-    ``~/state`` carries them), ``truth`` a stamp to the ground-truth ``(x, y, phi)``; the first
-    ``n`` stamps are used (all by default); ``band`` as :func:`metrics_of`. Shared by
-    ``asrc_experiment`` and ``asrc_analyze``.
-    """
-    width = len(CONTROLLER_SIGNALS)
-    keys = list(states)
-    table = np.array([states[k][:width] for k in keys], dtype=float).reshape(-1, width)
-    t_keys = list(truth)
-    poses = np.array([truth[k] for k in t_keys], dtype=float).reshape(-1, 3)
-    return result_from_arrays(np.array(keys), table, np.array(t_keys), poses, plant, n, band)
+def joint_labels(names: Sequence[str]) -> tuple[str, ...]:
+    """The joint labels of a record's signal names (``tau_r``, ``tau_l`` -> ``('r', 'l')``)."""
+    return tuple(n[4:] for n in names if n.startswith('tau_'))
 
 
 def _last_of_each(stamps: np.ndarray) -> np.ndarray:
@@ -110,41 +139,45 @@ def _last_of_each(stamps: np.ndarray) -> np.ndarray:
     return order[np.r_[s[1:] != s[:-1], True]] if len(s) else order
 
 
-def result_from_arrays(stamps: np.ndarray, table: np.ndarray, truth_stamps: np.ndarray,
-                       poses: np.ndarray, plant: PlantParams, n: int | None = None,
+def result_from_arrays(stamps: np.ndarray, names: Sequence[str], table: np.ndarray,
+                       plant, controller: str = '', truth_stamps: np.ndarray | None = None,
+                       poses: np.ndarray | None = None, n: int | None = None,
                        band: float | None = None) -> ExperimentResult:
     """
-    :func:`result_from_samples` on arrays: ``table`` has one row of
-    :data:`CONTROLLER_SIGNALS` per entry of ``stamps``, ``poses`` one ``(x, y, phi)`` per
-    entry of ``truth_stamps``; in any order, a repeated stamp's last sample counts, a
-    sample without ground truth gets NaN.
+    A result from recorded samples (``asrc_experiment``, ``asrc_analyze``): ``table`` has one
+    row per entry of ``stamps``, its columns named by ``names`` (the controller's ``~/state``);
+    in any order, a repeated stamp's last sample counts, the first ``n`` samples are used.
+    ``plant`` is the plant's parameters; for the wheeled robot, ``poses`` (one ground-truth
+    ``(x, y, phi)`` per entry of ``truth_stamps``) give ``x_truth`` ... (NaN where missing).
     """
-    width = len(CONTROLLER_SIGNALS)
+    names = list(names)
     idx = _last_of_each(np.asarray(stamps))[:n]
-    table = np.asarray(table, dtype=float).reshape(-1, width)[idx]
-    signals = {name: table[:, i].copy() for i, name in enumerate(CONTROLLER_SIGNALS)}
-    st = np.asarray(stamps)[idx]
-    t_idx = _last_of_each(np.asarray(truth_stamps))
-    ts = np.asarray(truth_stamps)[t_idx]
-    pose = np.full((len(st), 3), math.nan)
-    if len(ts):
-        at = np.minimum(np.searchsorted(ts, st), len(ts) - 1)
-        hit = ts[at] == st
-        pose[hit] = np.asarray(poses, dtype=float).reshape(-1, 3)[t_idx][at[hit]]
-    signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
-    return ExperimentResult(signals=signals, metrics=metrics_of(signals, plant, band))
+    table = np.asarray(table, dtype=float).reshape(-1, len(names))[idx]
+    signals = {name: table[:, i].copy() for i, name in enumerate(names)}
+    if isinstance(plant, PlantParams):
+        st = np.asarray(stamps)[idx]
+        pose = np.full((len(st), 3), math.nan)
+        if truth_stamps is not None and len(truth_stamps):
+            t_idx = _last_of_each(np.asarray(truth_stamps))
+            ts = np.asarray(truth_stamps)[t_idx]
+            at = np.minimum(np.searchsorted(ts, st), len(ts) - 1)
+            hit = ts[at] == st
+            pose[hit] = np.asarray(poses, dtype=float).reshape(-1, 3)[t_idx][at[hit]]
+        signals.update(x_truth=pose[:, 0], y_truth=pose[:, 1], phi_truth=pose[:, 2])
+    metrics, derived = metrics_of(signals, plant, band, controller)
+    return ExperimentResult(signals, metrics, derived, tuple(names))
 
 
 def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
-    The ball the law's filtered error settles into: ``varpi`` (ASRC, B_varpi, where the gains
-    are held) or ``epsilon`` (ASMC, ``||s|| < epsilon``, where K decays); None for PID or
-    unknown parameters.
+    The ball the law's filtered error settles into, from the controller's parameters:
+    ``asrc.varpi`` (ASRC, B_varpi, where the gains are held) or ``asmc.epsilon`` (ASMC,
+    ``||s|| < epsilon``, where K decays); None for PID or unknown parameters.
     """
     if not controller:
         return None
     kind = controller.get('controller', 'asrc')
-    value = controller.get({'asrc': 'varpi', 'asmc': 'epsilon'}.get(kind, ''))
+    value = controller.get({'asrc': 'asrc.varpi', 'asmc': 'asmc.epsilon'}.get(kind, ''))
     return float(value) if isinstance(value, (int, float)) and value > 0 else None
 
 
@@ -162,24 +195,9 @@ def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> fl
     return float(t[last + 1]) if last + 1 < len(t) else None
 
 
-def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams,
-               band: float | None = None) -> dict[str, float]:
-    """
-    The paper's metrics from a run's signals, as Section III defines them.
-
-    ``E_p``: distance of the desired and actual ``(x_c, y_c)``, both through eq. (S) from the
-    start pose where the wheels read 0: the desired pose from ``q^d`` (its rates, after the
-    initial offset ``q^d(t0)`` has moved the desired robot ahead), the actual from the
-    encoder-measured wheel motion, as the paper; ``E_p_truth`` against the ground-truth pose.
-
-    ``E_p_rates`` is the other reading of the paper: both poses integrated from the same start
-    pose by the rates alone, so the initial offset is built in: perfect wheel tracking gives
-    ``E_p_rates -> r_w pi/10 = 3.05 cm`` on the paper's circle, and a lag cancels part of it.
-
-    ``settling_s``: the time from which ``||e_f||`` stays inside ``band`` (see
-    :func:`settling_band`) to the end; None when it ends outside or there is no band.
-    ``chatter_hz``: sign changes of the wheel torques per second (mean of the two wheels).
-    """
+def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
+        tuple[BaseMetrics, dict[str, np.ndarray]]:
+    """The wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
     r, b, d = plant.wheel_radius, plant.track_width, plant.cm_offset
     des = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d, q_start=(0.0, 0.0))
     des_rates = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d)
@@ -188,43 +206,77 @@ def metrics_of(signals: dict[str, np.ndarray], plant: PlantParams,
     ep = np.hypot(*(des[:, :2] - enc[:, :2]).T)
     ep_truth = np.hypot(*(des[:, :2] - truth).T)
     ep_rates = np.hypot(*(des_rates[:, :2] - enc[:, :2]).T)
-    signals.update(x_des=des[:, 0], y_des=des[:, 1], phi_des=des[:, 2], x_enc=enc[:, 0],
+    t = signals['t']
+    half = t >= t[-1] / 2.0
+    derived = dict(x_des=des[:, 0], y_des=des[:, 1], phi_des=des[:, 2], x_enc=enc[:, 0],
                    y_enc=enc[:, 1], phi_enc=enc[:, 2], E_p=ep, E_p_truth=ep_truth,
                    E_p_rates=ep_rates)
-    tau = signals['norm_tau']
-    out = {
-        'rms_ep_m': _rms(ep),
-        'max_ep_m': float(ep.max()),
-        'rms_ep_truth_m': _rms(ep_truth),
-        'max_ep_truth_m': float(ep_truth.max()),
-        'rms_ep_rates_m': _rms(ep_rates),
-        'rms_tau_nm': _rms(tau),
-        'max_tau_nm': float(tau.max()),
-        'rms_e_rad': _rms(signals['norm_e']),
-        'duration_s': float(signals['t'][-1] + (signals['t'][1] - signals['t'][0])
-                            if len(signals['t']) > 1 else 0.0),
-        'samples': int(len(signals['t'])),
-    }
-    # chattering: zero crossings of each wheel's torque per second (the analysis' index), and
-    # the ripple, RMS sample-to-sample change of tau over RMS tau
+    return BaseMetrics(rms_ep_m=_rms(ep), max_ep_m=float(ep.max()),
+                       rms_ep_truth_m=_rms(ep_truth), max_ep_truth_m=float(ep_truth.max()),
+                       rms_ep_rates_m=_rms(ep_rates), rms_ep_last_half_m=_rms(ep[half])), \
+        derived
+
+
+#: the adaptive gains whose last value the metrics report (those the record has)
+FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K')
+
+
+def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = None,
+               controller: str = '') -> tuple[Metrics, dict[str, np.ndarray]]:
+    """
+    The metrics of a run from its signals (not changed), and the series they derive.
+
+    For every plant: the RMS and largest joint-error norm ``||e||`` and torque norm
+    ``||tau||``; ``settling_s``, the time from which ``||e_f||`` stays inside ``band`` (see
+    :func:`settling_band`) to the end, None when it ends outside or there is no band;
+    ``chatter_hz``, sign changes of the joint torques per second (mean over the joints); the
+    ripple, RMS sample-to-sample change of ``tau`` over RMS ``||tau||``; the last value of
+    each adaptive gain the record has.
+
+    For the wheeled robot (``plant`` a :class:`~asrc_ros.core.plant.PlantParams`), the
+    paper's metrics as Section III defines them (``base``): ``E_p``, the distance of the
+    desired and actual ``(x_c, y_c)``, both through eq. (S) from the start pose where the
+    wheels read 0: the desired pose from ``q^d`` (its rates, after the initial offset
+    ``q^d(t0)`` has moved the desired robot ahead), the actual from the encoder-measured
+    wheel motion, as the paper; ``E_p_truth`` against the ground-truth pose. ``E_p_rates`` is
+    the other reading of the paper: both poses integrated from the same start pose by the
+    rates alone, so the initial offset is built in: perfect wheel tracking gives
+    ``E_p_rates -> r_w pi/10 = 3.05 cm`` on the paper's circle, and a lag cancels part of it.
+    """
     t = signals['t']
+    labels = joint_labels(list(signals))
+    tau = signals['norm_tau']
+    rms_tau = _rms(tau)
     span = max(float(t[-1] - t[0]), 1e-9)
     crossings = 0
     ripple = 0.0
-    for name in ('tau_r', 'tau_l'):
-        x = signals[name]
+    for label in labels:
+        x = signals[f'tau_{label}']
         sign = np.sign(x[x != 0.0])
         crossings += int(np.count_nonzero(sign[1:] != sign[:-1]))
         ripple += float(np.mean(np.square(np.diff(x)))) if x.size > 1 else 0.0
-    out['chatter_hz'] = crossings / 2.0 / span
-    out['tau_ripple'] = math.sqrt(ripple) / out['rms_tau_nm'] if out['rms_tau_nm'] > 0 else 0.0
-    out['settling_s'] = settling_time(t, signals['norm_e_f'], band)  # type: ignore[assignment]
-    half = t >= t[-1] / 2.0
-    out['rms_ep_last_half_m'] = _rms(ep[half])
-    for name in ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K'):
-        if name in signals and np.isfinite(signals[name]).any():
-            out[f'final_{name}'] = float(signals[name][-1])
-    return out
+    base, derived = _base_metrics(signals, plant) if isinstance(plant, PlantParams) else \
+        (None, {})
+    metrics = Metrics(
+        controller=controller, plant=_plant_kind(plant), samples=int(len(t)),
+        duration_s=float(t[-1] + (t[1] - t[0]) if len(t) > 1 else 0.0),
+        rms_e_rad=_rms(signals['norm_e']), max_e_rad=float(np.max(signals['norm_e'])),
+        rms_tau_nm=rms_tau, max_tau_nm=float(tau.max()),
+        chatter_hz=crossings / max(len(labels), 1) / span,
+        tau_ripple=math.sqrt(ripple) / rms_tau if rms_tau > 0 else 0.0,
+        settling_s=settling_time(t, signals['norm_e_f'], band),
+        final_gains={name: float(signals[name][-1]) for name in FINAL_GAINS
+                     if name in signals and np.isfinite(signals[name]).any()},
+        base=base)
+    return metrics, derived
+
+
+def _plant_kind(plant) -> str:
+    from .plants import PLANTS
+    for kind, (p_cls, _) in PLANTS.items():
+        if isinstance(plant, p_cls):
+            return kind
+    return ''
 
 
 def max_samples() -> int:
@@ -244,7 +296,8 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
     Parameters
     ----------
     controller, simulator : dict
-        Flat parameters of ``asrc_controller`` and ``asrc_simulator`` (see ``schema``).
+        The parameters of ``asrc_controller`` and ``asrc_simulator`` (see ``schema``); the
+        simulator's ``plant`` names the plant, whose joints the controller's must be.
     duration : float
         Seconds of simulated time (> 0). Its time series must fit in half the memory
         available (:func:`max_samples`): an hour at 50 Hz needs about 0.2 GB.
@@ -254,8 +307,12 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
             or not math.isfinite(duration) or duration <= 0.0:
         raise ParameterError('duration', duration, 'must be a finite number of seconds > 0')
     from .schema import validate
-    plant_params = validate('asrc_simulator', simulator).plant
+    sim = validate('asrc_simulator', simulator)
     session = ControlSession(controller)
+    plant = make_plant(sim.plant)
+    if tuple(session.config.session.joints) != tuple(plant.joints):
+        raise ParameterError('joints', list(session.config.session.joints),
+                             f"must be the {sim.kind} plant's joints {list(plant.joints)}")
     period, period_ns = session.period, session.period_ns
     n = max(1, int(round(duration / period)))
     limit = max_samples()
@@ -263,20 +320,18 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
         raise ParameterError('duration', duration, f'needs {n:,} samples, '
                              f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
                              f'{limit * period:.6g} s fit in the memory available')
-    plant = Pioneer3(plant_params)
-    names = CONTROLLER_SIGNALS + SESSION_SIGNALS + PLANT_SIGNALS
+    names = session.signal_names + plant.SIGNALS
     table = np.empty((n, len(names)))
-    n_ctrl = len(CONTROLLER_SIGNALS) + len(SESSION_SIGNALS)
+    n_ctrl = len(session.signal_names)
     for k in range(n):
         q, q_dot = plant.measure()
-        table[k, n_ctrl:] = plant_record(plant)
+        table[k, n_ctrl:] = plant.signals()
         out = session.on_sample(k * period_ns, q, q_dot)
         if out.tau is None:
             raise AsrcError(f'sample {k} (t = {k * period:g} s) refused: {out.reason}')
         plant.step(out.tau, period)
         table[k, :n_ctrl] = session.record()
-        table[k, -2:] = plant.slip                 # the slip of the period that tau drove
     signals = {name: table[:, i] for i, name in enumerate(names)}
-    metrics = metrics_of(signals, plant_params, settling_band(controller))
-    metrics['controller'] = session.law.kind  # type: ignore[assignment]
-    return ExperimentResult(signals=signals, metrics=metrics)
+    metrics, derived = metrics_of(signals, sim.plant, settling_band(controller),
+                                  session.law.kind)
+    return ExperimentResult(signals, metrics, derived, session.signal_names)

@@ -33,6 +33,7 @@ validate matrices when a law is built.
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
@@ -47,6 +48,7 @@ __all__ = [
     'THETA_HAT_MAX', 'GAMMA_MAX', 'K_MAX', 'TORQUE_LIMIT', 'TORQUE_LIMIT_NM',
     'COMMAND_UNITS_PER_NM', 'LAW_PARAMS', 'make_law_from_params',
 ]
+
 
 class Branch(IntEnum):
     """Which branch of an adaptive law fired at a sample (published as an integer)."""
@@ -129,6 +131,13 @@ class _LawBase:
                 raise ParameterError(name, getattr(params, name),
                                      'cannot change while running; build a new law')
         self.params = params
+
+    @property
+    def e_f(self) -> list[float]:
+        """The last sample's filtered error ``e_f = e_dot + Omega e``, eq. (r) (ASMC: ``s``;
+        PID: ``e_dot + e``).
+        """
+        return self.state.e_f
 
 
 # ---------------------------------------------------------------------------------------------
@@ -258,6 +267,9 @@ class AsrcState:
     triggers: tuple[bool, bool, bool] = (False, False, False)
     #: a step stopped on a bound: eq. (low bound) or the projection's upper bounds
     clipped: bool = False
+    #: the gains the last input was computed with (before their update)
+    theta_hat_used: list[float] = field(default_factory=list)
+    gamma_used: float = math.nan
 
 
 class AsrcLaw(_LawBase):
@@ -272,6 +284,18 @@ class AsrcLaw(_LawBase):
         """Restore the initial gains ``theta_hat(t0)``, ``gamma(t0)``."""
         p = self.params
         self.state = AsrcState(theta_hat=list(p.theta_hat0), gamma=p.gamma0)
+
+    def signal_names(self) -> tuple[str, ...]:
+        """The names of :meth:`signals`."""
+        return (*(f'theta_hat_{i}' for i in range(self.params.n_theta)), 'gamma', 'rho_hat',
+                'branch', 'trigger_e_dot_e', 'trigger_theta', 'trigger_gamma', 'clipped')
+
+    def signals(self) -> list[float]:
+        """The last sample's gains (as the input used them, before the update) and branch."""
+        s = self.state
+        trig = s.triggers
+        return [*s.theta_hat_used, s.gamma_used, s.rho_hat, float(int(s.branch)),
+                float(trig[0]), float(trig[1]), float(trig[2]), float(s.clipped)]
 
     def set_params(self, params: AsrcParams) -> None:
         """New parameters from the next sample on; the gains projected onto the new bounds."""
@@ -344,6 +368,7 @@ class AsrcLaw(_LawBase):
         else:
             branch = Branch.HOLD                                      # eq. (gain 23)/(gain 22)
 
+        s.theta_hat_used, s.gamma_used = s.theta_hat, s.gamma
         s.theta_hat = theta_hat
         s.gamma = gamma
         s.rho_hat = rho_hat
@@ -375,12 +400,12 @@ class AsmcParams:
     K_bar : float
         Adaptation rate ``K_bar > 0``.
     K0 : float
-        ``K(t0) > asmc_beta``.
+        ``K(t0) > beta``.
     K_max : float
         Upper bound of ``K`` (projection, not in the paper; see :data:`K_MAX`).
     epsilon : float
         Boundary ``epsilon > 0`` of both the input and the adaptive law.
-    asmc_beta : float
+    beta : float
         The law's lower threshold ``beta > 0`` (the paper does not give ASMC's value).
 
     """
@@ -390,19 +415,19 @@ class AsmcParams:
                               'ASRC and ASMC.', lo=1e-3, hi=1e4, gain_matrix=True, size='n')
     K_bar: float = param(10.0, 'double', 'ASMC adaptation rate K_bar, eq. (asmc 1).',
                          lo=1e-6, hi=1e4)
-    K0: float = param(35.0, 'double', 'ASMC K(t0) > asmc_beta.', lo=1e-6, hi=1e5)
+    K0: float = param(35.0, 'double', 'ASMC K(t0) > beta.', lo=1e-6, hi=1e5)
     K_max: float = param(K_MAX, 'double', 'ASMC projection: K <= K_max (not in the paper).',
                          lo=1e-3, hi=1e5)
     epsilon: float = param(0.5, 'double', 'ASMC boundary epsilon, eq. (asmc 1).', lo=1e-3,
                            hi=10.0)
-    asmc_beta: float = param(0.1, 'double', 'ASMC threshold beta of eq. (asmc 1).', lo=1e-6,
-                             hi=1e3)
+    beta: float = param(0.1, 'double', 'ASMC threshold beta of eq. (asmc 1).', lo=1e-6,
+                        hi=1e3)
 
     def __post_init__(self) -> None:
         _dof(self.n)
         validate_fields(self)
-        if self.K0 <= self.asmc_beta:
-            raise ParameterError('K0', self.K0, f'must be > asmc_beta = {self.asmc_beta:g}')
+        if self.K0 <= self.beta:
+            raise ParameterError('K0', self.K0, f'must be > beta = {self.beta:g}')
         if self.K0 > self.K_max:
             raise ParameterError('K0', self.K0, f'must be <= K_max = {self.K_max:g}')
 
@@ -418,6 +443,7 @@ class AsmcState:
     norm_xi: float = 0.0
     branch: Branch = Branch.DECAY
     clipped: bool = False
+    K_used: float = math.nan
 
 
 class AsmcLaw(_LawBase):
@@ -434,9 +460,23 @@ class AsmcLaw(_LawBase):
     _params_type = AsmcParams
     params: AsmcParams
 
+    @property
+    def e_f(self) -> list[float]:
+        """The last sample's sliding variable ``s = e_f``, eq. (r)."""
+        return self.state.s
+
     def reset(self) -> None:
         """Restore ``K(t0)``."""
         self.state = AsmcState(K=self.params.K0)
+
+    def signal_names(self) -> tuple[str, ...]:
+        """The names of :meth:`signals`."""
+        return ('K', 'branch', 'clipped')
+
+    def signals(self) -> list[float]:
+        """The last sample's ``K`` (as the input used it) and branch."""
+        s = self.state
+        return [s.K_used, float(int(s.branch)), float(s.clipped)]
 
     def set_params(self, params: AsmcParams) -> None:
         """New parameters from the next sample on; ``K`` projected onto the new ``K_max``."""
@@ -444,7 +484,7 @@ class AsmcLaw(_LawBase):
         self.state.K = min(self.state.K, params.K_max)
 
     def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
-        """Compute the input of one sample and advance ``K`` by ``dt``; see :meth:`AsrcLaw.step`."""
+        """One sample's input; ``K`` advances by ``dt`` (see :meth:`AsrcLaw.step`)."""
         p = self.params
         st = self.state
         e, e_dot = _read_errors(e, e_dot, dt, p.n)
@@ -455,17 +495,18 @@ class AsmcLaw(_LawBase):
         u = [-scale * si for si in s]
         _check_output(u, e, e_dot)
         clipped = False
-        if K > p.asmc_beta:                                           # eq. (asmc 1)
+        if K > p.beta:                                           # eq. (asmc 1)
             sgn = (norm_s > p.epsilon) - (norm_s < p.epsilon)
             branch = Branch.GROW if sgn >= 0 else Branch.DECAY
             new_K = K + dt * p.K_bar * norm_s * sgn
-            if new_K < p.asmc_beta:
-                new_K, clipped = p.asmc_beta, True
+            if new_K < p.beta:
+                new_K, clipped = p.beta, True
         else:
             branch = Branch.FLOOR
-            new_K = K + dt * p.asmc_beta
+            new_K = K + dt * p.beta
         if new_K > p.K_max:                                           # projection
             new_K, clipped = p.K_max, True
+        st.K_used = K
         st.K = new_K
         st.s = s
         st.norm_s = norm_s
@@ -529,6 +570,8 @@ class PidState:
     norm_xi: float = 0.0
     saturated: bool = False
     branch: Branch = Branch.NONE
+    #: e_dot + e (Omega = I), the filtered error recorded with every law
+    e_f: list[float] = field(default_factory=list)
 
 
 class PidLaw(_LawBase):
@@ -541,6 +584,15 @@ class PidLaw(_LawBase):
     def reset(self) -> None:
         """Clear the integral."""
         self.state = PidState(integral=[0.0] * self.params.n)
+
+    def signal_names(self) -> tuple[str, ...]:
+        """The names of :meth:`signals`."""
+        return (*(f'integral_{i}' for i in range(self.params.n)), 'branch', 'clipped')
+
+    def signals(self) -> list[float]:
+        """The integral after the sample and whether the output was saturated."""
+        s = self.state
+        return [*s.integral, float(int(s.branch)), float(s.saturated)]
 
     def step(self, e: Sequence[float], e_dot: Sequence[float], dt: float) -> list[float]:
         """Compute the input of one sample and advance the integral; see :meth:`AsrcLaw.step`."""
@@ -569,6 +621,7 @@ class PidLaw(_LawBase):
         st.norm_e = _norm(e)
         st.norm_xi = math.sqrt(st.norm_e * st.norm_e + sum(x * x for x in e_dot))
         st.saturated = saturated
+        st.e_f = [a + b for a, b in zip(e_dot, e)]
         return tau
 
 
@@ -583,14 +636,21 @@ def law_params(kind: str, values: dict) -> AsrcParams | AsmcParams | PidParams:
     """
     Build the validated parameters of law ``kind`` from a flat name -> value mapping.
 
-    Names that belong to other laws are ignored, so one parameter set (a ROS node's) serves
-    every law.
+    ``values`` are the law's own field names (``varpi``, ``G`` ...); any other name is refused
+    (a typo must not run with the default). A node's parameters go through
+    :class:`~asrc_ros.core.session.ControllerConfig` instead (``asrc.varpi`` ...).
     """
     if kind not in _LAWS:
         raise ParameterError('controller', kind, f'must be one of {sorted(_LAWS)}')
     cls = _LAWS[kind][0]
-    names = {f.name for f in fields(cls)}
-    return cls(**{k: v for k, v in values.items() if k in names})
+    names = [f.name for f in fields(cls)]
+    for name, value in values.items():
+        if name not in names:
+            close = difflib.get_close_matches(str(name), names, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ''
+            raise ParameterError(name, value, f'is not a parameter of {kind} '
+                                              f'({", ".join(names)}){hint}')
+    return cls(**values)
 
 
 def make_law_from_params(kind: str, params) -> Law:
@@ -602,5 +662,3 @@ def make_law(kind: str, values: dict | None = None) -> Law:
     """Build law ``kind`` ('asrc', 'asmc', 'pid') from a flat parameter mapping."""
     params = law_params(kind, values or {})
     return _LAWS[kind][1](params)
-
-

@@ -4,8 +4,10 @@ Pose of the wheeled robot from wheel motion through the kinematics ``S(q)`` of e
 ``S(q)`` maps the wheel rates to the rates of the point ``(x_c, y_c)`` at distance ``d`` ahead of
 the axle midpoint and of the heading ``phi``::
 
-    x_c_dot = (r/b)((b/2) cos phi - d sin phi) theta_r_dot + (r/b)((b/2) cos phi + d sin phi) theta_l_dot
-    y_c_dot = (r/b)((b/2) sin phi + d cos phi) theta_r_dot + (r/b)((b/2) sin phi - d cos phi) theta_l_dot
+    x_c_dot = (r/b)((b/2) cos phi - d sin phi) theta_r_dot
+              + (r/b)((b/2) cos phi + d sin phi) theta_l_dot
+    y_c_dot = (r/b)((b/2) sin phi + d cos phi) theta_r_dot
+              + (r/b)((b/2) sin phi - d cos phi) theta_l_dot
     phi_dot = (r/b)(theta_r_dot - theta_l_dot)
 
 The ``d`` terms integrate in closed form (``-d phi_dot sin phi = d/dt (d cos phi)``), so the

@@ -41,11 +41,11 @@ Usage::
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
-from .checks import from_values, param, validate_fields
+from .checks import from_values, joint_names, param, payload_schedule, validate_fields
+from .encoders import Encoders
 from .errors import AsrcError, InputError, ParameterError
 from .odometry import Pose
 
@@ -74,6 +74,9 @@ class PlantParams:
     simulator accepts (physically meaningful, finite).
     """
 
+    joints: tuple[str, ...] = param(('right_wheel_joint', 'left_wheel_joint'), 'string_array',
+                                    'JointState names of the wheels (right, left).',
+                                    read_only=True)
     wheel_radius: float = param(0.097, 'double', 'Wheel radius r_w (manufacturer: 0.097).',
                                 lo=0.01, hi=1.0, unit='m', read_only=True)
     track_width: float = param(0.381, 'double', 'Robot width b between the wheels '
@@ -139,12 +142,11 @@ class PlantParams:
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        joint_names('joints', self.joints, 2)
         if self.slip_ratio > self.slip_max:
             raise ParameterError('slip_ratio', self.slip_ratio,
                                  f'must be <= slip_max = {self.slip_max:g}')
-        if self.payload_mass > 0.0 and self.payload_on_time + self.payload_off_time <= 0.0:
-            raise ParameterError('payload_on_time', self.payload_on_time,
-                                 'payload_on_time + payload_off_time must be > 0')
+        payload_schedule(self.payload_mass, self.payload_on_time, self.payload_off_time)
 
     @property
     def counts_per_rev(self) -> float:
@@ -153,8 +155,8 @@ class PlantParams:
 
     @classmethod
     def from_values(cls, values: dict) -> 'PlantParams':
-        """Build from a flat mapping, ignoring names that are not plant parameters."""
-        return from_values(cls, values)
+        """From a simulator's parameters (``pioneer3.base_mass`` ...), ignoring the others."""
+        return from_values(cls, values, 'pioneer3')
 
 
 class MassProperties(NamedTuple):
@@ -196,6 +198,9 @@ class Pioneer3:
     """
     The simulated robot: wheel dynamics, slip, payload schedule, encoders, ground-truth pose.
 
+    A :class:`~asrc_ros.core.plants.Plant`: ``kind``, ``joints``, ``labels`` (the signals'
+    suffixes), ``measure()``, ``step(tau, dt)``, ``SIGNALS`` and ``signals()``.
+
     Parameters
     ----------
     params : PlantParams
@@ -205,11 +210,36 @@ class Pioneer3:
 
     """
 
+    kind = 'pioneer3'
+    labels = ('r', 'l')
+    #: the plant's own signals, recorded beside the controller's
+    SIGNALS = ('q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
+               'phi_truth', 'payload_on', 'payload_x', 'mass', 'slip_r', 'slip_l')
+
     def __init__(self, params: PlantParams | None = None,
                  pose0: Pose = Pose(0.0, 0.0, 0.0)) -> None:
         self.params = params if params is not None else PlantParams()
         self._pose0 = pose0
         self.reset()
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """The JointState names of the wheels."""
+        return self.params.joints
+
+    def signals(self) -> list[float]:
+        """The values of :data:`SIGNALS` now (the slip: of the last step)."""
+        pose = self.pose
+        px = self.payload_x
+        return [self.q[0], self.q[1], self.w[0], self.w[1], pose.x, pose.y, pose.phi,
+                float(self.payload_on), px if px is not None else math.nan, self.mass.m,
+                self.slip[0], self.slip[1]]
+
+    def payload(self) -> tuple[bool, float, float]:
+        """``(on, mass [kg], deck position [m] or NaN)``."""
+        x = self.payload_x
+        return self.payload_on, self.mass.m - self.params.base_mass, \
+            x if x is not None else math.nan
 
     def set_params(self, params: PlantParams) -> None:
         """
@@ -217,7 +247,8 @@ class Pioneer3:
 
         The encoder and the integration rate cannot change while running.
         """
-        for name in ('encoder_ppr', 'encoder_quadrature', 'gear_ratio', 'integration_rate_hz'):
+        for name in ('encoder_ppr', 'encoder_quadrature', 'gear_ratio', 'integration_rate_hz',
+                     'joints'):
             if getattr(params, name) != getattr(self.params, name):
                 raise ParameterError(name, getattr(params, name), 'cannot change while running')
         self.params = params
@@ -244,9 +275,7 @@ class Pioneer3:
         self.saturated = False       # the last step's command was beyond torque_limit_nm
         self.saturated_steps = 0
         self.faults = 0              # steps that would have left the state not finite
-        self._cpr_per_rad = p.counts_per_rev / (2.0 * math.pi)
-        self._meas_hist: deque[tuple[float, tuple[int, int]]] = deque()   # earlier readings
-        self._meas_w = [0.0, 0.0]
+        self.encoders = Encoders(p.counts_per_rev, p.velocity_window)
         self._derive()
         self._payload_index = -1     # how many times the payload has been put on, minus one
         self._payload_on = False
@@ -303,32 +332,16 @@ class Pioneer3:
     @property
     def counts(self) -> tuple[int, int]:
         """Encoder counts of both wheels."""
-        c = self._cpr_per_rad
-        return (math.floor(self.q[0] * c), math.floor(self.q[1] * c))
+        return self.encoders.counts(self.q)
 
     def measure(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """
-        Encoder angles and rates at the current time.
-
-        The rates are the count differences over the latest interval between readings that
-        is at least ``velocity_window`` long (shorter only at the start), divided by its
-        length, as the robot's firmware reports them; zero at the first call, the robot at
-        rest. Read once per 20 ms period, that is the count difference of the last period.
+        Encoder angles and rates at the current time (:class:`~asrc_ros.core.encoders.Encoders`:
+        the rates are the count differences over the latest ``velocity_window``, as the robot's
+        firmware reports them; read once per 20 ms period, those of the last period).
         """
-        counts = self.counts
-        rad = 1.0 / self._cpr_per_rad
-        t = self.t
-        hist = self._meas_hist
-        window = self.params.velocity_window - 1e-9
-        while len(hist) > 1 and t - hist[1][0] >= window:
-            hist.popleft()                      # hist[0]: the latest reading old enough
-        if hist and t > hist[0][0]:
-            t0, c0 = hist[0]
-            self._meas_w = [(counts[0] - c0[0]) * rad / (t - t0),
-                            (counts[1] - c0[1]) * rad / (t - t0)]
-        if not hist or t > hist[-1][0]:
-            hist.append((t, counts))
-        return (counts[0] * rad, counts[1] * rad), (self._meas_w[0], self._meas_w[1])
+        self.encoders.window = self.params.velocity_window      # a live parameter
+        return self.encoders.read(self.t, self.q)
 
     def friction(self, w: float) -> float:
         """
@@ -341,9 +354,20 @@ class Pioneer3:
         return self._cv * w + coulomb * math.tanh(w * self._inv_ve)
 
     def _friction_fast(self, w: float) -> float:
-        """:meth:`friction` with the shortcut :meth:`step` uses; equal to it bit for bit."""
+        """:meth:`friction` as :meth:`step` evaluates it: beyond ``+-_w_sat`` it is exactly
+        ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`), so the exponential and the
+        tanh are skipped there; equal to :meth:`friction` bit for bit (a test checks it).
+        """
         cv, fc, sat = self._cv, self._coulomb, self._w_sat
         return cv * w + fc if w > sat else (cv * w - fc if w < -sat else self.friction(w))
+
+    def _accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
+        """The wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2), with
+        ``pr, pl`` the drive minus the disturbance, ``u - d_s``.
+        """
+        m11, m12 = self._minv
+        fr, fl = self._friction_fast(wr), self._friction_fast(wl)
+        return m11 * (pr - fr) + m12 * (pl - fl), m12 * (pr - fr) + m11 * (pl - fl)
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
@@ -397,8 +421,6 @@ class Pioneer3:
         self.slip = [slip_r, slip_l]
         gr, gl = 1.0 - slip_r, 1.0 - slip_l
         r, b = p.wheel_radius, p.track_width
-        fric = self.friction
-        cv = self._cv
         a_r, a_l = p.disturbance_amplitude
         om_r, om_l = 2.0 * math.pi * p.disturbance_frequency[0], \
             2.0 * math.pi * p.disturbance_frequency[1]
@@ -410,8 +432,7 @@ class Pioneer3:
         h2, h6 = 0.5 * h, h / 6.0
         # drive minus disturbance, u - d_s(t), at the step's start (reused from the last step)
         pr1, pl1 = u_r - a_r * sin(om_r * t0), u_l - a_l * cos(om_l * t0)
-        m11, m12 = self._minv
-        fc, sat = self._coulomb, self._w_sat
+        accel = self._accel
         next_switch = self._next_switch - 1e-9
         for i in range(n_sub):
             t = t0 + i * h
@@ -419,34 +440,18 @@ class Pioneer3:
                 while t >= self._next_switch - 1e-9:
                     self._switch_payload()
                 next_switch = self._next_switch - 1e-9
-                m11, m12 = self._minv
-                fc, sat = self._coulomb, self._w_sat
             th = t + h2
             pr2, pl2 = u_r - a_r * sin(om_r * th), u_l - a_l * cos(om_l * th)
             te = t0 + (i + 1) * h
             pr4, pl4 = u_r - a_r * sin(om_r * te), u_l - a_l * cos(om_l * te)
-            # classical RK4 on the wheel rates: w_dot = M_R^-1 (u - f(w) - d_s)   eq. (sys w2)
-            # f(w) inline: beyond +-sat it is exactly c_v w +- F_c (see _w_sat), else the full
-            # formula; either way bit for bit the friction() of the model.
-            fr = cv * wr + fc if wr > sat else (cv * wr - fc if wr < -sat else fric(wr))
-            fl = cv * wl + fc if wl > sat else (cv * wl - fc if wl < -sat else fric(wl))
-            ar1 = m11 * (pr1 - fr) + m12 * (pl1 - fl)
-            al1 = m12 * (pr1 - fr) + m11 * (pl1 - fl)
+            # classical RK4 on the wheel rates, eq. (sys w2)
+            ar1, al1 = accel(wr, wl, pr1, pl1)
             wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-            fr = cv * wr2 + fc if wr2 > sat else (cv * wr2 - fc if wr2 < -sat else fric(wr2))
-            fl = cv * wl2 + fc if wl2 > sat else (cv * wl2 - fc if wl2 < -sat else fric(wl2))
-            ar2 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-            al2 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
+            ar2, al2 = accel(wr2, wl2, pr2, pl2)
             wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-            fr = cv * wr3 + fc if wr3 > sat else (cv * wr3 - fc if wr3 < -sat else fric(wr3))
-            fl = cv * wl3 + fc if wl3 > sat else (cv * wl3 - fc if wl3 < -sat else fric(wl3))
-            ar3 = m11 * (pr2 - fr) + m12 * (pl2 - fl)
-            al3 = m12 * (pr2 - fr) + m11 * (pl2 - fl)
+            ar3, al3 = accel(wr3, wl3, pr2, pl2)
             wr4, wl4 = wr + h * ar3, wl + h * al3
-            fr = cv * wr4 + fc if wr4 > sat else (cv * wr4 - fc if wr4 < -sat else fric(wr4))
-            fl = cv * wl4 + fc if wl4 > sat else (cv * wl4 - fc if wl4 < -sat else fric(wl4))
-            ar4 = m11 * (pr4 - fr) + m12 * (pl4 - fl)
-            al4 = m12 * (pr4 - fr) + m11 * (pl4 - fl)
+            ar4, al4 = accel(wr4, wl4, pr4, pl4)
             dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
             dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
             wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)

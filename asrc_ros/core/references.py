@@ -25,12 +25,36 @@ from __future__ import annotations
 
 import bisect
 import math
+from dataclasses import dataclass
 from typing import Sequence
 
+from .checks import from_values, param, validate_fields
 from .errors import ParameterError
 
 __all__ = ['Reference', 'VelocityReference', 'JointTrajectoryReference', 'quintic',
-           'wheel_rates']
+           'wheel_rates', 'CmdVelParams']
+
+
+@dataclass(frozen=True)
+class CmdVelParams:
+    """``reference: cmd_vel``: how the base velocity commands are read (``cmd_vel.*``)."""
+
+    timeout: float = param(0.5, 'double', 'A command older than this brings the reference to '
+                           "rest (diff_drive_controller's cmd_vel_timeout).", lo=0.01, hi=10.0,
+                           unit='s')
+    stamped: bool = param(True, 'bool', 'geometry_msgs/TwistStamped (Jazzy) or, false, plain '
+                          'Twist (teleop tools).', read_only=True)
+    max_wheel_acceleration: float = param(10.0, 'double', 'The reference wheel rates change at '
+                                          "most this fast (the P3-DX's 1 m/s^2 / 0.0975 m).",
+                                          lo=0.1, hi=1000.0, unit='rad/s^2')
+
+    def __post_init__(self) -> None:
+        validate_fields(self)
+
+    @classmethod
+    def from_values(cls, values: dict) -> 'CmdVelParams':
+        """From a node's parameters (``cmd_vel.timeout`` ...), ignoring the others."""
+        return from_values(cls, values, 'cmd_vel')
 
 
 def quintic(u: float) -> tuple[float, float, float]:
@@ -44,7 +68,8 @@ def quintic(u: float) -> tuple[float, float, float]:
 
 def _hermite_v(u: float) -> tuple[float, float, float]:
     """``h(u) = u - 6u^3 + 8u^4 - 3u^5``: h(0) = 0, h'(0) = 1, zero with h' and h'' at 1 and
-    h''(0) = 0; and its two derivatives."""
+    h''(0) = 0; and its two derivatives.
+    """
     u2 = u * u
     h = u - u2 * u * (6.0 - 8.0 * u + 3.0 * u2)
     dh = 1.0 - u2 * (18.0 - 32.0 * u + 15.0 * u2)
@@ -193,8 +218,8 @@ class JointTrajectoryReference:
                velocities: Sequence[Sequence[float]] | None = None) -> None:
         """Track the points ``(times[i] after t_now, positions[i], velocities[i])``."""
         if not times or len(times) != len(positions):
-            raise ParameterError('points', len(times), 'need one or more points, each with '
-                                                      'a time and positions')
+            raise ParameterError('points', len(times),
+                                 'need one or more points, each with a time and positions')
         if any(b <= a for a, b in zip(times, times[1:])) or times[0] < 0.0:
             raise ParameterError('time_from_start', list(times), 'must increase from >= 0')
         for p in positions:

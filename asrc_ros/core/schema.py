@@ -16,13 +16,15 @@ from typing import Any, Literal
 
 from .checks import Spec, from_values, param, validate_fields
 from .errors import ParameterError
-from .laws import AsmcParams, AsrcParams, PidParams
-from .plant import PlantParams
+from .laws import LAW_PARAMS
+from .plants import PLANTS
+from .references import CmdVelParams
 from .session import ControllerConfig, SessionParams
+from .trajectories import GROUP as TRAJECTORY
 from .trajectories import TrajectoryParams
 
 __all__ = ['ParamSpec', 'CONTROLLER', 'SIMULATOR', 'NODES', 'defaults', 'SimulatorNodeParams',
-           'validate', 'SimulatorConfig']
+           'validate', 'SimulatorConfig', 'CONTROLLER_GROUPS', 'SIMULATOR_GROUPS']
 
 Kind = Literal['double', 'double_array', 'integer', 'string', 'bool', 'string_array']
 
@@ -44,8 +46,11 @@ class ParamSpec:
 
 @dataclass(frozen=True)
 class SimulatorNodeParams:
-    """The simulator node's own parameters (timing, lockstep, frames), beside the plant's."""
+    """The simulator node's own parameters (the plant, timing, lockstep, frames)."""
 
+    plant: str = param('pioneer3', 'string', 'The simulated plant: pioneer3 (the paper\'s '
+                       'wheeled robot, pioneer3.*) or arm2 (a planar two-link arm, arm2.*).',
+                       choices=tuple(PLANTS), read_only=True)
     rate_hz: float = param(50.0, 'double', 'JointState rate and plant step.', lo=1.0,
                            hi=10000.0, unit='Hz', read_only=True)
     command_timeout: float = param(0.2, 'double', 'No command for this long -> zero torque (as '
@@ -64,15 +69,11 @@ class SimulatorNodeParams:
                                       'many subscribers.', lo=0, hi=1000, read_only=True)
     duration: float = param(0.0, 'double', 'Stop stepping after this much simulated time; 0: '
                             'run until stopped.', lo=0.0, hi=1e7, unit='s', read_only=True)
-    right_wheel_joint: str = param('right_wheel_joint', 'string',
-                                   'JointState name of the right wheel.', read_only=True)
-    left_wheel_joint: str = param('left_wheel_joint', 'string',
-                                  'JointState name of the left wheel.', read_only=True)
-    odom_frame: str = param('odom', 'string', 'Frame of the odometry and paths.',
+    odom_frame: str = param('odom', 'string', 'Mobile base: frame of the odometry and paths.',
                             read_only=True)
-    path_length: int = param(600, 'integer', 'Poses kept in each nav_msgs/Path (one per 0.1 s); '
-                             '0: no paths.', lo=0, hi=100_000, read_only=True)
-    base_frame: str = param('base_link', 'string', 'Child frame of the odometry.',
+    path_length: int = param(600, 'integer', 'Mobile base: poses kept in each nav_msgs/Path '
+                             '(one per 0.1 s); 0: no paths.', lo=0, hi=100_000, read_only=True)
+    base_frame: str = param('base_link', 'string', 'Mobile base: child frame of the odometry.',
                             read_only=True)
 
     def __post_init__(self) -> None:
@@ -81,22 +82,34 @@ class SimulatorNodeParams:
         if self.command_timeout < period:
             raise ParameterError('command_timeout', self.command_timeout,
                                  f'must be >= one period, 1 / rate_hz = {period:g} s')
-        if self.right_wheel_joint == self.left_wheel_joint:
-            raise ParameterError('left_wheel_joint', self.left_wheel_joint,
-                                 "must differ from the right wheel's")
 
 
 @dataclass(frozen=True)
 class SimulatorConfig:
-    """Every parameter of the simulator, validated as a whole."""
+    """
+    Every parameter of the simulator, validated as a whole: the node's, and every plant's
+    (``pioneer3.*``, ``arm2.*``; a value one plant would refuse is refused whichever runs).
+    """
 
     node: SimulatorNodeParams
-    plant: PlantParams
+    plants: dict
 
     @classmethod
     def from_values(cls, values: dict) -> 'SimulatorConfig':
-        """From the simulator's flat ``name -> value`` parameters; raises ParameterError."""
-        return cls(from_values(SimulatorNodeParams, values), PlantParams.from_values(values))
+        """From the simulator's ``name -> value`` parameters; raises ParameterError."""
+        return cls(from_values(SimulatorNodeParams, values),
+                   {kind: from_values(p_cls, values, kind) for kind, (p_cls, _) in
+                    PLANTS.items()})
+
+    @property
+    def kind(self) -> str:
+        """The plant simulated."""
+        return self.node.plant
+
+    @property
+    def plant(self):
+        """The parameters of the plant simulated."""
+        return self.plants[self.kind]
 
 
 def _ros_default(value, kind: str):
@@ -107,34 +120,36 @@ def _ros_default(value, kind: str):
     return value
 
 
-def _specs(*classes, skip: tuple[str, ...] = ('n',)) -> tuple[ParamSpec, ...]:
-    """The ParamSpecs of the declared fields of ``classes``; a name shared by two classes
-    (Omega: ASRC and ASMC; torque_limit: PID and the session) must be declared alike."""
-    out: dict[str, tuple[ParamSpec, Spec]] = {}
-    for cls in classes:
+def _specs(groups) -> tuple[ParamSpec, ...]:
+    """The ParamSpecs of the declared fields of each ``(group, dataclass)``: a field ``f`` of
+    group ``g`` is the parameter ``g.f`` (nested YAML ``g: {f: ...}``), of group '' ``f``.
+    """
+    out = []
+    for group, cls in groups:
         for f in fields(cls):
             spec: Spec | None = f.metadata.get('spec')
-            if spec is None or f.name in skip:
+            if spec is None or getattr(spec, 'internal', False):
                 continue
             default = f.default if f.default is not MISSING else f.default_factory()
-            ps = ParamSpec(f.name, _ros_default(default, spec.kind), spec.kind,
-                           spec.describe(), spec.read_only, spec.choices,
-                           spec.lo if not spec.gain_matrix else -spec.hi,
-                           spec.hi, spec.constraint())
-            if f.name in out:
-                if out[f.name][1] != spec or out[f.name][0].default != ps.default:
-                    raise AssertionError(f'{f.name} is declared differently in {cls.__name__}')
-                continue
-            out[f.name] = (ps, spec)
-    return tuple(ps for ps, _ in out.values())
+            out.append(ParamSpec(f'{group}.{f.name}' if group else f.name,
+                                 _ros_default(default, spec.kind), spec.kind,
+                                 spec.describe(), spec.read_only, spec.choices,
+                                 spec.lo if not spec.gain_matrix else -spec.hi,
+                                 spec.hi, spec.constraint()))
+    return tuple(out)
 
 
-#: the controller's parameters: the session's own (the law choice first), the laws', the
-#: trajectory's
-CONTROLLER: tuple[ParamSpec, ...] = _specs(SessionParams, AsrcParams, AsmcParams, PidParams,
-                                           TrajectoryParams)
-#: the simulator's parameters: the plant's, then the node's own
-SIMULATOR: tuple[ParamSpec, ...] = _specs(PlantParams, SimulatorNodeParams)
+#: the controller's parameter groups: the session's own (top level), each law's, the
+#: trajectory's, the velocity reference's
+CONTROLLER_GROUPS = (('', SessionParams), *LAW_PARAMS.items(), (TRAJECTORY, TrajectoryParams),
+                     ('cmd_vel', CmdVelParams))
+#: the simulator's: the node's own, each plant's
+SIMULATOR_GROUPS = (('', SimulatorNodeParams),
+                    *((kind, p_cls) for kind, (p_cls, _) in PLANTS.items()))
+#: the controller's parameters (``controller``, ``rate_hz`` ..., ``asrc.varpi`` ...)
+CONTROLLER: tuple[ParamSpec, ...] = _specs(CONTROLLER_GROUPS)
+#: the simulator's parameters (``plant``, ``rate_hz`` ..., ``pioneer3.base_mass`` ...)
+SIMULATOR: tuple[ParamSpec, ...] = _specs(SIMULATOR_GROUPS)
 
 #: node name -> its parameters; the node names are the YAML keys and the executables.
 NODES: dict[str, tuple[ParamSpec, ...]] = {

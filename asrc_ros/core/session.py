@@ -14,7 +14,7 @@ integer nanoseconds with ``T = 1 / rate_hz`` and ``gap = sensor_timeout``:
 
 first sample
     Anchors the session: trajectory time 0, and a wheel trajectory (``relative``) starts from
-    the wheels' reading, ``q^d(0) = q(first) + trajectory_offset``. For the paper's robot,
+    the wheels' reading, ``q^d(0) = q(first) + trajectory.offset``. For the paper's robot,
     starting at 0, that is the paper's trajectory exactly. The law steps with the nominal ``T``.
 next sample, ``T/2 <= stamp - last <= gap``
     Normal: the trajectory time advances by the stamp interval, and so does the law (``dt`` is
@@ -52,32 +52,38 @@ them, or the torque, to infinity.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Sequence
+from typing import NamedTuple, Sequence
 
-from .checks import from_values, param, validate_fields
+from .checks import from_values, joint_names, param, validate_fields
 from .errors import AsrcError, ParameterError
 from ..contract import stamp_label, stamp_ns
-from .laws import (COMMAND_UNITS_PER_NM, LAW_PARAMS, TORQUE_LIMIT_NM, AsmcLaw, AsrcLaw, Law,
+from .laws import (COMMAND_UNITS_PER_NM, LAW_PARAMS, TORQUE_LIMIT_NM, Law,
                    make_law_from_params)
-from .references import (JointTrajectoryReference, Reference, VelocityReference, quintic,
-                         wheel_rates)
-from .trajectories import TrajectoryParams, make_trajectory
+from .references import (CmdVelParams, JointTrajectoryReference, Reference,
+                         VelocityReference, quintic, wheel_rates)
+from .trajectories import TrajectoryParams, check_joints, make_trajectory
 
 __all__ = ['SessionParams', 'ControllerConfig', 'Controller', 'ControlSession', 'Outcome',
            'JointSampler', 'Rejected', 'Reference', 'CONTROLLER_SIGNALS', 'SESSION_SIGNALS',
-           'stamp_ns', 'stamp_label', 'quintic']
+           'base_signals', 'stamp_ns', 'stamp_label', 'quintic']
 
-#: signals of every controller sample, in the order of :meth:`Controller.record`
-CONTROLLER_SIGNALS: tuple[str, ...] = (
-    't', 'qd_r', 'qd_l', 'qd_dot_r', 'qd_dot_l', 'q_r', 'q_l', 'q_dot_r', 'q_dot_l',
-    'e_r', 'e_l', 'e_dot_r', 'e_dot_l', 'e_f_r', 'e_f_l', 'norm_e', 'norm_e_f', 'norm_xi',
-    'tau_r', 'tau_l', 'norm_tau', 'theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma',
-    'rho_hat', 'K', 'branch', 'trigger_e_dot_e', 'trigger_theta', 'trigger_gamma', 'clipped',
-)
+#: the per-joint signal groups of every sample, each with one column per joint label
+JOINT_GROUPS = ('qd', 'qd_dot', 'q', 'q_dot', 'e', 'e_dot', 'e_f')
 
-#: the session's signals, after :data:`CONTROLLER_SIGNALS` in every record: enabled, the
-#: counters, the node's watchdog flag, and whether this sample's command was clipped
+
+def base_signals(labels: Sequence[str]) -> tuple[str, ...]:
+    """The law-independent signals of a sample for joints labelled ``labels``."""
+    return ('t', *(f'{g}_{label}' for g in JOINT_GROUPS for label in labels),
+            'norm_e', 'norm_e_f', 'norm_xi', *(f'tau_{label}' for label in labels), 'norm_tau')
+
+
+#: the law-independent signals of the wheeled robot (labels r, l), first in its records
+CONTROLLER_SIGNALS: tuple[str, ...] = base_signals(('r', 'l'))
+
+#: the session's signals, after the law's in every record: enabled, the counters, the node's
+#: watchdog flag, and whether this sample's command was clipped
 SESSION_SIGNALS: tuple[str, ...] = ('enabled', 'rejected_samples', 'stale', 'saturated',
                                     'skipped_samples', 'reanchors')
 
@@ -86,17 +92,24 @@ SESSION_SIGNALS: tuple[str, ...] = ('enabled', 'rejected_samples', 'stale', 'sat
 class SessionParams:
     """The controller's own parameters: which law, its rate, limits and life cycle."""
 
-    controller: str = param('asrc', 'string', 'Control law: asrc | asmc | pid.',
+    controller: str = param('asrc', 'string', 'Control law: asrc | asmc | pid (its '
+                            'parameters: asrc.*, asmc.*, pid.*).',
                             choices=('asrc', 'asmc', 'pid'), read_only=True)
+    reference: str = param('internal', 'string', 'What the controller tracks: internal (the '
+                           'trajectory.* below), cmd_vel (a base velocity on ~/cmd_vel, '
+                           'cmd_vel.*) or joint_trajectory (joint angles on '
+                           '~/joint_trajectory).',
+                           choices=('internal', 'cmd_vel', 'joint_trajectory'), read_only=True)
     rate_hz: float = param(50.0, 'double', 'Control rate; the paper samples at 20 ms.',
                            lo=1.0, hi=10000.0, unit='Hz', read_only=True)
     command_units_per_nm: float = param(
         COMMAND_UNITS_PER_NM, 'double', "The paper's torque units per N m: the law (its gains "
         'are the paper\'s) commands in them, the wire carries N m (REP 103).', lo=1e-3,
         hi=1e5)
-    torque_limit: float = param(TORQUE_LIMIT_NM, 'double', 'Symmetric limit on each wheel '
-                                'torque; beyond it the command is clipped and counted.',
-                                lo=1e-3, hi=1e4, unit='N m')
+    torque_limit: tuple[float, ...] = param(
+        (TORQUE_LIMIT_NM,), 'double_array', 'Symmetric limit on each joint torque (1 value for '
+        'all, or one per joint); beyond it the command is clipped and counted.', lo=1e-3,
+        hi=1e4, unit='N m')
     wheel_radius: float = param(0.097, 'double', 'Wheel radius (cmd_vel to wheel rates, the '
                                 "lawn mower's turns; diff_drive_controller's name).", lo=0.01,
                                 hi=1.0, unit='m', read_only=True)
@@ -111,10 +124,12 @@ class SessionParams:
     max_joint_jump: float = param(0.5, 'double', 'A joint angle that moves this much more than '
                                   'its rates explain is a restarted source: re-anchor.',
                                   lo=1e-3, hi=1e3, unit='rad')
-    right_wheel_joint: str = param('right_wheel_joint', 'string',
-                                   'JointState name of the right wheel.', read_only=True)
-    left_wheel_joint: str = param('left_wheel_joint', 'string',
-                                  'JointState name of the left wheel.', read_only=True)
+    joints: tuple[str, ...] = param(('right_wheel_joint', 'left_wheel_joint'), 'string_array',
+                                    'JointState names of the controlled joints, in order.',
+                                    read_only=True)
+    joint_labels: tuple[str, ...] = param(('r', 'l'), 'string_array', 'The suffixes of their '
+                                          'signals in ~/state (q_r, tau_l ...).',
+                                          read_only=True)
     publish_on: str = param('joint_state', 'string', 'joint_state: one command per arriving '
                             'JointState (lowest latency, lockstep); timer: commands from a '
                             'timer at rate_hz on the node clock.',
@@ -128,10 +143,15 @@ class SessionParams:
         if self.sensor_timeout < self.period:
             raise ParameterError('sensor_timeout', self.sensor_timeout,
                                  f'must be >= one period, 1 / rate_hz = {self.period:g} s')
-        if self.right_wheel_joint == self.left_wheel_joint or not self.right_wheel_joint \
-                or not self.left_wheel_joint:
-            raise ParameterError('left_wheel_joint', self.left_wheel_joint,
-                                 'must be a name, not empty and not the right wheel\'s')
+        joint_names('joints', self.joints)
+        labels = self.joint_labels
+        if len(labels) != len(self.joints) or len(set(labels)) != len(labels) or \
+                not all(re.fullmatch(r'[A-Za-z0-9_]+', label) for label in labels):
+            raise ParameterError('joint_labels', list(labels), f'must be {len(self.joints)} '
+                                 'different names of letters, digits and _, one per joint')
+        if len(self.torque_limit) not in (1, len(self.joints)):
+            raise ParameterError('torque_limit', list(self.torque_limit),
+                                 f'must have 1 or {len(self.joints)} entries')
 
     @property
     def period(self) -> float:
@@ -139,9 +159,14 @@ class SessionParams:
         return 1.0 / self.rate_hz
 
     @property
-    def joints(self) -> tuple[str, str]:
-        """The wheels' joint names, right then left."""
-        return self.right_wheel_joint, self.left_wheel_joint
+    def n(self) -> int:
+        """Degrees of freedom: the number of joints."""
+        return len(self.joints)
+
+    @property
+    def limits(self) -> tuple[float, ...]:
+        """``torque_limit`` per joint [N m]."""
+        return self.torque_limit * self.n if len(self.torque_limit) == 1 else self.torque_limit
 
 
 @dataclass(frozen=True)
@@ -155,18 +180,26 @@ class ControllerConfig:
 
     session: SessionParams
     trajectory: TrajectoryParams
+    cmd_vel: CmdVelParams
     laws: dict
 
     @classmethod
-    def from_values(cls, values: dict, *, n: int = 2) -> 'ControllerConfig':
-        """From the controller's flat ``name -> value`` parameters; raises ParameterError."""
+    def from_values(cls, values: dict) -> 'ControllerConfig':
+        """From the controller's ``name -> value`` parameters (``rate_hz``, ``asrc.varpi``,
+        ``trajectory.kind`` ...); raises ParameterError.
+        """
         session = from_values(SessionParams, values)
         trajectory = TrajectoryParams.from_values(values)
-        limit = session.torque_limit * session.command_units_per_nm     # in the law's units
-        laws = {kind: from_values(p_cls, values, n=n, **({'torque_limit': limit}
-                                                          if kind == 'pid' else {}))
+        n = session.n
+        # PID's anti-windup acts at the limit in the law's units (the smallest joint's)
+        limit = min(session.limits) * session.command_units_per_nm
+        laws = {kind: from_values(p_cls, values, kind, n=n,
+                                  **({'torque_limit': limit} if kind == 'pid' else {}))
                 for kind, p_cls in LAW_PARAMS.items()}
-        return cls(session, trajectory, laws)
+        config = cls(session, trajectory, CmdVelParams.from_values(values), laws)
+        Controller._trajectory(config)                    # the one in use fits the joints
+        check_joints(trajectory, n)                       # and so would every other
+        return config
 
     @property
     def kind(self) -> str:
@@ -185,12 +218,12 @@ class Controller:
     """
     The law, the reference and the torque limit of one controller, as the session holds them.
 
-    ``compute(t, q, q_dot, dt)`` is one sample: errors from the measured wheel state and the
+    ``compute(t, q, q_dot, dt)`` is one sample: errors from the measured joint state and the
     reference at ``t``, the law's command (the paper's units) clipped to ``torque_limit``
-    (``saturated``), the law advancing by ``dt``; it returns the wheel torques in N m, the
-    command divided by ``command_units_per_nm``. ``record()`` then gives that sample's signals
-    (:data:`CONTROLLER_SIGNALS`, the paper's units; the adaptive gains are the ones the input
-    was computed with, before the update).
+    (``saturated``), the law advancing by ``dt``; it returns the joint torques in N m, the
+    command divided by ``command_units_per_nm``. ``record()`` then gives that sample's signals,
+    named by :attr:`signal_names`: :func:`base_signals` of the joint labels (the paper's units)
+    and the law's own (its adaptive gains as the input used them, before the update).
     """
 
     def __init__(self, config: ControllerConfig | dict) -> None:
@@ -202,72 +235,61 @@ class Controller:
         self.law: Law = make_law_from_params(config.kind, config.law_params)
         self.reference = Reference(self._trajectory(config))
         self.saturated = False
-        self._record = [math.nan] * len(CONTROLLER_SIGNALS)
+        self.signal_names = base_signals(config.session.joint_labels) + \
+            self.law.signal_names()
+        self._record = [math.nan] * len(self.signal_names)
 
     def update(self, config: ControllerConfig) -> None:
         """Take ``config`` from the next sample on, keeping the adaptive state (a new
-        trajectory starts unanchored: the session anchors it at the next sample)."""
+        trajectory starts unanchored: the session anchors it at the next sample).
+        """
         if config.kind != self.config.kind:
             raise ParameterError('controller', config.kind, 'cannot change while running')
         self.law.set_params(config.law_params)
         if config.trajectory != self.config.trajectory:      # the session re-anchors it
             self.reference = Reference(self._trajectory(config))
+        if isinstance(self.reference.trajectory, VelocityReference):
+            self.reference.trajectory.max_acceleration = config.cmd_vel.max_wheel_acceleration
         self._scale(config)
         self.config = config
 
     def _scale(self, config: ControllerConfig) -> None:
         s = config.session
         self.units_per_nm = s.command_units_per_nm
-        self.limit = s.torque_limit * s.command_units_per_nm       # in the law's units
+        self.limits = [x * s.command_units_per_nm for x in s.limits]   # in the law's units
 
     @staticmethod
     def _trajectory(config: ControllerConfig):
         s, p = config.session, config.trajectory
-        if p.reference == 'cmd_vel':
-            return VelocityReference(p.max_wheel_acceleration)
-        if p.reference == 'joint_trajectory':
-            return JointTrajectoryReference()
-        return make_trajectory(p, wheel_radius=s.wheel_radius, track_width=s.wheel_separation)
+        if s.reference == 'cmd_vel':
+            if s.n != 2:
+                raise ParameterError('reference', s.reference, 'cmd_vel drives two wheels; '
+                                     f'this controller has {s.n} joints')
+            return VelocityReference(config.cmd_vel.max_wheel_acceleration)
+        if s.reference == 'joint_trajectory':
+            return JointTrajectoryReference(s.n)
+        return make_trajectory(p, n=s.n, wheel_radius=s.wheel_radius,
+                               track_width=s.wheel_separation)
 
     def compute(self, t: float, q, q_dot, dt: float | None = None) -> list[float]:
         """One sample at trajectory time ``t``; the law advances by ``dt`` (default: T)."""
         qd, qd_dot, _ = self.reference.sample(t)
-        e = [q[0] - qd[0], q[1] - qd[1]]
-        e_dot = [q_dot[0] - qd_dot[0], q_dot[1] - qd_dot[1]]
+        e = [a - b for a, b in zip(q, qd)]
+        e_dot = [a - b for a, b in zip(q_dot, qd_dot)]
         law = self.law
-        st = law.state
-        nan = math.nan
-        if isinstance(law, AsrcLaw):
-            th = st.theta_hat
-            gains, k_gain = (th[0], th[1], th[2] if len(th) > 2 else nan, st.gamma), nan
-        elif isinstance(law, AsmcLaw):
-            gains, k_gain = (nan, nan, nan, nan), st.K
-        else:
-            gains, k_gain = (nan, nan, nan, nan), nan
         tau = law.step(e, e_dot, self.period if dt is None else dt)
-        lim = self.limit
-        self.saturated = abs(tau[0]) > lim or abs(tau[1]) > lim
+        self.saturated = any(abs(x) > lim for x, lim in zip(tau, self.limits))
         if self.saturated:
-            tau = [min(max(x, -lim), lim) for x in tau]
-        st = law.state
-        if isinstance(law, AsrcLaw):
-            e_f, rho, trig, clipped = st.e_f, st.rho_hat, st.triggers, st.clipped
-        else:
-            om = law.params.Omega if isinstance(law, AsmcLaw) else ((1.0, 0.0), (0.0, 1.0))
-            e_f = [e_dot[0] + om[0][0] * e[0] + om[0][1] * e[1],
-                   e_dot[1] + om[1][0] * e[0] + om[1][1] * e[1]]
-            rho, trig, clipped = nan, (False, False, False), getattr(st, 'clipped', False)
-        self._record = [
-            t, qd[0], qd[1], qd_dot[0], qd_dot[1], q[0], q[1], q_dot[0], q_dot[1],
-            e[0], e[1], e_dot[0], e_dot[1], e_f[0], e_f[1], st.norm_e,
-            math.hypot(e_f[0], e_f[1]), st.norm_xi, tau[0], tau[1], math.hypot(tau[0], tau[1]),
-            *gains, rho, k_gain, float(int(st.branch)), float(trig[0]), float(trig[1]),
-            float(trig[2]), float(clipped)]
+            tau = [min(max(x, -lim), lim) for x, lim in zip(tau, self.limits)]
+        st, e_f = law.state, law.e_f                                      # eq. (r)
+        self._record = [t, *qd, *qd_dot, *q, *q_dot, *e, *e_dot, *e_f, st.norm_e,
+                        math.hypot(*e_f), st.norm_xi, *tau, math.hypot(*tau),
+                        *law.signals()]
         k = self.units_per_nm
-        return [tau[0] / k, tau[1] / k]                        # N m on the wire
+        return [x / k for x in tau]                                       # N m on the wire
 
     def record(self) -> list[float]:
-        """The signals of the last sample, in the order of :data:`CONTROLLER_SIGNALS`."""
+        """The signals of the last sample, in the order of :attr:`signal_names`."""
         return self._record
 
 
@@ -289,10 +311,11 @@ class JointSampler:
 
     ``parse(msg)`` returns ``(stamp_ns, q, q_dot)`` (``q_dot`` None when the message has no
     velocities) or raises :class:`Rejected`: a duplicated name, a missing joint (names must
-    match exactly: ``'right_wheel_joint\\x00x'`` is not ``'right_wheel_joint'``), lengths
-    that do not match the names, values that are not finite or beyond :data:`MAX_ANGLE` /
-    :data:`MAX_RATE`, a stamp's ``nanosec`` not below 1e9. A message is anything with ``name``, ``position``, ``velocity`` and
-    ``header.stamp.sec`` / ``.nanosec`` (rosbags' and rclpy's sensor_msgs/JointState).
+    match exactly: ``'right_wheel_joint'`` with a NUL appended is not ``'right_wheel_joint'``),
+    lengths that do not match the names, values that are not finite or beyond :data:`MAX_ANGLE` /
+    :data:`MAX_RATE`, a stamp's ``nanosec`` not below 1e9. A message is anything with
+    ``name``, ``position``, ``velocity`` and ``header.stamp.sec`` / ``.nanosec`` (rosbags'
+    and rclpy's sensor_msgs/JointState).
     """
 
     def __init__(self, joints: Sequence[str]) -> None:
@@ -446,7 +469,8 @@ class ControlSession:
                            velocities: Sequence[Sequence[float]] = (),
                            delay: float = 0.0) -> None:
         """``reference: joint_trajectory``: track points for the named joints, ``times``
-        after the last sample plus ``delay``; raises Rejected."""
+        after the last sample plus ``delay``; raises Rejected.
+        """
         ref = self.controller.reference.trajectory
         if not isinstance(ref, JointTrajectoryReference):
             raise Rejected('a joint trajectory, but the reference is not joint_trajectory')
@@ -571,8 +595,8 @@ class ControlSession:
         if gap > 0:
             jump = self.config.session.max_joint_jump
             h = 0.5e-9 * gap
-            moved = max(abs(a - b - h * (c + d)) for a, b, c, d in zip(q, used.q, q_dot,
-                                                                          used.q_dot))
+            moved = max(abs(a - b - h * (c + d))
+                        for a, b, c, d in zip(q, used.q, q_dot, used.q_dot))
             if moved > jump:
                 return f'joints moved {moved:.3g} rad more than their rates explain'
         return ''
@@ -594,8 +618,13 @@ class ControlSession:
 
     # -- signals --------------------------------------------------------------------------
 
+    @property
+    def signal_names(self) -> tuple[str, ...]:
+        """The names of :meth:`record`: the controller's, then :data:`SESSION_SIGNALS`."""
+        return self.controller.signal_names + SESSION_SIGNALS
+
     def record(self, stale: bool = False) -> list[float]:
-        """The last sample's signals: :data:`CONTROLLER_SIGNALS` + :data:`SESSION_SIGNALS`."""
+        """The last sample's signals, named by :attr:`signal_names`."""
         return self.controller.record() + [
             float(self.enabled), float(self.rejected), float(stale),
             float(self.controller.saturated), float(self.skipped), float(self.reanchors)]

@@ -15,22 +15,23 @@ so a trajectory shifted by a constant angle describes the same motion (``relativ
 the control session uses that to start the trajectory from the wheels' first reading and to
 re-anchor it after a fault (:mod:`asrc_ros.core.session`).
 
-:class:`TrajectoryParams` holds the parameters of all three, with their ranges;
-:func:`make_trajectory` builds the one named by ``trajectory``.
+:class:`TrajectoryParams` holds the parameters of all of them (``trajectory.*``), with their
+ranges; :func:`make_trajectory` builds the one named by ``trajectory.kind``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Union
 
 from .checks import from_values, param, validate_fields
 from .checks import number as _num
 from .checks import vector
 from .errors import ParameterError
 
-__all__ = ['Circle', 'Straight', 'LawnMower', 'Trajectory', 'TrajectoryParams',
-           'make_trajectory']
+__all__ = ['Circle', 'Straight', 'LawnMower', 'Sinusoid', 'Trajectory', 'TrajectoryParams',
+           'make_trajectory', 'check_joints']
 
 Sample = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
@@ -51,8 +52,8 @@ class Circle:
     relative = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, 'rates', _pair('circle_rates', self.rates))
-        object.__setattr__(self, 'offset', _pair('trajectory_offset', self.offset))
+        object.__setattr__(self, 'rates', _pair('trajectory.circle_rates', self.rates))
+        object.__setattr__(self, 'offset', _pair('trajectory.offset', self.offset))
 
     def sample(self, t: float) -> Sample:
         """Return ``(q_d, q_d_dot, q_d_ddot)`` at time ``t``."""
@@ -67,10 +68,10 @@ class Straight(Circle):
     rate: float = 3.0
 
     def __post_init__(self) -> None:
-        rate = _num('straight_rate', self.rate)
+        rate = _num('trajectory.straight_rate', self.rate)
         object.__setattr__(self, 'rate', rate)
         object.__setattr__(self, 'rates', (rate, rate))
-        object.__setattr__(self, 'offset', _pair('trajectory_offset', self.offset))
+        object.__setattr__(self, 'offset', _pair('trajectory.offset', self.offset))
 
 
 def _smooth_pulse(t: float, width: float, ramp: float) -> tuple[float, float, float]:
@@ -90,7 +91,8 @@ def _smooth_pulse(t: float, width: float, ramp: float) -> tuple[float, float, fl
     if t <= width - ramp:                    # plateau
         return 0.5 * ramp + (t - ramp), 1.0, 0.0
     u = (width - t) / ramp                   # falling edge, mirrored
-    return area - ramp * (u ** 3 - 0.5 * u ** 4), 3 * u * u - 2 * u ** 3, -(6 * u - 6 * u * u) / ramp
+    return (area - ramp * (u ** 3 - 0.5 * u ** 4), 3 * u * u - 2 * u ** 3,
+            -(6 * u - 6 * u * u) / ramp)
 
 
 @dataclass(frozen=True)
@@ -114,17 +116,20 @@ class LawnMower:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, 'rate', _num('lawnmower_rate', self.rate))
-        set_(self, 'leg_time', _num('lawnmower_leg_time', self.leg_time, nonnegative=True))
-        set_(self, 'turn_time', _num('lawnmower_turn_time', self.turn_time, positive=True))
-        ramp = _num('lawnmower_ramp_time', self.ramp_time, positive=True)
+        set_(self, 'rate', _num('trajectory.lawnmower_rate', self.rate))
+        set_(self, 'leg_time', _num('trajectory.lawnmower_leg_time', self.leg_time,
+                                    nonnegative=True))
+        set_(self, 'turn_time', _num('trajectory.lawnmower_turn_time', self.turn_time,
+                                     positive=True))
+        ramp = _num('trajectory.lawnmower_ramp_time', self.ramp_time, positive=True)
         if 2 * ramp > self.turn_time:
-            raise ParameterError('lawnmower_ramp_time', ramp,
-                                 f'must be <= lawnmower_turn_time / 2 = {self.turn_time / 2:g}')
+            raise ParameterError('trajectory.lawnmower_ramp_time', ramp,
+                                 'must be <= trajectory.lawnmower_turn_time / 2 = '
+                                 f'{self.turn_time / 2:g}')
         set_(self, 'ramp_time', ramp)
         set_(self, 'wheel_radius', _num('wheel_radius', self.wheel_radius, positive=True))
         set_(self, 'track_width', _num('track_width', self.track_width, positive=True))
-        set_(self, 'offset', _pair('trajectory_offset', self.offset))
+        set_(self, 'offset', _pair('trajectory.offset', self.offset))
 
     @property
     def delta_max(self) -> float:
@@ -154,33 +159,30 @@ class LawnMower:
                 (d_der, -d_der))
 
 
-Trajectory = Circle | Straight | LawnMower
+Trajectory = Union[Circle, Straight, LawnMower, 'Sinusoid']
+
+
+#: the group of the trajectory's parameters: ``trajectory.kind``, ``trajectory.offset`` ...
+GROUP = 'trajectory'
 
 
 @dataclass(frozen=True)
 class TrajectoryParams:
     """The parameters of the controller's reference and its trajectories, with ranges."""
 
-    reference: str = param('internal', 'string', 'What the controller tracks: internal (the '
-                           'trajectory below), cmd_vel (a base velocity on ~/cmd_vel) or '
-                           'joint_trajectory (wheel angles on ~/joint_trajectory).',
-                           choices=('internal', 'cmd_vel', 'joint_trajectory'), read_only=True)
-    cmd_vel_timeout: float = param(0.5, 'double', 'reference cmd_vel: a command older than this '
-                                   "brings the reference to rest (diff_drive_controller's "
-                                   'cmd_vel_timeout).', lo=0.01, hi=10.0, unit='s')
-    cmd_vel_stamped: bool = param(True, 'bool', 'reference cmd_vel: geometry_msgs/TwistStamped '
-                                  '(Jazzy) or, false, plain Twist (teleop tools).',
-                                  read_only=True)
-    max_wheel_acceleration: float = param(10.0, 'double', 'reference cmd_vel: the reference '
-                                          "wheel rates change at most this fast (the P3-DX's "
-                                          '1 m/s^2 / 0.0975 m).', lo=0.1, hi=1000.0,
-                                          unit='rad/s^2')
-    trajectory: str = param('circle', 'string', 'Desired wheel trajectory (reference: '
-                            'internal).', choices=('circle', 'lawnmower', 'straight'))
-    trajectory_offset: tuple[float, float] = param(
-        (math.pi / 10, math.pi / 10), 'double_array', 'q^d(0) - q(0) (right, left): where the '
+    kind: str = param('circle', 'string', 'Desired trajectory (reference: internal): the '
+                      'wheels\' circle, straight line or lawn mower, or joint sinusoids.',
+                      choices=('circle', 'lawnmower', 'straight', 'sinusoid'))
+    offset: tuple[float, ...] = param(
+        (math.pi / 10, math.pi / 10), 'double_array', 'Wheels: q^d(0) - q(0), where the '
         "trajectory starts relative to the wheels' first reading (the paper: pi/10, the robot "
-        'at 0).', lo=-100.0, hi=100.0, size=2, unit='rad')
+        'at 0); sinusoid: q^d(0), absolute. 1 value or one per joint.', lo=-100.0, hi=100.0,
+        unit='rad')
+    sinusoid_amplitude: tuple[float, ...] = param(
+        (0.6, 0.8), 'double_array', 'Sinusoid: q^d_i = offset_i + amplitude_i (1 - cos(2 pi '
+        'f_i t)), from rest at the offset.', lo=-10.0, hi=10.0, unit='rad')
+    sinusoid_frequency: tuple[float, ...] = param(
+        (0.2, 0.3), 'double_array', 'Sinusoid: f_i.', lo=0.0, hi=100.0, unit='Hz')
     circle_rates: tuple[float, float] = param(
         (4.0, 3.0), 'double_array', 'Circle: wheel speeds (right, left).', lo=-50.0, hi=50.0,
         size=2, unit='rad/s')
@@ -204,19 +206,70 @@ class TrajectoryParams:
 
     @classmethod
     def from_values(cls, values: dict) -> 'TrajectoryParams':
-        """From a flat mapping, ignoring names that are not trajectory parameters."""
-        return from_values(cls, values)
+        """From a node's parameters (``trajectory.kind`` ...), ignoring the others."""
+        return from_values(cls, values, GROUP)
 
 
-def make_trajectory(params: TrajectoryParams | dict, *, wheel_radius: float = 0.097,
-                    track_width: float = 0.381) -> Trajectory:
-    """Build the trajectory named by ``params.trajectory`` (or a flat mapping's)."""
+@dataclass(frozen=True)
+class Sinusoid:
+    """
+    Joint sinusoids from rest: ``q^d_i(t) = offset_i + amplitude_i (1 - cos(2 pi f_i t))``.
+
+    Absolute joint angles (an arm's), not relative to the first reading.
+    """
+
+    offset: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    relative = False
+
+    def sample(self, t: float):
+        """Return ``(q_d, q_d_dot, q_d_ddot)`` at time ``t``."""
+        q, v, a = [], [], []
+        for o, amp, f in zip(self.offset, self.amplitude, self.frequency):
+            w = 2.0 * math.pi * f
+            c, s = math.cos(w * t), math.sin(w * t)
+            q.append(o + amp * (1.0 - c))
+            v.append(amp * w * s)
+            a.append(amp * w * w * c)
+        return tuple(q), tuple(v), tuple(a)
+
+
+def _per_joint(name: str, value: tuple[float, ...], n: int) -> tuple[float, ...]:
+    if len(value) == 1:
+        return value * n
+    if len(value) != n:
+        raise ParameterError(name, list(value), f'must have 1 or {n} entries, one per joint')
+    return value
+
+
+def check_joints(p: TrajectoryParams, n: int) -> None:
+    """Every per-joint parameter has 1 or ``n`` entries, whichever trajectory is in use (a
+    value the other kind would refuse is refused now, not when it is switched to).
+    """
+    for name in ('offset', 'sinusoid_amplitude', 'sinusoid_frequency'):
+        _per_joint(f'trajectory.{name}', getattr(p, name), n)
+
+
+def make_trajectory(params: TrajectoryParams | dict, *, n: int = 2,
+                    wheel_radius: float = 0.097, track_width: float = 0.381) -> Trajectory:
+    """Build the trajectory named by ``params.kind`` (or a node's parameters') for ``n``
+    joints; the wheels' trajectories need ``n = 2``.
+    """
     p = params if isinstance(params, TrajectoryParams) else TrajectoryParams.from_values(params)
-    if p.trajectory == 'circle':
-        return Circle(rates=p.circle_rates, offset=p.trajectory_offset)
-    if p.trajectory == 'straight':
-        return Straight(rate=p.straight_rate, offset=p.trajectory_offset)
+    if p.kind != 'sinusoid' and n != 2:
+        raise ParameterError('trajectory.kind', p.kind, f'drives two wheels; this controller '
+                             f'has {n} joints (sinusoid: any number)')
+    check_joints(p, n)
+    if p.kind == 'sinusoid':
+        return Sinusoid(_per_joint('trajectory.offset', p.offset, n),
+                        _per_joint('trajectory.sinusoid_amplitude', p.sinusoid_amplitude, n),
+                        _per_joint('trajectory.sinusoid_frequency', p.sinusoid_frequency, n))
+    if p.kind == 'circle':
+        return Circle(rates=p.circle_rates, offset=p.offset)
+    if p.kind == 'straight':
+        return Straight(rate=p.straight_rate, offset=p.offset)
     return LawnMower(rate=p.lawnmower_rate, leg_time=p.lawnmower_leg_time,
                      turn_time=p.lawnmower_turn_time, ramp_time=p.lawnmower_ramp_time,
                      wheel_radius=wheel_radius, track_width=track_width,
-                     offset=p.trajectory_offset)
+                     offset=p.offset)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import signal
 import sys
 from typing import Any, Callable, Sequence
@@ -17,6 +16,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from ..contract import LIFESPAN, QOS_PROFILES, QosSpec  # noqa: F401 - LIFESPAN re-exported
 from ..core.errors import AsrcError
 from ..core.schema import ParamSpec, validate
 
@@ -26,29 +26,25 @@ __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 's
            'unmatched', 'MATCH_WAIT']
 
 
-#: QoS of the recorded, non-control topics (controller state, desired, odometry): reliable,
-#: transient-local with a 1000-sample history whose samples live LIFESPAN seconds. DDS
-#: matching is one-sided: a recorder whose reader the controller's writer has not matched yet
-#: when the run starts would lose the first samples if the topic were volatile (1 lockstep
-#: start in 8 lost 27 states, measured, even with the start gates of :func:`unmatched`); with
-#: this history it is handed what it missed. A reader that joins later (``ros2 topic echo
-#: --once``) gets only samples younger than LIFESPAN, never old data (before: up to 20 s old);
-#: ros2 topic echo reports the older samples it is not handed as lost. A matched reader that
-#: falls behind loses nothing (lifespan drops samples from the writer's history only).
-LIFESPAN = 1.0
-HISTORY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                         lifespan=Duration(nanoseconds=int(LIFESPAN * 1e9)))
+def _profile(spec: QosSpec) -> QoSProfile:
+    return QoSProfile(depth=spec.depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
+                      else DurabilityPolicy.VOLATILE,
+                      **({'lifespan': Duration(nanoseconds=int(spec.lifespan * 1e9))}
+                         if spec.lifespan else {}))
+
+
+#: the contract's QoS profiles (asrc_ros.contract.QOS_PROFILES) as rclpy profiles
+QOS = {name: _profile(spec) for name, spec in QOS_PROFILES.items()}
+#: the recorded, non-control topics (controller state, desired, odometry; see the contract)
+HISTORY_QOS = QOS['history']
 #: the control pair's writers: reliable, volatile, depth 10
-CONTROL_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-#: the controller's joint_states reader: keep only the newest sample, so after a pause (a
-#: stopped process, a loaded executor) it acts on the current state, never on a backlog
-INPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+CONTROL_QOS = QOS['control']
+#: the controller's joint_states reader: keep only the newest sample
+INPUT_QOS = QOS['input']
 #: how long a node waits for its writers to match the readers the graph shows (a reader that
 #: never matches, e.g. one asking for an incompatible QoS, must not stop the run)
 MATCH_WAIT = 2.0
-#: the contract's QoS names (asrc_ros.contract.Topic.qos) as rclpy profiles
-QOS = {'control': CONTROL_QOS, 'input': INPUT_QOS, 'history': HISTORY_QOS}
 
 
 def unmatched(node: Node, publishers) -> list[str]:
@@ -92,44 +88,71 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return d
 
 
-def declare_schema(node: Node, specs: Sequence[ParamSpec]) -> None:
+def declare_schema(node: Node, schema: str) -> None:
     """
-    Declare every parameter of ``specs`` with its default and descriptor.
+    Declare every parameter of the schema node ``schema`` (``asrc_controller``,
+    ``asrc_simulator``) with its default and descriptor.
 
     A value from a parameter file or ``-p`` that has the wrong type or is out of range is an
-    :class:`~asrc_ros.core.errors.ParameterError` naming it (one line at start-up).
+    :class:`~asrc_ros.core.errors.ParameterError` naming it (one line at start-up), and so is
+    a name that is no parameter of any asrc_ros node (a typo must not run on the default).
+    The flat names of asrc_ros 0.1 (``varpi``, ``payload_mass`` ...) are taken as their names
+    now (``asrc.varpi``, ``pioneer3.payload_mass``), with one warning.
     """
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    from ..core.config import check_value
+    from ..core.config import _standard, check_value, upgrade, unknown_name
     from ..core.errors import ParameterError
-    overrides = getattr(node, '_parameter_overrides', {})
+    from ..core.schema import NODES
+    specs = NODES[schema]
+    overrides = dict(getattr(node, '_parameter_overrides', {}))
+    given = {name: parameter_value(p) for name, p in overrides.items() if not _standard(name)}
+    legacy, old = upgrade(schema, {k: v for k, v in given.items()
+                                   if k not in {s.name for s in specs}})
+    if old:
+        node.get_logger().warn(
+            'flat parameter names of asrc_ros 0.1 taken as their names now ('
+            + ', '.join(old[:3]) + (' ...' if len(old) > 3 else '') + '); write them nested '
+            '(asrc.varpi, pioneer3.payload_mass ...: config/*.yaml)')
+    known = {s.name for specs_ in NODES.values() for s in specs_}
+    for name, value in legacy.items():
+        if name not in known:
+            raise ParameterError(name, value, unknown_name(schema, name))
     for spec in specs:
+        default = spec.default
+        if spec.name in legacy and spec.name not in overrides:
+            try:
+                default = check_value(spec, legacy[spec.name], lenient=True)
+            except ValueError as exc:
+                raise ParameterError(spec.name, legacy[spec.name],
+                                     str(exc).split(': ', 1)[-1]) from None
         try:
-            node.declare_parameter(spec.name, spec.default, descriptor(spec))
+            node.declare_parameter(spec.name, default, descriptor(spec))
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-            given = overrides.get(spec.name)
-            value = given.value if given is not None else None
-            if isinstance(exc, InvalidParameterTypeException) and given is not None:
+            given_p = overrides.get(spec.name)
+            value = given_p.value if given_p is not None else default
+            if isinstance(exc, InvalidParameterTypeException) and given_p is not None:
                 try:
-                    check_value(spec, parameter_value(given))
+                    check_value(spec, parameter_value(given_p))
                 except ValueError as typed:
-                    raise ParameterError(spec.name, parameter_value(given),
+                    raise ParameterError(spec.name, parameter_value(given_p),
                                          str(typed).split(': ', 1)[-1]) from None
-            if given is not None and spec.lo is not None:
+            if spec.lo is not None:
                 raise ParameterError(spec.name, value, f'must be in [{spec.lo:g}, '
                                                        f'{spec.hi:g}]') from None
             raise ParameterError(spec.name, value, str(exc)) from None
 
 
-def schema_values(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
-    """Name -> current value of every schema parameter (arrays as lists)."""
-    return {spec.name: parameter_value(node.get_parameter(spec.name)) for spec in specs}
+def schema_values(node: Node, schema: str) -> dict[str, Any]:
+    """Name -> current value of every parameter of the schema node ``schema``."""
+    from ..core.schema import NODES
+    return {spec.name: parameter_value(node.get_parameter(spec.name)) for spec in NODES[schema]}
 
 
 def validated(node_name: str, values: dict[str, Any]):
     """The node's configuration from ``values``, checked by the core as a whole (start-up and
-    live alike); raises :class:`~asrc_ros.core.errors.ParameterError`."""
+    live alike); raises :class:`~asrc_ros.core.errors.ParameterError`.
+    """
     return validate(node_name, values)
 
 

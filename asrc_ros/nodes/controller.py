@@ -27,13 +27,14 @@ ROS interfaces and the wall-clock watchdog (``sensor_timeout`` without a valid s
 torque until data returns).
 
 The reference (``reference``): ``internal`` (the parameters' trajectory, the paper's circle),
-``cmd_vel`` (geometry_msgs/TwistStamped on ``~/cmd_vel``, or Twist with ``cmd_vel_stamped:
-false``; to rest after ``cmd_vel_timeout``) or ``joint_trajectory`` (trajectory_msgs/
-JointTrajectory on ``~/joint_trajectory``, wheel angles by joint name).
+``cmd_vel`` (geometry_msgs/TwistStamped on ``~/cmd_vel``, or Twist with ``cmd_vel.stamped:
+false``; to rest after ``cmd_vel.timeout``) or ``joint_trajectory`` (trajectory_msgs/
+JointTrajectory on ``~/joint_trajectory``, joint angles by joint name).
 
-Also publishes ``~/state`` (sensor_msgs/JointState: ``name`` = :data:`STATE_NAMES`,
-``position`` = their values, the paper's units) and ``desired_joint_states`` (the
-reference's wheel angles and rates); serves ``~/reset`` (std_srvs/Trigger: initial adaptive
+Also publishes ``~/state`` (sensor_msgs/JointState: ``name`` = the session's
+``signal_names``, the controller's, the law's and the session's signals; ``position`` = their
+values, the law's units) and ``desired_joint_states`` (the reference's joint angles and
+rates); serves ``~/reset`` (std_srvs/Trigger: initial adaptive
 gains) and ``~/enable`` (std_srvs/SetBool). Topic names: :mod:`asrc_ros.contract`.
 """
 
@@ -54,14 +55,11 @@ from .. import contract as c
 from ..contract import stamp_label, stamp_ns
 from ..core.errors import AsrcError
 from ..core.schema import CONTROLLER
-from ..core.session import CONTROLLER_SIGNALS, SESSION_SIGNALS, ControlSession, Rejected
+from ..core.session import ControlSession, Rejected
 from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, reject,
                      schema_values, spin_node, unmatched, validated)
 
-__all__ = ['AsrcController', 'main', 'STATE_NAMES']
-
-#: names in ``~/state``: the sample's signals, then the session's
-STATE_NAMES: tuple[str, ...] = CONTROLLER_SIGNALS + SESSION_SIGNALS
+__all__ = ['AsrcController', 'main']
 
 
 class AsrcController(LifecycleNode):
@@ -69,9 +67,9 @@ class AsrcController(LifecycleNode):
 
     def __init__(self) -> None:
         super().__init__('asrc_controller')
-        declare_schema(self, CONTROLLER)
+        declare_schema(self, 'asrc_controller')
         self._specs = {s.name: s for s in CONTROLLER}
-        self._values = schema_values(self, CONTROLLER)
+        self._values = schema_values(self, 'asrc_controller')
         config = validated('asrc_controller', self._values)         # raises: one line
         self._autostart = config.session.autostart
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -118,31 +116,32 @@ class AsrcController(LifecycleNode):
         self._desired_pub = pub(JointState, c.DESIRED)
         self._entities.append(self.create_subscription(
             JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['input'], raw=True))
-        reference = session.config.trajectory
-        if reference.reference == 'cmd_vel':
+        reference = session.config.session.reference
+        if reference == 'cmd_vel':
             from geometry_msgs.msg import Twist, TwistStamped
-            kind = TwistStamped if reference.cmd_vel_stamped else Twist
+            kind = TwistStamped if session.config.cmd_vel.stamped else Twist
             self._entities.append(self.create_subscription(
                 kind, c.CMD_VEL.name, self._on_cmd_vel, QOS['input']))
-        elif reference.reference == 'joint_trajectory':
+        elif reference == 'joint_trajectory':
             from trajectory_msgs.msg import JointTrajectory
             self._entities.append(self.create_subscription(
                 JointTrajectory, c.JOINT_TRAJECTORY.name, self._on_joint_trajectory,
                 QOS['control']))
         self._torque_msg = Float64MultiArray()
-        self._torque_msg.layout.dim = [MultiArrayDimension(label='wheel', size=2, stride=2)]
-        self._state_msg = JointState(name=list(STATE_NAMES))
+        n = len(joints)
+        self._torque_msg.layout.dim = [MultiArrayDimension(label='wheel', size=n, stride=n)]
+        self._state_msg = JointState(name=list(session.signal_names))
         self._desired_msg = JointState(name=list(joints))
         period = session.period
         self._timer_mode = session.config.session.publish_on == 'timer'
         if self._timer_mode:
             self._entities.append(self.create_timer(period, self._on_timer))
         self._entities.append(self.create_timer(period, self._on_watchdog))
+        limits = ', '.join(f'{x:g}' for x in session.config.session.limits)
         self.get_logger().info(
-            f"{session.law.kind} on '{joints[0]}', '{joints[1]}', {1.0 / period:g} Hz, "
+            f"{session.law.kind} on {', '.join(map(repr, joints))}, {1.0 / period:g} Hz, "
             f"publishing on {'a timer' if self._timer_mode else 'each JointState'}, "
-            f'reference {reference.reference}, torque limit '
-            f'{session.config.session.torque_limit:g} N m')
+            f'reference {reference}, torque limit {limits} N m')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -154,7 +153,7 @@ class AsrcController(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = False
-        self._publish_torque((0.0, 0.0))
+        self._publish_zero()
         self.get_logger().info('inactive: zero torque')
         return TransitionCallbackReturn.SUCCESS
 
@@ -164,7 +163,7 @@ class AsrcController(LifecycleNode):
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         if self._active:
-            self._publish_torque((0.0, 0.0))
+            self._publish_zero()
         self._active = False
         self._destroy_entities()
         return TransitionCallbackReturn.SUCCESS
@@ -199,7 +198,8 @@ class AsrcController(LifecycleNode):
 
     def _writers_ready(self) -> bool:
         """Before the first command: every reader the graph shows is matched by the writers
-        (so a recorder gets the first state), or MATCH_WAIT passed (then: warn, go on)."""
+        (so a recorder gets the first state), or MATCH_WAIT passed (then: warn, go on).
+        """
         if self._matched_since < 0.0:
             return True
         now = time.monotonic()
@@ -214,11 +214,11 @@ class AsrcController(LifecycleNode):
         return True
 
     def _apply_cmd_vel(self) -> None:
-        """reference cmd_vel: the latest command, or rest once it is older than the timeout."""
+        """With reference cmd_vel: the latest command, or rest once older than the timeout."""
         if self._cmd_vel_at is None:
             return
         age = (self.get_clock().now() - self._cmd_vel_at).nanoseconds * 1e-9
-        if age > self._session.config.trajectory.cmd_vel_timeout:
+        if age > self._session.config.cmd_vel.timeout:
             self._session.command_velocity(0.0, 0.0)
             self._cmd_vel_at = None
         else:
@@ -227,7 +227,7 @@ class AsrcController(LifecycleNode):
     def _on_joint_state(self, raw: bytes) -> None:
         session = self._session
         if not self._active:
-            self._publish_torque((0.0, 0.0))      # inactive: zero torque, the law untouched
+            self._publish_zero()                  # inactive: zero torque, the law untouched
             return
         if not self._writers_ready():
             return
@@ -320,7 +320,7 @@ class AsrcController(LifecycleNode):
                 self._stale = True
                 self.get_logger().warn(f'no valid joint_states for {age:.2f} s '
                                        f'(sensor_timeout {timeout:g} s): zero torque')
-            self._publish_torque((0.0, 0.0))
+            self._publish_zero()
 
     # -- output ---------------------------------------------------------------------------
 
@@ -338,9 +338,14 @@ class AsrcController(LifecycleNode):
         self._state_pub.publish(state)
         desired = self._desired_msg
         desired.header.stamp = stamp
-        desired.position = [record[1], record[2]]
-        desired.velocity = [record[3], record[4]]
+        n = len(tau)                             # the record starts t, q^d, q^d_dot
+        desired.position = record[1:1 + n]
+        desired.velocity = record[1 + n:1 + 2 * n]
         self._desired_pub.publish(desired)
+
+    def _publish_zero(self) -> None:
+        if self._session is not None:
+            self._publish_torque((0.0,) * self._session.config.session.n)
 
     def _publish_torque(self, tau, answers=None) -> None:
         if self._session is None:
@@ -349,7 +354,7 @@ class AsrcController(LifecycleNode):
         # for a zero command of the watchdog or while not commanding); lockstep matches on it
         self._torque_msg.layout.dim[0].label = 'wheel' if answers is None else \
             stamp_label(answers)
-        self._torque_msg.data = [float(tau[0]), float(tau[1])]
+        self._torque_msg.data = [float(x) for x in tau]
         self._torque_pub.publish(self._torque_msg)
 
     # -- services -------------------------------------------------------------------------
@@ -371,7 +376,7 @@ class AsrcController(LifecycleNode):
             return response
         self._session.set_enabled(bool(request.data))
         if not request.data:
-            self._publish_torque((0.0, 0.0))
+            self._publish_zero()
         response.success = True
         response.message = 'enabled' if request.data else 'disabled: zero torque'
         self.get_logger().info(response.message)

@@ -4,7 +4,7 @@
 Subscribes to each topic in ``topics`` as *serialized* messages (no deserialization on the
 hot path) and writes them with ``rosbags.rosbag2.Writer``: a directory with ``metadata.yaml``
 and one ``.mcap`` file, ``ros2msg`` schemas, ``cdr`` encoding, the publishers' offered QoS
-recorded per connection, optional zstd or lz4 chunk compression. Topic names are relative,
+recorded per connection, optional zstd chunk compression. Topic names are relative,
 resolved in the recorder's namespace (``-r __ns:=/robot1`` records robot 1), except the ones
 ROS fixes (``/parameter_events``, ``/clock``). The topics of a run (their types are known) are
 subscribed at once, reliable and volatile, so nothing published after the recorder is up is
@@ -36,6 +36,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from .. import contract as c
 from ..contract import DIAGNOSTICS, JOINT_STATES, PARAMETERS_KEY, RUN_TOPICS
+from ..core.errors import ParameterError
 from .common import QOS, msg_class, spin_node
 
 __all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos']
@@ -47,9 +48,8 @@ _RUN_QOS = {c.node_topic(node, t): t.qos for node in (c.CONTROLLER_NODE, c.SIMUL
 #: seconds the recorder waits for the run's publishers before it subscribes joint_states anyway
 GATE_WAIT = 5.0
 
-#: chunk compressions: rosbags writes zstd itself; lz4 (the LZ4 frame format of the MCAP
-#: spec) goes through the same writer with its chunk compressor swapped
-COMPRESSIONS = ('none', 'zstd', 'lz4')
+#: chunk compressions rosbags' writer offers (the readers also read lz4 chunks)
+COMPRESSIONS = ('none', 'zstd')
 
 
 def to_rosbags_qos(profile):
@@ -87,25 +87,24 @@ class AsrcRecorder(Node):
                         'the run topics are known, others are looked up in the graph).',
             read_only=True)).value
         compression = self.declare_parameter('compression', 'none', ParameterDescriptor(
-            description='none | zstd | lz4 (MCAP chunk compression).', read_only=True)).value
+            description='none | zstd (MCAP chunk compression).', read_only=True)).value
         nodes = self.declare_parameter(
             'parameters_of', ['asrc_controller', 'asrc_simulator'], ParameterDescriptor(
                 description='Nodes whose parameters are stored in metadata.yaml.',
                 read_only=True)).value
         if compression not in COMPRESSIONS:
-            raise ValueError(f'compression = {compression!r}: must be one of '
-                             f"{', '.join(COMPRESSIONS)}")
+            raise ParameterError('compression', compression,
+                                 f"must be one of {', '.join(COMPRESSIONS)} (rosbags writes "
+                                 'zstd chunks; bags with lz4 chunks are read all the same)')
         self.path = Path(bag or f'bags/run-{time.strftime("%Y%m%d-%H%M%S")}')
         if self.path.exists():
-            raise ValueError(f'bag = {str(self.path)!r}: exists already, not overwriting')
+            raise ParameterError('bag', str(self.path), 'exists already, not overwriting')
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         if compression != 'none':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
-        if compression == 'lz4':
-            _use_lz4(self._writer)
         self._params = ParameterSnapshot(self, [n.lstrip('/') for n in nodes if n])
         # name as given -> as resolved in this node's namespace
         self._wanted = {self.resolve_topic_name(t): t for t in topics}
@@ -128,7 +127,8 @@ class AsrcRecorder(Node):
 
     def _subscribe_early(self, topic: str, msgtype: str) -> None:
         """Subscribe before any publisher exists; the bag connection (with the QoS the
-        publishers offer) is made when the first message arrives."""
+        publishers offer) is made when the first message arrives.
+        """
         counts = self.counts
         counts[topic] = 0
         conn = None
@@ -152,7 +152,8 @@ class AsrcRecorder(Node):
 
     def _discover(self) -> None:
         """Subscribe joint_states once the other run topics are matched, and every other
-        wanted topic that now has a publisher; fetch parameters."""
+        wanted topic that now has a publisher; fetch parameters.
+        """
         self._params.poll()
         if self._gate in self._wanted and self._gate not in self._subs:
             early = [sub for topic, sub in self._subs.items()]
@@ -217,17 +218,6 @@ class AsrcRecorder(Node):
                                    f'{len(self.counts)} topics')
         finally:
             super().destroy_node()
-
-
-def _use_lz4(writer) -> None:
-    """Make an opened rosbags MCAP writer compress its chunks with LZ4 frames."""
-    import lz4.frame
-    storage = writer.storage
-    if not (hasattr(storage, 'compressor') and getattr(storage, 'compression', None) == 'zstd'):
-        raise ValueError('compression = lz4: this rosbags version has no chunk compressor to '
-                         'swap; use zstd')
-    storage.compression = 'lz4'
-    storage.compressor = lz4.frame.compress
 
 
 @dataclass

@@ -1,34 +1,43 @@
 """
-``asrc_simulator``: the simulated Pioneer 3 of :mod:`asrc_ros.core.plant` as a ROS 2 node.
+``asrc_simulator``: a simulated plant of :mod:`asrc_ros.core.plants` as a ROS 2 node.
 
-Subscribes ``wheel_torques`` (std_msgs/Float64MultiArray ``[tau_r, tau_l]``), holds the last
-command for each period (zero after ``command_timeout``; the motors saturate at
-``torque_limit_nm``), and publishes at ``rate_hz``:
+``plant`` picks it: ``pioneer3`` (the paper's robot, :mod:`asrc_ros.core.plant`, default) or
+``arm2`` (a planar two-link arm, :mod:`asrc_ros.core.arm`), each with its parameters under its
+name (``pioneer3.payload_mass``, ``arm2.link_masses`` ...). Subscribes ``wheel_torques``
+(std_msgs/Float64MultiArray, one torque per joint in N m, the plant's joint order), holds the
+last command for each period (zero after ``command_timeout``; the motors saturate at the
+plant's ``torque_limit_nm``), and publishes at ``rate_hz``:
 
 - ``joint_states`` (sensor_msgs/JointState): encoder angles, encoder rates, applied torques;
+- ``~/payload`` (sensor_msgs/JointState: ``payload_on``, ``payload_mass``, ``payload_x``: the
+  deck position, NaN for the arm's payload at the tip);
+
+and for the mobile robot:
+
 - ``odom`` (nav_msgs/Odometry): encoder odometry through eq. (S), as the robot reports it;
 - ``ground_truth`` (nav_msgs/Odometry): where the robot really is (slip included);
-- ``~/payload`` (sensor_msgs/JointState: ``payload_on``, ``payload_mass``, ``payload_x``);
 - ``path/odom``, ``path/ground_truth`` and ``path/desired`` (nav_msgs/Path, at 1 Hz, one pose
   per 0.1 s, the last ``path_length``; the desired path integrates the controller's
   ``desired_joint_states`` wheel angles through eq. (S), as the metrics do);
-- ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source.
+
+and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source.
 
 Topic names are relative (:mod:`asrc_ros.contract`), so a namespace moves the whole robot.
 
 Free-running (default): a timer at ``rate_hz`` on the node clock steps the plant with the last
 command, by the wall time elapsed since its last step, so the plant keeps the time its stamps
-(the node clock) show even when the timer is late or cannot keep up (with ``publish_clock``
-it steps one period a tick and /clock tells the time). Lockstep (``lockstep: true``): after publishing the JointState of ``t_k`` the node
-waits for the command that answers it (matched on the stamp in the command's layout label),
-steps to ``t_k+1`` and publishes again, so a run is deterministic and as fast as the two
-processes allow. A JointState not answered within 0.2 s is sent again (one published before
-the controller's reader matched this writer is dropped by DDS; the controller answers a repeat
-with the same command); until the first answer the node waits for as long as it takes, after
-it ``lockstep_timeout`` wall seconds without an answer apply zero torque for that period.
-Stamps are simulated time in lockstep and with ``publish_clock``, the node clock otherwise.
+(the node clock) show even when the timer is late or cannot keep up (with ``publish_clock`` it
+steps one period a tick and /clock tells the time). Lockstep (``lockstep: true``): after
+publishing the JointState of ``t_k`` the node waits for the command that answers it (matched on
+the stamp in the command's layout label), steps to ``t_k+1`` and publishes again, so a run is
+deterministic and as fast as the two processes allow. A JointState not answered within 0.2 s is
+sent again (one published before the controller's reader matched this writer is dropped by DDS;
+the controller answers a repeat with the same command); until the first answer the node waits
+for as long as it takes, after it ``lockstep_timeout`` wall seconds without an answer apply
+zero torque for that period. Stamps are simulated time in lockstep and with ``publish_clock``,
+the node clock otherwise.
 
-Serves ``~/reset`` (std_srvs/Trigger): the robot back at rest at its start pose, time, payload
+Serves ``~/reset`` (std_srvs/Trigger): the plant back at rest at its start state, time, payload
 schedule, odometry and paths from the start. A step that would leave the plant's state not
 finite is reported (once per episode, as an error) and undone, the wheels stopped where they
 were: nothing that is not finite is ever published. Parameters are validated as a whole by
@@ -54,7 +63,8 @@ from .. import contract as c
 from ..contract import stamp_label
 from ..core.errors import AsrcError
 from ..core.odometry import Odometry as WheelOdometry
-from ..core.plant import Pioneer3, PlantFault
+from ..core.plant import PlantFault, PlantParams
+from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
 from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, reject,
                      schema_values, sec_to_stamp, spin_node, unmatched, validated)
@@ -74,12 +84,16 @@ class AsrcSimulator(Node):
 
     def __init__(self) -> None:
         super().__init__('asrc_simulator')
-        declare_schema(self, SIMULATOR)
+        declare_schema(self, 'asrc_simulator')
         self._specs = {s.name: s for s in SIMULATOR}
-        self._values = v = schema_values(self, SIMULATOR)
+        self._values = v = schema_values(self, 'asrc_simulator')
         config = validated('asrc_simulator', v)                # raises on a bad profile
         self._config = config.node
-        self._plant = Pioneer3(config.plant)
+        self._plant = plant = make_plant(config.plant)
+        self._n = n = len(plant.joints)
+        self._zero = (0.0,) * n
+        # odometry, ground truth and paths are a mobile base's (the Pioneer's)
+        self._mobile = isinstance(config.plant, PlantParams)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._faulted = False                 # the last step was undone (logged once)
         self._reset_paths()
@@ -89,7 +103,7 @@ class AsrcSimulator(Node):
         self._sim_stamps = self._lockstep or bool(v['publish_clock'])
         self._n_max = int(round(v['duration'] / self._period)) if v['duration'] > 0 else None
         self._k = 0
-        self._cmd = (0.0, 0.0)
+        self._cmd = self._zero
         self._cmd_wall = -math.inf            # wall time the held command arrived
         self._awaiting: str | None = None     # lockstep: stamp label the next command answers
         self._published_wall = 0.0
@@ -105,12 +119,15 @@ class AsrcSimulator(Node):
         def pub(msg_type, topic):
             return self.create_publisher(msg_type, topic.name, QOS[topic.qos])
         self._js_pub = pub(JointState, c.JOINT_STATES)
-        self._odom_pub = pub(Odometry, c.ODOM)
-        self._truth_pub = pub(Odometry, c.GROUND_TRUTH)
         self._payload_pub = pub(JointState, c.PAYLOAD)
-        self._path_pubs = tuple(pub(Path, t) for t in c.PATHS)
-        self.create_subscription(JointState, c.DESIRED.name, self._on_desired,
-                                 QOS[c.DESIRED.qos])
+        self._recorded = [self._js_pub, self._payload_pub]
+        if self._mobile:
+            self._odom_pub = pub(Odometry, c.ODOM)
+            self._truth_pub = pub(Odometry, c.GROUND_TRUTH)
+            self._path_pubs = tuple(pub(Path, t) for t in c.PATHS)
+            self._recorded += [self._odom_pub, self._truth_pub]
+            self.create_subscription(JointState, c.DESIRED.name, self._on_desired,
+                                     QOS[c.DESIRED.qos])
         # /clock only when asked: it is the one time source of a domain (two lockstep robots
         # must not both publish it)
         self._clock_pub = pub(Clock, c.CLOCK) if v['publish_clock'] else None
@@ -118,8 +135,7 @@ class AsrcSimulator(Node):
                                                  self._on_command, QOS[c.WHEEL_TORQUES.qos])
         self.create_service(Trigger, '~/reset', self._on_reset)
 
-        joints = [v['right_wheel_joint'], v['left_wheel_joint']]
-        self._js = JointState(name=joints)
+        self._js = JointState(name=list(plant.joints))
         self._payload_msg = JointState(name=['payload_on', 'payload_mass', 'payload_x'])
         self._odom_msg = Odometry()
         self._truth_msg = Odometry()
@@ -129,7 +145,7 @@ class AsrcSimulator(Node):
         self._paths = (Path(), Path(), Path())
         for path in self._paths:
             path.header.frame_id = v['odom_frame']
-        self._path_length = int(v['path_length'])
+        self._path_length = int(v['path_length']) if self._mobile else 0
         self._path_every = max(1, int(round(0.1 / self._period)))
 
         self._start_timer = self.create_timer(0.01, self._maybe_start)
@@ -138,8 +154,10 @@ class AsrcSimulator(Node):
         else:
             self._step_timer = self.create_timer(self._period, self._tick)
         self.get_logger().info(
-            f"Pioneer 3 at {v['rate_hz']:g} Hz, {'lockstep' if self._lockstep else 'free-running'}"
-            f", waiting for {v['wait_for_subscribers']} subscriber(s) on joint_states")
+            f"{config.kind} at {v['rate_hz']:g} Hz, "
+            f"{'lockstep' if self._lockstep else 'free-running'}, joints "
+            f"{', '.join(plant.joints)}, waiting for {v['wait_for_subscribers']} "
+            'subscriber(s) on joint_states')
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -155,6 +173,8 @@ class AsrcSimulator(Node):
         return accept()
 
     def _reset_paths(self) -> None:
+        if not self._mobile:
+            return
         p = self._plant.params
         self._odo = WheelOdometry(p.wheel_radius, p.track_width, p.cm_offset)
         self._q_last = (0.0, 0.0)
@@ -169,13 +189,13 @@ class AsrcSimulator(Node):
         self._plant.reset()
         self._reset_paths()
         self._k = 0
-        self._cmd = (0.0, 0.0)
+        self._cmd = self._zero
         self._done = False
         self._faulted = False
         if self._lockstep and self._started:
             self._publish()                        # the sample of t = 0, awaiting its answer
         response.success = True
-        response.message = 'robot at its start pose, t = 0'
+        response.message = f'{self._plant.kind} at its start state, t = 0'
         self.get_logger().info(f'reset: {response.message}')
         return response
 
@@ -190,8 +210,7 @@ class AsrcSimulator(Node):
             return                              # the first command must not be lost
         now = time.monotonic()
         self._gate_since = self._gate_since or now
-        missing = unmatched(self, (self._js_pub, self._odom_pub, self._truth_pub,
-                                   self._payload_pub))
+        missing = unmatched(self, self._recorded)
         if missing:                             # a recorder's first samples must not be lost
             if now - self._gate_since < MATCH_WAIT:
                 return
@@ -203,20 +222,20 @@ class AsrcSimulator(Node):
         self._publish()
 
     def _on_command(self, msg: Float64MultiArray) -> None:
-        data = list(msg.data)
-        if len(data) != 2 or not all(math.isfinite(x) for x in data):
-            self.get_logger().warn(f'ignoring wheel_torques {data}: need 2 finite numbers',
-                                   throttle_duration_sec=2.0)
+        data = tuple(msg.data)
+        if len(data) != self._n or not all(math.isfinite(x) for x in data):
+            self.get_logger().warn(f'ignoring wheel_torques {list(data)}: need {self._n} '
+                                   'finite numbers', throttle_duration_sec=2.0)
             return
         if self._lockstep:
             label = msg.layout.dim[0].label if msg.layout.dim else ''
             if self._awaiting is None or label != self._awaiting:
                 return                          # not the answer to the JointState out there
-            self._cmd = (data[0], data[1])
+            self._cmd = data
             self._answered = True
             self._advance(self._cmd)
         else:
-            self._cmd = (data[0], data[1])
+            self._cmd = data
             self._cmd_wall = time.monotonic()
 
     def _tick(self) -> None:
@@ -234,7 +253,7 @@ class AsrcSimulator(Node):
                 self.get_logger().warn(
                     f"no wheel_torques for {self._config.command_timeout:g} s: zero torque",
                     throttle_duration_sec=2.0)
-            cmd = (0.0, 0.0)
+            cmd = self._zero
         else:
             cmd = self._cmd
         self._advance(cmd, dt)
@@ -256,7 +275,7 @@ class AsrcSimulator(Node):
         self.get_logger().warn(f'lockstep: no command for t = {self._awaiting[6:]} s '
                                f'within {self._config.lockstep_timeout:g} s: zero torque',
                                throttle_duration_sec=2.0)
-        self._advance((0.0, 0.0))
+        self._advance(self._zero)
 
     def _advance(self, cmd, dt: float | None = None) -> None:
         self._awaiting = None
@@ -269,8 +288,8 @@ class AsrcSimulator(Node):
                 self.get_logger().error(f'plant fault {plant.faults}: {exc}')
             self._faulted = True
         if plant.saturated:
-            self.get_logger().warn(f'wheel torque {list(cmd)} beyond the motors\' '
-                                   f'{plant.params.torque_limit_nm:g} N m: saturated',
+            self.get_logger().warn(f'torque {list(cmd)} beyond the motors\' limit '
+                                   f'{plant.params.torque_limit_nm} N m: saturated',
                                    throttle_duration_sec=2.0)
         self._k += 1
         if self._n_max is not None and (self._k >= self._n_max if self._sim_stamps else
@@ -297,14 +316,24 @@ class AsrcSimulator(Node):
         q, w = plant.measure()
         js = self._js
         js.header.stamp = stamp
-        js.position = [q[0], q[1]]
-        js.velocity = [w[0], w[1]]
+        js.position = list(q)
+        js.velocity = list(w)
         js.effort = list(plant.tau_applied)
         if self._lockstep:
             self._awaiting = stamp_label(stamp)
             self._published_wall = self._sent_wall = time.monotonic()
         self._js_pub.publish(js)
+        pm = self._payload_msg
+        pm.header.stamp = stamp
+        on, mass, where = plant.payload()
+        pm.position = [float(on), mass, where]
+        self._payload_pub.publish(pm)
+        if self._mobile:
+            self._publish_base(stamp, q, w)
 
+    def _publish_base(self, stamp, q, w) -> None:
+        """The mobile base's odometry, ground truth and paths."""
+        plant = self._plant
         pose_odo = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
         self._q_last = q
         r, b = plant.params.wheel_radius, plant.params.track_width
@@ -317,12 +346,6 @@ class AsrcSimulator(Node):
             msg.twist.twist.linear.x = 0.5 * r * (wr + wl)
             msg.twist.twist.angular.z = r * (wr - wl) / b
             pub.publish(msg)
-        pm = self._payload_msg
-        pm.header.stamp = stamp
-        x = plant.payload_x
-        pm.position = [float(plant.payload_on), plant.mass.m - plant.params.base_mass,
-                       x if x is not None else math.nan]
-        self._payload_pub.publish(pm)
         if self._path_length and self._k % self._path_every == 0:
             for path, msg in zip(self._paths, (self._odom_msg, self._truth_msg)):
                 self._append(path, msg.header, msg.pose.pose)

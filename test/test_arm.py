@@ -1,0 +1,213 @@
+"""The two-link arm: its equations against an independent derivation, its energy, its
+sensors and schedule, and the general ASRC law on it (headless)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from asrc_ros.core.arm import G0, Arm2, Arm2Params
+from asrc_ros.core.errors import InputError, ParameterError
+from asrc_ros.core.plant import PlantFault
+from asrc_ros.core.plants import Plant, make_plant
+
+QUIET = dict(viscous_friction=(0.0, 0.0), coulomb_friction=(0.0, 0.0),
+             disturbance_amplitude=(0.0, 0.0))
+
+
+def lagrangian(p: Arm2Params, payload: bool):
+    """L(q, q_dot) = T - V from the links' own kinematics (centres of mass, rotations), not
+    from M(q): y up, q_1 from the downward vertical, q_2 relative to link 1."""
+    (l1, l2), (m1, m2) = p.link_lengths, p.link_masses
+    (lc1, lc2), (i1, i2) = p.com_distances, p.link_inertias
+    mp = p.payload_mass if payload else 0.0
+
+    def points(q):
+        a, b = q[0], q[0] + q[1]
+        c1 = np.array([lc1 * math.sin(a), -lc1 * math.cos(a)])
+        elbow = np.array([l1 * math.sin(a), -l1 * math.cos(a)])
+        c2 = elbow + [lc2 * math.sin(b), -lc2 * math.cos(b)]
+        tip = elbow + [l2 * math.sin(b), -l2 * math.cos(b)]
+        return c1, c2, tip
+
+    def velocities(q, w, h=1e-5):
+        """Each point's velocity J(q) w, J by central differences (linear in w)."""
+        q, w = np.asarray(q, float), np.asarray(w, float)
+        e = np.eye(2)
+        cols = [[(x - y) / (2 * h) for x, y in zip(points(q + h * e[i]), points(q - h * e[i]))]
+                for i in range(2)]
+        return [cols[0][k] * w[0] + cols[1][k] * w[1] for k in range(3)]
+
+    def L(q, w):
+        v1, v2, vt = velocities(q, w)
+        c1, c2, tip = points(q)
+        kinetic = 0.5 * (m1 * v1 @ v1 + m2 * v2 @ v2 + mp * vt @ vt + i1 * w[0] ** 2
+                         + i2 * (w[0] + w[1]) ** 2)
+        potential = G0 * (m1 * c1[1] + m2 * c2[1] + mp * tip[1])
+        return kinetic - potential
+    return L
+
+
+def euler_lagrange(L, q, w, a, h=1e-3):
+    """d/dt dL/dq_dot - dL/dq along (q, w, a), by central differences."""
+    q, w, a = (np.asarray(x, float) for x in (q, w, a))
+    e = np.eye(2)
+
+    def dL_dw(qq, ww):
+        return np.array([(L(qq, ww + h * e[i]) - L(qq, ww - h * e[i])) / (2 * h)
+                         for i in range(2)])
+    dq = np.array([(L(q + h * e[i], w) - L(q - h * e[i], w)) / (2 * h) for i in range(2)])
+    # d/dt dL/dw = (dL/dw)(q + w dt, w + a dt) - ... over 2 dt
+    ddt = (dL_dw(q + h * w, w + h * a) - dL_dw(q - h * w, w - h * a)) / (2 * h)
+    return ddt - dq
+
+
+def model_torque(arm: Arm2, q, w, a):
+    (m11, m12), (m21, m22) = arm.mass_matrix(q)
+    (c11, c12), (c21, c22) = arm.coriolis(q, w)
+    g = arm.gravity(q)
+    return np.array([m11 * a[0] + m12 * a[1] + c11 * w[0] + c12 * w[1] + g[0],
+                     m21 * a[0] + m22 * a[1] + c21 * w[0] + c22 * w[1] + g[1]])
+
+
+angles = st.floats(-math.pi, math.pi)
+rates = st.floats(-3.0, 3.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.tuples(angles, angles), st.tuples(rates, rates), st.tuples(rates, rates),
+       st.booleans())
+def test_m_c_g_are_lagranges_equations(q, w, a, payload):
+    p = Arm2Params()
+    arm = Arm2(p)
+    arm.payload_on = payload
+    arm._set_inertia()
+    expected = euler_lagrange(lagrangian(p, payload), q, w, a)
+    assert model_torque(arm, q, w, a) == pytest.approx(expected, abs=1e-6, rel=1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.tuples(angles, angles), st.tuples(rates, rates))
+def test_m_dot_minus_2c_is_skew_symmetric(q, w):
+    arm = Arm2()
+    h = 1e-6
+    ahead = np.array(arm.mass_matrix(np.add(q, h * np.asarray(w))))
+    behind = np.array(arm.mass_matrix(np.subtract(q, h * np.asarray(w))))
+    m_dot = (ahead - behind) / (2 * h)
+    n = m_dot - 2.0 * np.array(arm.coriolis(q, w))
+    assert n + n.T == pytest.approx(np.zeros((2, 2)), abs=1e-8)
+    assert min(np.linalg.eigvalsh(np.array(arm.mass_matrix(q)))) > 0.0108   # Property 3
+
+
+def test_energy_is_conserved_without_friction_and_input():
+    arm = Arm2(Arm2Params(**QUIET, payload_mass=0.0))
+    arm.q, arm.w = [1.0, -0.5], [0.0, 2.0]
+    e0 = arm.energy()
+    for _ in range(2000):                                  # 2 s at 1 kHz, RK4 at 4 kHz
+        arm.step((0.0, 0.0), 0.001)
+    assert arm.energy() == pytest.approx(e0, rel=1e-7)
+    assert max(map(abs, arm.w)) > 1.0                      # it really swung
+
+
+def test_friction_only_takes_energy():
+    arm = Arm2(Arm2Params(disturbance_amplitude=(0.0, 0.0), payload_mass=0.0))
+    arm.q, arm.w = [1.0, -0.5], [0.0, 2.0]
+    energies = []
+    for _ in range(500):
+        arm.step((0.0, 0.0), 0.001)
+        energies.append(arm.energy())
+    assert all(b <= a + 1e-9 for a, b in zip(energies, energies[1:]))
+
+
+def test_it_hangs_at_rest_and_holds_with_the_gravity_torque():
+    arm = Arm2(Arm2Params(**QUIET, payload_mass=0.0))
+    for _ in range(100):
+        arm.step((0.0, 0.0), 0.001)
+    assert arm.q == [0.0, 0.0] and arm.w == [0.0, 0.0]
+    arm.q = [0.7, 0.4]
+    g = arm.gravity(arm.q)
+    for _ in range(500):
+        arm.step(g, 0.001)
+    assert arm.q == pytest.approx([0.7, 0.4], abs=1e-12)
+    # the textbook value: shoulder (m1 lc1 + m2 l1) g0 sin q1 + m2 lc2 g0 sin(q1 + q2)
+    p = arm.params
+    assert g[0] == pytest.approx((p.link_masses[0] * p.com_distances[0] + p.link_masses[1]
+                                  * p.link_lengths[0]) * G0 * math.sin(0.7)
+                                 + p.link_masses[1] * p.com_distances[1] * G0
+                                 * math.sin(1.1))
+
+
+def test_payload_schedule_changes_the_model():
+    arm = Arm2(Arm2Params(payload_first_on=0.1, payload_on_time=0.2, payload_off_time=0.3))
+    seen = []
+    for _ in range(100):
+        arm.step((0.0, 0.0), 0.01)
+        seen.append(arm.payload_on)
+    switches = [i for i in range(1, len(seen)) if seen[i] != seen[i - 1]]
+    assert switches[:3] == [9, 29, 59]                    # on at 0.1 s, off at 0.3, on at 0.6
+    on, mass, where = arm.payload()
+    assert (on, mass) == (seen[-1], 0.5 if seen[-1] else 0.0) and math.isnan(where)
+
+
+def test_encoders_quantize_and_difference():
+    arm = Arm2()
+    counts = arm.params.encoder_counts
+    arm.q = [1.0, -1.0]
+    q, w = arm.measure()
+    assert q == (math.floor(counts / (2 * math.pi)) * 2 * math.pi / counts,
+                 math.floor(-counts / (2 * math.pi)) * 2 * math.pi / counts)
+    arm.t, arm.q = 0.001, [1.0 + 0.002, -1.0]
+    q2, w2 = arm.measure()
+    assert w2[0] == pytest.approx((q2[0] - q[0]) / 0.001) and w2[1] == 0.0
+
+
+def test_motors_saturate_and_bad_input_is_refused():
+    arm = Arm2()
+    arm.step((1000.0, -1000.0), 0.001)
+    assert arm.saturated and arm.tau_applied == [150.0, -15.0] and arm.saturated_steps == 1
+    with pytest.raises(InputError, match='2 finite numbers'):
+        arm.step((math.nan, 0.0), 0.001)
+    with pytest.raises(InputError, match='dt'):
+        arm.step((0.0, 0.0), 0.0)
+
+
+def test_a_step_that_blows_up_is_undone():
+    arm = Arm2(replace(Arm2Params(), link_inertias=(1e-6, 1e-6), com_distances=(0.0, 0.0),
+                       link_masses=(0.01, 0.01), payload_mass=0.0))
+    arm.q = [0.3, 0.2]
+    with pytest.raises(PlantFault, match='not finite'):
+        arm.step((1e4, -1e4), 10.0)
+    assert arm.q == [0.3, 0.2] and arm.w == [0.0, 0.0] and arm.faults == 1
+
+
+def test_parameters_are_checked():
+    with pytest.raises(ParameterError, match='com_distances .* entry 1 must be <= its link'):
+        Arm2Params(com_distances=(0.1, 0.3))
+    with pytest.raises(ParameterError, match='joints'):
+        Arm2Params(joints=('a', 'a'))
+    with pytest.raises(ParameterError, match='link_masses'):
+        Arm2Params(link_masses=(1.0, -1.0))
+    arm = Arm2()
+    with pytest.raises(ParameterError, match='cannot change while running'):
+        arm.set_params(replace(arm.params, link_lengths=(0.3, 0.3)))
+
+
+def test_both_plants_are_plants():
+    from asrc_ros.core.plant import Pioneer3, PlantParams
+    for params, cls in ((PlantParams(), Pioneer3), (Arm2Params(), Arm2)):
+        plant = make_plant(params)
+        assert isinstance(plant, cls) and isinstance(plant, Plant)
+        assert len(plant.signals()) == len(plant.SIGNALS) and len(plant.labels) == 2
+        q, w = plant.measure()
+        assert len(q) == len(w) == len(plant.joints)
+        kind = {Pioneer3: 'pioneer3', Arm2: 'arm2'}[cls]
+        assert isinstance(make_plant(kind), cls)          # a kind: its defaults
+    with pytest.raises(ParameterError, match="plant = 'arm3': must be one of"):
+        make_plant('arm3')
+    with pytest.raises(TypeError, match='no plant takes float'):
+        make_plant(1.0)
