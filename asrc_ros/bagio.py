@@ -1,7 +1,9 @@
 """
-Bags without ROS: open a recorded run, and the QoS records a bag stores for the contract's
-topics. The what-if replay, the player and the analysis share these; nothing here imports
-rclpy, so an offline tool runs where no ROS graph (or no ROS) is.
+Bags without ROS.
+
+Open a recorded run, and the QoS records a bag stores for the contract's topics. The what-if
+replay, the player and the analysis share these; nothing here imports rclpy, so an offline tool
+runs where no ROS graph (or no ROS) is.
 """
 
 from __future__ import annotations
@@ -30,13 +32,12 @@ def require_finished(bag: Path) -> None:
 
 def open_bag(bag: Path, prog: str) -> Any:
     """
-    An opened rosbags ``AnyReader`` of the rosbag2 bag ``bag`` (close it when done).
+    Return an opened rosbags ``AnyReader`` of the rosbag2 bag ``bag`` (close it when done).
 
     Raises
     ------
     BagError
         ``bag`` is missing, unfinished, not a bag, a ROS 1 bag or empty.
-
     """
     from rosbags.highlevel import AnyReader
 
@@ -55,8 +56,10 @@ def open_bag(bag: Path, prog: str) -> Any:
 
 
 def rosbags_qos(kind: str):
-    """The rosbags ``Qos`` record (as metadata.yaml stores it) of the contract's QoS ``kind``
-    (``control``, ``input``, ``history``): what a node of this package offers on it.
+    """Return the rosbags ``Qos`` record of the contract's QoS ``kind``.
+
+    As metadata.yaml stores it, for ``control``, ``input`` or ``history``: what a node of this
+    package offers on it.
     """
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)

@@ -31,9 +31,10 @@ SIMULATOR_NODE = 'asrc_simulator'
 
 
 class QosSpec(NamedTuple):
-    """A QoS profile as data (the nodes make rclpy profiles of it, the bag writers rosbags
-    records): keep-last ``depth``, reliable, transient-local or volatile, a lifespan [s] (0:
-    none).
+    """A QoS profile as data.
+
+    The nodes make rclpy profiles of it, the bag writers rosbags records: keep-last ``depth``,
+    reliable, transient-local or volatile, a lifespan [s] (0: none).
     """
 
     depth: int
@@ -105,7 +106,7 @@ STATE_SUFFIX = '/state'
 
 
 def node_topic(node: str, topic: Topic) -> str:
-    """The name of ``topic`` seen from the namespace: ``~/x`` of ``node`` is ``node/x``."""
+    """Return the name of ``topic`` seen from the namespace: ``~/x`` of ``node`` is ``node/x``."""
     return f'{node}/{topic.name[2:]}' if topic.name.startswith('~/') else topic.name
 
 
@@ -128,5 +129,5 @@ def stamp_ns(stamp: Any) -> int:
 
 
 def stamp_label(stamp: Any) -> str:
-    """The layout label of a command answering the sample stamped ``stamp``."""
+    """Return the layout label of a command answering the sample stamped ``stamp``."""
     return f'wheel {stamp.sec}.{stamp.nanosec:09d}'

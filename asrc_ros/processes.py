@@ -1,6 +1,8 @@
 """
-The nodes as OS processes over DDS: one closed-loop run of ``asrc_simulator`` and
-``asrc_controller`` (and ``asrc_recorder``), followed from this process.
+The nodes as OS processes over DDS.
+
+One closed-loop run of ``asrc_simulator`` and ``asrc_controller`` (and ``asrc_recorder``), followed
+from this process.
 
 :class:`NodeRun` starts the nodes with one merged parameter file, waits until the graph is
 connected (the run's topics matched, the recorder subscribed), opens the start gate (the
@@ -245,7 +247,7 @@ class NodeRun:
                                 f'within {self.stall_timeout:g} s')
 
     def _recorder_ready(self) -> bool:
-        """The recorder has subscribed to the controller's and simulator's topics."""
+        """Return the recorder has subscribed to the controller's and simulator's topics."""
         node = self.node
         for topic in c.RUN_TOPICS:
             if topic == c.PARAMETER_EVENTS.name:
@@ -267,7 +269,7 @@ class NodeRun:
                                 + self._log_tail())
 
     def result(self) -> ExperimentResult:
-        """The run's signals and metrics from what was collected."""
+        """Return the run's signals and metrics from what was collected."""
         keys, t_keys = list(self.states), list(self.truth)
         return result_from_arrays(
             np.array(keys, dtype=np.int64), self.names, np.array([self.states[k] for k in keys]),

@@ -49,7 +49,7 @@ def hour_bag(cache: Path, seconds: float) -> Path:
 
 
 def plain_loop(bag: Path):
-    """What a user would write with rosbags alone, to the same metrics."""
+    """Return what a user would write with rosbags alone, to the same metrics."""
     from rosbags.highlevel import AnyReader
 
     from asrc_ros.analysis.bag import read_metadata, recorded_params

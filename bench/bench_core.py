@@ -42,7 +42,7 @@ def law_step_us(law, n=20000) -> float:
 
 
 def numpy_asrc_step_us(n=20000) -> float:
-    """The same ASRC step written with numpy on 2-element arrays, for scale."""
+    """Return the same ASRC step written with numpy on 2-element arrays, for scale."""
     G = np.eye(2)
     Om = np.eye(2)
     th = np.array([20.0, 20.0])

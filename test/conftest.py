@@ -1,6 +1,8 @@
 """
-Shared test set-up: DDS discovery stays on this machine; ``ros``, a private ROS session; the
-soak, started at the beginning of the session so that it runs beside the other tests.
+Shared test set-up.
+
+DDS discovery stays on this machine; ``ros``, a private ROS session; the soak, started at the
+beginning of the session so that it runs beside the other tests.
 """
 
 import os
@@ -20,7 +22,7 @@ _soak: dict = {}
 
 @pytest.fixture
 def ros():
-    """A :class:`rosutil.RosSession` in its own ROS_DOMAIN_ID; its nodes stop afterwards."""
+    """Yield a :class:`rosutil.RosSession` in its own ROS_DOMAIN_ID; its nodes stop afterwards."""
     from rosutil import RosSession
     session = RosSession()
     yield session
@@ -47,7 +49,7 @@ def pytest_collection_modifyitems(session, config, items):
 
 @pytest.fixture
 def soak():
-    """The soak driver started at collection: its process and its result file."""
+    """Return the soak driver started at collection: its process and its result file."""
     if 'proc' not in _soak:
         pytest.skip('the soak starts only when collected with the session')
     return _soak['proc'], _soak['out'], SOAK_SECONDS

@@ -1,6 +1,8 @@
 """
-A probe beside the controller in its network namespace: every /wheel_torques command it sees,
-one JSON line each, ``[monotonic time, tau_r, tau_l]`` (the clock all namespaces share).
+A probe beside the controller in its network namespace.
+
+Every /wheel_torques command it sees, one JSON line each, ``[monotonic time, tau_r, tau_l]`` (the
+clock all namespaces share).
 
     python test/netns_probe.py OUT.jsonl          # until SIGINT
 """

@@ -39,7 +39,7 @@ NOT_YET = ('Node not found', 'Unable to find node', 'does not appear to be publi
 
 
 def find_ros2() -> tuple[Path | None, str]:
-    """The ``ros2`` executable to test with, and how it was found (or why there is none)."""
+    """Return the ``ros2`` executable to test with, and how it was found (or why there is none)."""
     exe = BIN / 'ros2'
     if exe.exists():
         return exe, f'ros2 of {sys.prefix}'
@@ -99,8 +99,9 @@ class Ros2:
         return proc
 
     def run_all(self, commands, timeout: float = 60.0) -> list[subprocess.CompletedProcess]:
-        """Independent ``ros2`` commands at once (each one's discovery takes seconds here);
-        each again while discovery has not caught up. Returned in order, not checked.
+        """Independent ``ros2`` commands at once (each one's discovery takes seconds here).
+
+        Each again while discovery has not caught up. Returned in order, not checked.
         """
         from concurrent.futures import ThreadPoolExecutor
         with ThreadPoolExecutor(len(commands)) as pool:

@@ -59,7 +59,7 @@ class RosSession:
 
     @staticmethod
     def next_domain() -> int:
-        """A domain id no other test of this run, nor any other run, uses."""
+        """Return a domain id no other test of this run, nor any other run, uses."""
         return _next()
 
     def __init__(self, domain: int | None = None) -> None:
@@ -107,7 +107,7 @@ class RosSession:
     def call(self, make_future, what: str = 'a service reply', attempts: int = 4,
              timeout: float = 3.0):
         """
-        A service call, sent again if no reply comes within ``timeout``.
+        Return a service call, sent again if no reply comes within ``timeout``.
 
         Fast DDS drops a reply whose response writer has not yet matched the client ("failed
         to send response (timeout): client will not receive response"), which happens right
@@ -191,7 +191,7 @@ class Loop:
         return time.monotonic()
 
     def since(self, t0: float, t1: float = float('inf')) -> list[dict]:
-        """The controller states that arrived in ``[t0, t1)``."""
+        """Return the controller states that arrived in ``[t0, t1)``."""
         return [s for t, s in self.states if t0 <= t < t1]
 
     def rms_e(self, t0: float, t1: float) -> float:
@@ -202,8 +202,9 @@ class Loop:
         return math.sqrt(sum(s['norm_e'] ** 2 for s in window) / len(window))
 
     def problem(self) -> str:
-        """Why the loop is not running ('' when both processes run and the simulator
-        published within the last second), with the end of the nodes' logs.
+        """Say why the loop is not running, with the end of the nodes' logs.
+
+        '' when both processes run and the simulator published within the last second.
         """
         why = ''
         for name, proc in (('simulator', self.sim), ('controller', self.ctrl)):

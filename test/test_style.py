@@ -1,9 +1,7 @@
 """The ament_python style checks, as ``ament_flake8`` and ``ament_pep257`` run them.
 
 flake8 with the ROS 2 line length (99) over the package, the tests, the benchmarks and the
-launch file; pydocstyle with ``ament_pep257``'s convention (pep257) and its ignore list, less
-the summary-line rules D205, D400 and D401: this package's docstrings open with a descriptive
-sentence that may run over two lines ("The closed loop ..."), a deliberate house style.
+launch file; pydocstyle with ``ament_pep257``'s convention (pep257) and its ignore list.
 """
 
 import subprocess
@@ -16,7 +14,6 @@ ROOT = Path(__file__).resolve().parents[1]
 TREES = ['asrc_ros', 'test', 'bench', 'launch']
 AMENT_PEP257_IGNORE = ['D100', 'D101', 'D102', 'D103', 'D104', 'D105', 'D106', 'D107',
                        'D203', 'D212', 'D404']
-HOUSE_STYLE = ['D205', 'D400', 'D401']
 
 
 def _run(module: str, *args: str) -> subprocess.CompletedProcess:
@@ -32,5 +29,5 @@ def test_flake8_clean():
 
 def test_pep257_clean():
     out = _run('pydocstyle', '--convention=pep257',
-               '--add-ignore=' + ','.join(AMENT_PEP257_IGNORE + HOUSE_STYLE))
+               '--add-ignore=' + ','.join(AMENT_PEP257_IGNORE))
     assert out.returncode == 0, out.stdout + out.stderr

@@ -66,8 +66,9 @@ class RecordedRun:
         return self.params.get('asrc_controller', {})
 
     def metrics(self) -> dict[str, Any]:
-        """The run's metrics by their flat names, with the bag and its live parameter
-        changes (``asrc_analyze --json``).
+        """Return the run's metrics by their flat names (``asrc_analyze --json``).
+
+        With the bag and its live parameter changes.
         """
         out = self.result.metrics.as_dict()
         if not out['controller']:
@@ -77,8 +78,10 @@ class RecordedRun:
 
     @property
     def kind(self) -> str:
-        """The law (asrc | asmc | pid): recorded, else told by the signals (a recovered bag has no
-        parameters): ASMC's K or ASRC's gamma is a number, the other NaN.
+        """The law (asrc | asmc | pid).
+
+        Recorded, else told by the signals (a recovered bag has no parameters): ASMC's K or ASRC's
+        gamma is a number, the other NaN.
         """
         if 'controller' in self.controller:
             return str(self.controller['controller'])
@@ -90,7 +93,7 @@ class RecordedRun:
 
 
 def read_metadata(bag: Path) -> dict:
-    """The ``rosbag2_bagfile_information`` of ``bag``'s metadata.yaml."""
+    """Return the ``rosbag2_bagfile_information`` of ``bag``'s metadata.yaml."""
     try:
         meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
         return meta['rosbag2_bagfile_information']
@@ -100,8 +103,10 @@ def read_metadata(bag: Path) -> dict:
 
 def recorded_params(meta: dict) -> dict[str, dict[str, Any]]:
     """
-    The parameter snapshot ``asrc_recorder`` stored, as ``{node: {name: value}}`` with the
-    names of today (a bag of asrc_ros 0.1 has the flat names: read as their names now).
+    Return the parameter snapshot ``asrc_recorder`` stored.
+
+    As ``{node: {name: value}}`` with the names of today (a bag of asrc_ros 0.1 has the flat names:
+    read as their names now).
     """
     text = (meta.get('custom_data') or {}).get(PARAMETERS_KEY)
     if not text:
@@ -128,9 +133,10 @@ def _group_by_length(raws: list[bytes]) -> dict[int, list[int]]:
 def _bulk(raws: list[bytes], idx: list[int], probe, find: bytes, count: int,
           const_end) -> tuple[np.ndarray, np.ndarray] | None:
     """
-    The stamps [ns] and the ``count`` doubles at the offset where ``find`` sits in message
-    ``idx[0]``, for every message of ``idx`` (all of one length), or None when the layout
-    does not hold.
+    Read stamps [ns] and ``count`` doubles at a fixed offset of every message.
+
+    The offset is where ``find`` sits in message ``idx[0]``, for every message of ``idx`` (all of
+    one length); None when the layout does not hold.
 
     Bytes 12 .. ``const_end`` of the layout (after the CDR header and the stamp: names,
     frames) must be the same in every message.
@@ -156,8 +162,9 @@ def _bulk(raws: list[bytes], idx: list[int], probe, find: bytes, count: int,
 
 def decode_states(raws: list[bytes], deserialize) -> tuple[np.ndarray, list[str], np.ndarray]:
     """
-    Stamps [ns], the signal names and the signals (one row per message) of ``~/state``
-    messages: every message of a run names the same signals (the controller's
+    Decode the stamps [ns], signal names and signals of ``~/state`` messages.
+
+    One row per message: every message of a run names the same signals (the controller's
     ``signal_names``), in the same order.
     """
     names: list[str] | None = None
@@ -226,7 +233,7 @@ def _stamp_ns(msg) -> int:
 
 def find_topics(connections) -> tuple[str, str]:
     """
-    The controller's state topic of a bag and the ground truth beside it.
+    Return the controller's state topic of a bag and the ground truth beside it.
 
     The state topic is the one sensor_msgs/JointState topic named ``.../state`` (the
     controller's ``~/state``, under any namespace and node name); the ground truth is
@@ -247,8 +254,9 @@ def find_topics(connections) -> tuple[str, str]:
 
 
 def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object, str, str]:
-    """The raw messages of the topics analysis needs, their types, the bag's typestore, and
-    the names of its state and ground-truth topics.
+    """Read the raw messages of the topics the analysis needs.
+
+    Also their types, the bag's typestore, and the names of its state and ground-truth topics.
     """
     from rosbags.highlevel import AnyReader
 
@@ -285,12 +293,12 @@ def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object
 
 def _indexed_raw(file: Path, topics: set[str]) -> dict[str, list[bytes]] | None:
     """
-    The raw CDR messages of ``topics`` in log-time order, by the MCAP chunk and message
-    indexes: the mcap library reads the summary, the chunks and decompresses them; the
-    message index of a chunk (``(log_time u64, offset u64)`` pairs) and the fixed Message
-    record header (opcode 0x05, length u64, then 22 bytes: channel u16, sequence u32, log
-    and publish time u64, then the data) are read with numpy. None when the file has no
-    usable index.
+    Read the raw CDR messages of ``topics`` in log-time order, by the MCAP indexes.
+
+    The mcap library reads the summary and the chunks and decompresses them; the message index of a
+    chunk (``(log_time u64, offset u64)`` pairs) and the fixed Message record header (opcode 0x05,
+    length u64, then 22 bytes: channel u16, sequence u32, log and publish time u64, then the data)
+    are read with numpy. None when the file has no usable index.
     """
     from mcap.reader import make_reader
     from mcap.records import Chunk

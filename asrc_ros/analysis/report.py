@@ -149,8 +149,9 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
 
 
 def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
-    """The sections of the runs on plants other than the robot (the arm): each plant's
-    joint errors and torques, then each run's gains.
+    """Write the sections of the runs on plants other than the robot (the arm).
+
+    Each plant's joint errors and torques, then each run's gains.
     """
     by_plant: dict[str, list[RecordedRun]] = {}
     for r in runs:
@@ -173,7 +174,7 @@ def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
 
 
 def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
-    """The paper's figures of Section III from the robot's runs."""
+    """Draw the paper's figures of Section III from the robot's runs."""
     a1, asmc = roles['asrc1'], roles['asmc']
     if a1 is not None:
         add('Fig. 1: circular path tracking with ASRC', figures.fig_path(a1, out / 'fig1.png'),

@@ -104,7 +104,7 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
 
 
 def _write_odometry(writer, ts, conns, header, log: int, s, k: int) -> None:
-    """The robot's ground truth (and, the same layout, its odometry) of sample ``k``."""
+    """Return the robot's ground truth (and, same layout, odometry) of sample ``k``."""
     T = ts.types
     Odometry = T['nav_msgs/msg/Odometry']
     Point, Quat = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Quaternion']

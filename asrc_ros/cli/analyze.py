@@ -49,7 +49,7 @@ def _fmt(value, spec: str) -> str:
 
 
 def table(runs: Sequence[RecordedRun]) -> str:
-    """The per-bag metrics as a fixed-width table."""
+    """Return the per-bag metrics as a fixed-width table."""
     cols = (('bag', 'name', '', 28), ('law', 'kind', '', 5),
             ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
             ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau_nm', '.2f', 9),

@@ -42,7 +42,7 @@ def config_path(name: str) -> Path:
 
 
 def add_run_arguments(ap) -> None:
-    """The options ``asrc_run`` and ``asrc_experiment`` share."""
+    """Add the options ``asrc_run`` and ``asrc_experiment`` share."""
     ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
                     help='ROS 2 parameter file (repeatable; later files win). A bare name '
                          '(asrc1, asmc, pioneer3 ...) is looked up in the installed config/.')

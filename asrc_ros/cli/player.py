@@ -68,8 +68,9 @@ class PlayOptions:
 
 
 def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> list:
-    """The connections to play: ``topics`` (all by default), the bag's /clock left out if
-    the player publishes its own.
+    """Return the connections to play.
+
+    ``topics`` (all by default), the bag's /clock left out if the player publishes its own.
     """
     have = sorted({c.topic for c in reader.connections})
     if topics:
@@ -123,7 +124,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _check_options(args: argparse.Namespace) -> str | None:
-    """A reason the options cannot be played, else None."""
+    """Return a reason the options cannot be played, else None."""
     if not (math.isfinite(args.rate) and args.rate > 0.0):
         return f'--rate {args.rate:g}: must be a finite number > 0'
     if not (math.isfinite(args.start_offset) and args.start_offset >= 0.0):
@@ -136,7 +137,7 @@ def _check_options(args: argparse.Namespace) -> str | None:
 
 
 def _prepare(args: argparse.Namespace, reader) -> tuple[list, PlayOptions]:
-    """The connections to play and the options, checked against the bag."""
+    """Return the connections to play and the options, checked against the bag."""
     conns = select_connections(reader, args.topics, args.clock)
     offset_ns = int(round(args.start_offset * 1e9))
     length_ns = reader.end_time - 1 - reader.start_time
@@ -191,7 +192,7 @@ def _play(reader, conns: list, opts: PlayOptions, ros_args: list[str]) -> str:
 
 
 def _summary(node, topics: int, opts: PlayOptions, wall: float, stopped: bool) -> str:
-    """The one line printed at the end."""
+    """Return the one line printed at the end."""
     clock = f' and {node.clocks} on {CLOCK_TOPIC}' if opts.clock else ''
     passes = f' in {node.passes} passes' if node.passes > 1 else ''
     return (f'{PROG}: {node.published} messages on {topics} topic{"s" * (topics != 1)}'

@@ -110,7 +110,7 @@ Runner = Callable[[dict, float, Callable[[float], None], str], ExperimentResult]
 
 
 def slug(name: str) -> str:
-    """A file name for a run name: ``ASRC1 varpi=0.3`` -> ``asrc1_varpi0.3``."""
+    """Return a file name for a run name: ``ASRC1 varpi=0.3`` -> ``asrc1_varpi0.3``."""
     return name.lower().replace(' ', '_').replace('=', '')
 
 

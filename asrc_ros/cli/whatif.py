@@ -107,9 +107,10 @@ class Summary:
     _whatif: dict[str, tuple[float, ...]] = field(default_factory=dict, repr=False)
 
     def note_recorded(self, kind: str, msg, units_per_nm: float) -> None:
-        """Keep the torque (the paper's units) of a recorded ~/state sample (``kind``
-        'state') or of a recorded command answering a sample (not a watchdog zero; N m on the
-        wire, times ``units_per_nm``), once per sample.
+        """Keep the torque (the paper's units) of a recorded sample, once per sample.
+
+        Of a ~/state sample (``kind`` 'state') or of a recorded command answering a sample (not a
+        watchdog zero; N m on the wire, times ``units_per_nm``).
         """
         if kind == 'state':
             label = stamp_label(msg.header.stamp)
@@ -125,7 +126,7 @@ class Summary:
         self._recorded.setdefault(kind, {}).setdefault(label, tau)
 
     def finish(self) -> None:
-        """The RMS |tau| of both, over each's answered samples, and their largest gap.
+        """Return the RMS |tau| of both, over each's answered samples, and their largest gap.
 
         The recorded torques are the recorded ~/state's (every sample, as asrc_analyze reads
         them), else the recorded wheel_torques' (a recorder may miss the first commands),
@@ -146,7 +147,7 @@ class Summary:
                 max(abs(w - r) for w, r in zip(self._whatif[k], recorded[k])) for k in both)
 
     def as_dict(self) -> dict[str, Any]:
-        """The public fields, NaN (nothing to compare) as None."""
+        """Return the public fields, NaN (nothing to compare) as None."""
         return {k: None if isinstance(v, float) and math.isnan(v) else v
                 for k, v in vars(self).items() if not k.startswith('_')}
 
@@ -177,8 +178,9 @@ class _Out:
 
     def write_answer(self, t_ns: int, header, tau, state: list[float] | None,
                      joints: Sequence[str]) -> None:
-        """The command answering the sample stamped ``header.stamp`` and, unless it is a
-        repeat (``state`` None), the controller's ~/state and ~/desired for it.
+        """Write the command answering the sample stamped ``header.stamp``.
+
+        Unless it is a repeat (``state`` None), also the controller's ~/state and ~/desired for it.
         """
         import numpy as np
 
@@ -239,8 +241,10 @@ def whatif(bag: Path, params: dict[str, dict[str, Any]], out: Path,
 
 
 def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
-    """The new bag's parameter snapshot, as asrc_recorder stores one: the what-if
-    controller, and the simulator the run was recorded with (else the one of ``params``).
+    """Return the new bag's parameter snapshot, as asrc_recorder stores one.
+
+    The what-if controller, and the simulator the run was recorded with (else the one of
+    ``params``).
     """
     import yaml
 
@@ -332,7 +336,10 @@ def _report(s: Summary) -> str:
 
 
 def _recorded(bag: Path) -> dict[str, dict[str, Any]]:
-    """The recorded run's own parameters (``asrc_recorder`` stores them in metadata.yaml)."""
+    """Return the recorded run's own parameters (stored by ``asrc_recorder``).
+
+    In metadata.yaml.
+    """
     from ..analysis.bag import read_metadata, recorded_params
     from ..core.schema import CONTROLLER
     try:

@@ -116,8 +116,10 @@ class Arm2Params:
 
 
 def inertia_parameters(p: Arm2Params, payload: bool) -> tuple[float, float, float, float, float]:
-    """``(th1, th2, th3, k1, k2)``: the inertia parameters of ``M(q)`` and the gravity
-    coefficients ``g(q) = [k1 s1 + k2 s12, k2 s12]``, with or without the payload.
+    """``(th1, th2, th3, k1, k2)``.
+
+    The inertia parameters of ``M(q)`` and the gravity coefficients ``g(q) = [k1 s1 + k2 s12, k2
+    s12]``, with or without the payload.
     """
     (m1, m2), (l1, l2) = p.link_masses, p.link_lengths
     (lc1, lc2), (i1, i2) = p.com_distances, p.link_inertias
@@ -166,7 +168,10 @@ class Arm2:
         self._set_inertia()
 
     def set_params(self, params: Arm2Params) -> None:
-        """A new profile from now on, keeping the state; the geometry and encoders fixed."""
+        """Take a new profile from now on, keeping the state.
+
+        The geometry and encoders stay fixed.
+        """
         for name in ('link_lengths', 'encoder_counts', 'integration_rate_hz', 'joints'):
             if getattr(params, name) != getattr(self.params, name):
                 raise ParameterError(name, getattr(params, name), 'cannot change while running')
@@ -246,7 +251,7 @@ class Arm2:
         return self.encoders.counts(self.q)
 
     def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Encoder angles and rates (count differences over ``velocity_window``)."""
+        """Read the encoders: angles and rates (count differences over ``velocity_window``)."""
         self.encoders.window = self.params.velocity_window      # a live parameter
         return self.encoders.read(self.t, self.q)
 
@@ -258,7 +263,7 @@ class Arm2:
                 -l1 * math.cos(q1) - l2 * math.cos(q1 + q2))
 
     def signals(self) -> list[float]:
-        """The values of :data:`SIGNALS` now."""
+        """Return the values of :data:`SIGNALS` now."""
         x, y = self.tip
         return [self.q[0], self.q[1], self.w[0], self.w[1], x, y, float(self.payload_on),
                 self.params.payload_mass if self.payload_on else 0.0]

@@ -42,7 +42,7 @@ Kind = Literal['double', 'double_array', 'integer', 'string', 'bool', 'string_ar
 
 def number(name: str, value, *, positive: bool = False, nonnegative: bool = False,
            at_most: float | None = None, integer: bool = False) -> float:
-    """A finite real number, optionally > 0, >= 0, <= ``at_most`` or whole."""
+    """Return a finite real number, optionally > 0, >= 0, <= ``at_most`` or whole."""
     if isinstance(value, bool) or not isinstance(value, _REAL):
         raise ParameterError(name, value, 'must be a number')
     value = float(value)
@@ -95,7 +95,9 @@ def vector(name: str, value, n: int | None, *, positive: bool = False,
 def matrix(name: str, value: GainMatrix, n: int, *, lo: float | None = None,
            hi: float | None = None) -> list[list[float]]:
     """
-    A symmetric positive definite ``n x n`` matrix from a scalar, a diagonal or a full matrix.
+    Build a symmetric positive definite ``n x n`` matrix.
+
+    From a scalar, a diagonal or a full matrix.
 
     A scalar ``c`` means ``c I``; ``n`` numbers the diagonal; ``n*n`` numbers (flat, row-major,
     as a ROS double array) or ``n`` rows of ``n`` numbers a full matrix. ``lo`` / ``hi`` bound
@@ -142,7 +144,10 @@ def joint_names(name: str, names: Sequence[str], n: int | None = None) -> None:
 
 
 def payload_schedule(mass: float, on_time: float, off_time: float) -> None:
-    """A payload that switches (``mass > 0``) needs a period: ``on_time + off_time > 0``."""
+    """Check that a switching payload (``mass > 0``) has a period.
+
+    That is ``on_time + off_time > 0``.
+    """
     if mass > 0.0 and on_time + off_time <= 0.0:
         raise ParameterError('payload_on_time', on_time,
                              'payload_on_time + payload_off_time must be > 0')
@@ -174,14 +179,14 @@ class Spec:
     internal: bool = False
 
     def describe(self) -> str:
-        """The description with its unit and constraint, as ``ros2 param describe`` shows."""
+        """Describe the parameter with its unit and constraint (``ros2 param describe``)."""
         text = self.doc
         if self.unit:
             text += f' [{self.unit}]'
         return text
 
     def constraint(self) -> str:
-        """The constraint in words (the descriptor's additional_constraints)."""
+        """Return the constraint in words (the descriptor's additional_constraints)."""
         if self.choices:
             return f'one of {list(self.choices)}'
         if self.gain_matrix:
@@ -195,12 +200,12 @@ class Spec:
 
 def param(default: Any, kind: Kind, doc: str, *, lo: float | None = None,
           hi: float | None = None, **flags) -> Any:
-    """A dataclass field carrying its :class:`Spec` (see the module docstring)."""
+    """Return a dataclass field carrying its :class:`Spec` (see the module docstring)."""
     return field(default=default, metadata={'spec': Spec(kind, doc, lo, hi, **flags)})
 
 
 def spec_of(cls, name: str) -> Spec | None:
-    """The :class:`Spec` of field ``name`` of dataclass ``cls`` (None if it has none)."""
+    """Return the :class:`Spec` of field ``name`` of dataclass ``cls`` (None if it has none)."""
     for f in fields(cls):
         if f.name == name:
             return f.metadata.get('spec')
@@ -273,7 +278,7 @@ def validate_fields(obj) -> None:
 
 def from_values(cls, values: dict, prefix: str = '', **fixed):
     """
-    An instance of the parameter dataclass ``cls`` from a flat ``name -> value`` mapping.
+    Build the parameter dataclass ``cls`` from a flat ``name -> value`` mapping.
 
     ``prefix`` is the group of ``cls``' parameters (``'asrc'``: its field ``varpi`` is the
     parameter ``asrc.varpi``; nested YAML ``asrc: {varpi: 0.5}`` in a ROS parameter file);

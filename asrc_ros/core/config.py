@@ -63,8 +63,9 @@ _GROUPS = {'asrc_controller': CONTROLLER_GROUPS, 'asrc_simulator': SIMULATOR_GRO
 
 
 def legacy_names(node: str) -> dict[str, tuple[str, ...]]:
-    """The flat parameter names of asrc_ros 0.1 of ``node`` -> the names they are now (Omega:
-    ``asrc.Omega`` and ``asmc.Omega``, which it was for both).
+    """Map the flat parameter names of asrc_ros 0.1 of ``node`` to their names now.
+
+    Omega maps to ``asrc.Omega`` and ``asmc.Omega``, which it was for both.
     """
     out: dict[str, tuple[str, ...]] = {}
     for group, cls in _GROUPS[node]:
@@ -81,10 +82,12 @@ def legacy_names(node: str) -> dict[str, tuple[str, ...]]:
 def upgrade(node: str, values: dict[str, Any],
             joints: Iterable[str] | None = None) -> tuple[dict[str, Any], list[str]]:
     """
-    ``values`` with the flat names of asrc_ros 0.1 replaced by their names now, and the old
-    names found (empty: nothing to upgrade). ``right_wheel_joint`` / ``left_wheel_joint``
-    become the entries of the joint list (``joints`` gives the list they go into: the values'
-    own, or the current one). Names that are neither are kept, for the caller to refuse.
+    Replace the flat names of asrc_ros 0.1 in ``values`` by their names now.
+
+    Returns the new values and the old names found (empty: nothing to upgrade).
+    ``right_wheel_joint`` / ``left_wheel_joint`` become the entries of the joint list (``joints``
+    gives the list they go into: the values' own, or the current one). Names that are neither are
+    kept, for the caller to refuse.
     """
     known = {spec.name for spec in NODES[node]}
     legacy = legacy_names(node)
@@ -136,7 +139,7 @@ def _standard(name: str) -> bool:
 
 
 def _node_of(key: str) -> list[str]:
-    """The nodes a top-level YAML key applies to."""
+    """Return the nodes a top-level YAML key applies to."""
     if key in _WILDCARDS:
         return list(NODES)
     name = key.rstrip('/').split('/')[-1]
@@ -160,8 +163,9 @@ def _spec(node: str, name: str) -> ParamSpec | None:
 
 
 def _hint(name: str, known: list[str]) -> str:
-    """``; did you mean 'X'?`` for the closest of ``known`` (by the whole name, else by its
-    last part: ``varpy`` -> ``asrc.varpi``), or ''.
+    """Suggest the closest of ``known``: ``; did you mean 'X'?``, or ''.
+
+    By the whole name, else by its last part: ``varpy`` -> ``asrc.varpi``.
     """
     close = difflib.get_close_matches(name, known, n=1)
     if not close:
@@ -174,8 +178,9 @@ def _hint(name: str, known: list[str]) -> str:
 
 
 def unknown_name(node: str, name: str) -> str:
-    """Why ``name`` is refused as a parameter of ``node``: a flat name of 0.1 says its name
-    now, any other the closest parameter.
+    """Why ``name`` is refused as a parameter of ``node``.
+
+    a flat name of 0.1 says its name now, any other the closest parameter.
     """
     legacy = legacy_names(node)
     if name in legacy or name in _WHEELS:

@@ -33,12 +33,12 @@ class Encoders:
         self._rates = [0.0] * self.n
 
     def counts(self, q: Sequence[float]) -> tuple[int, ...]:
-        """The counts of the joint angles ``q`` [rad]."""
+        """Return the counts of the joint angles ``q`` [rad]."""
         c = self.per_rad
         return tuple(math.floor(x * c) for x in q)
 
     def read(self, t: float, q: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """The angles and rates the encoders report at time ``t`` for the true angles ``q``."""
+        """Report the encoders' angles and rates at time ``t`` for the true angles ``q``."""
         counts = self.counts(q)
         rad = 1.0 / self.per_rad
         hist = self._hist

@@ -42,8 +42,10 @@ BYTES_PER_SAMPLE = 1200
 
 @dataclass(frozen=True)
 class BaseMetrics:
-    """The wheeled robot's metrics (Section III): E_p, the distance of the desired and the
-    actual reference point ``(x_c, y_c)`` [m] (see :func:`metrics_of`).
+    """The wheeled robot's metrics (Section III).
+
+    E_p, the distance of the desired and the actual reference point ``(x_c, y_c)`` [m] (see
+    :func:`metrics_of`).
     """
 
     rms_ep_m: float
@@ -57,8 +59,10 @@ class BaseMetrics:
 @dataclass(frozen=True)
 class Metrics(Mapping):
     """
-    A run's metrics, typed; also a read-only mapping of their flat names (``rms_e_rad``,
-    ``rms_ep_m``, ``final_gamma`` ...), as ``--json`` and ``metrics.json`` carry them.
+    A run's metrics, typed.
+
+    Also a read-only mapping of their flat names (``rms_e_rad``, ``rms_ep_m``, ``final_gamma``
+    ...), as ``--json`` and ``metrics.json`` carry them.
 
     Every plant: ``rms_e_rad`` / ``max_e_rad`` (the joint-error norm ``||e||``), ``rms_tau_nm``
     / ``max_tau_nm`` (``||tau||`` in the law's units, the paper's Table 3), ``chatter_hz``,
@@ -81,7 +85,7 @@ class Metrics(Mapping):
     base: BaseMetrics | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """The flat mapping (the robot's E_p metrics only for the robot)."""
+        """Return the flat mapping (the robot's E_p metrics only for the robot)."""
         out: dict[str, Any] = {k: v for k, v in asdict(self).items()
                                if k not in ('final_gains', 'base')}
         out.update({f'final_{k}': v for k, v in self.final_gains.items()})
@@ -102,9 +106,10 @@ class Metrics(Mapping):
 @dataclass
 class ExperimentResult:
     """
-    Time series of every signal of the loop (one row per sample, by name; ``t`` is the
-    trajectory time) and the run's metrics. The metrics' derived series (the robot's poses
-    and E_p) are in ``derived``.
+    Time series of every signal of the loop, and the run's metrics.
+
+    One row per sample, by name; ``t`` is the trajectory time. The metrics' derived series (the
+    robot's poses and E_p) are in ``derived``.
     """
 
     signals: dict[str, np.ndarray]
@@ -128,12 +133,12 @@ def _rms(x: np.ndarray) -> float:
 
 
 def joint_labels(names: Sequence[str]) -> tuple[str, ...]:
-    """The joint labels of a record's signal names (``tau_r``, ``tau_l`` -> ``('r', 'l')``)."""
+    """Return the joint labels of signal names (``tau_r``, ``tau_l`` -> ``('r', 'l')``)."""
     return tuple(n[4:] for n in names if n.startswith('tau_'))
 
 
 def _last_of_each(stamps: np.ndarray) -> np.ndarray:
-    """Indices that sort ``stamps``, keeping the last sample of a repeated stamp."""
+    """Indicate that sort ``stamps``, keeping the last sample of a repeated stamp."""
     order = np.argsort(stamps, kind='stable')
     s = stamps[order]
     return order[np.r_[s[1:] != s[:-1], True]] if len(s) else order
@@ -144,10 +149,11 @@ def result_from_arrays(stamps: np.ndarray, names: Sequence[str], table: np.ndarr
                        poses: np.ndarray | None = None, n: int | None = None,
                        band: float | None = None) -> ExperimentResult:
     """
-    A result from recorded samples (``asrc_experiment``, ``asrc_analyze``): ``table`` has one
-    row per entry of ``stamps``, its columns named by ``names`` (the controller's ``~/state``);
-    in any order, a repeated stamp's last sample counts, the first ``n`` samples are used.
-    ``plant`` is the plant's parameters; for the wheeled robot, ``poses`` (one ground-truth
+    Return a result from recorded samples (``asrc_experiment``, ``asrc_analyze``).
+
+    ``table`` has one row per entry of ``stamps``, its columns named by ``names`` (the controller's
+    ``~/state``); in any order, a repeated stamp's last sample counts, the first ``n`` samples are
+    used. ``plant`` is the plant's parameters; for the wheeled robot, ``poses`` (one ground-truth
     ``(x, y, phi)`` per entry of ``truth_stamps``) give ``x_truth`` ... (NaN where missing).
     """
     names = list(names)
@@ -170,9 +176,10 @@ def result_from_arrays(stamps: np.ndarray, names: Sequence[str], table: np.ndarr
 
 def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
-    The ball the law's filtered error settles into, from the controller's parameters:
-    ``asrc.varpi`` (ASRC, B_varpi, where the gains are held) or ``asmc.epsilon`` (ASMC,
-    ``||s|| < epsilon``, where K decays); None for PID or unknown parameters.
+    Return the ball the law's filtered error settles into, from the controller's parameters.
+
+    ``asrc.varpi`` (ASRC, B_varpi, where the gains are held) or ``asmc.epsilon`` (ASMC, ``||s|| <
+    epsilon``, where K decays); None for PID or unknown parameters.
     """
     if not controller:
         return None
@@ -183,8 +190,9 @@ def settling_band(controller: dict[str, Any] | None) -> float | None:
 
 def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> float | None:
     """
-    The first sample time from which ``||e_f|| < band`` holds to the end of the run; None if
-    the run ends outside the band (or there is no band).
+    Return the first sample time from which ``||e_f|| < band`` holds to the end of the run.
+
+    None if the run ends outside the band (or there is no band).
     """
     if band is None or not len(t):
         return None
@@ -197,7 +205,7 @@ def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> fl
 
 def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
         tuple[BaseMetrics, dict[str, np.ndarray]]:
-    """The wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
+    """Return the wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
     r, b, d = plant.wheel_radius, plant.track_width, plant.cm_offset
     des = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d, q_start=(0.0, 0.0))
     des_rates = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d)
@@ -224,7 +232,7 @@ FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K')
 def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = None,
                controller: str = '') -> tuple[Metrics, dict[str, np.ndarray]]:
     """
-    The metrics of a run from its signals (not changed), and the series they derive.
+    Return the metrics of a run from its signals (not changed), and the series they derive.
 
     For every plant: the RMS and largest joint-error norm ``||e||`` and torque norm
     ``||tau||``; ``settling_s``, the time from which ``||e_f||`` stays inside ``band`` (see

@@ -134,8 +134,9 @@ class _LawBase:
 
     @property
     def e_f(self) -> list[float]:
-        """The last sample's filtered error ``e_f = e_dot + Omega e``, eq. (r) (ASMC: ``s``;
-        PID: ``e_dot + e``).
+        """The last sample's filtered error ``e_f = e_dot + Omega e``, eq. (r).
+
+        ASMC: ``s``; PID: ``e_dot + e``.
         """
         return self.state.e_f
 
@@ -286,19 +287,22 @@ class AsrcLaw(_LawBase):
         self.state = AsrcState(theta_hat=list(p.theta_hat0), gamma=p.gamma0)
 
     def signal_names(self) -> tuple[str, ...]:
-        """The names of :meth:`signals`."""
+        """Return the names of :meth:`signals`."""
         return (*(f'theta_hat_{i}' for i in range(self.params.n_theta)), 'gamma', 'rho_hat',
                 'branch', 'trigger_e_dot_e', 'trigger_theta', 'trigger_gamma', 'clipped')
 
     def signals(self) -> list[float]:
-        """The last sample's gains (as the input used them, before the update) and branch."""
+        """Return the last sample's gains (as the input used them) and branch.
+
+        The gains are those before the update.
+        """
         s = self.state
         trig = s.triggers
         return [*s.theta_hat_used, s.gamma_used, s.rho_hat, float(int(s.branch)),
                 float(trig[0]), float(trig[1]), float(trig[2]), float(s.clipped)]
 
     def set_params(self, params: AsrcParams) -> None:
-        """New parameters from the next sample on; the gains projected onto the new bounds."""
+        """Take new parameters from the next sample on; gains projected onto the bounds."""
         super().set_params(params)
         s = self.state
         s.theta_hat = [min(max(t, 0.0), t_max)
@@ -470,16 +474,16 @@ class AsmcLaw(_LawBase):
         self.state = AsmcState(K=self.params.K0)
 
     def signal_names(self) -> tuple[str, ...]:
-        """The names of :meth:`signals`."""
+        """Return the names of :meth:`signals`."""
         return ('K', 'branch', 'clipped')
 
     def signals(self) -> list[float]:
-        """The last sample's ``K`` (as the input used it) and branch."""
+        """Return the last sample's ``K`` (as the input used it) and branch."""
         s = self.state
         return [s.K_used, float(int(s.branch)), float(s.clipped)]
 
     def set_params(self, params: AsmcParams) -> None:
-        """New parameters from the next sample on; ``K`` projected onto the new ``K_max``."""
+        """Take new parameters from the next sample on; ``K`` projected onto ``K_max``."""
         super().set_params(params)
         self.state.K = min(self.state.K, params.K_max)
 
@@ -586,11 +590,11 @@ class PidLaw(_LawBase):
         self.state = PidState(integral=[0.0] * self.params.n)
 
     def signal_names(self) -> tuple[str, ...]:
-        """The names of :meth:`signals`."""
+        """Return the names of :meth:`signals`."""
         return (*(f'integral_{i}' for i in range(self.params.n)), 'branch', 'clipped')
 
     def signals(self) -> list[float]:
-        """The integral after the sample and whether the output was saturated."""
+        """Return the integral after the sample and whether the output was saturated."""
         s = self.state
         return [*s.integral, float(int(s.branch)), float(s.saturated)]
 

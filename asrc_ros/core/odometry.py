@@ -48,7 +48,7 @@ def yaw_from_quaternion(z: float, w: float) -> float:
 
 
 def s_matrix(phi: float, r: float, b: float, d: float) -> np.ndarray:
-    """The 5 x 2 matrix ``S(q)`` of eq. (S): ``q_dot = S(q) [theta_r_dot, theta_l_dot]``."""
+    """Return the 5 x 2 matrix ``S(q)`` of eq. (S): ``q_dot = S(q) [theta_r_dot, theta_l_dot]``."""
     c, s = math.cos(phi), math.sin(phi)
     k = r / b
     return np.array([

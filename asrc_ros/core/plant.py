@@ -1,5 +1,5 @@
 """
-A simulated Pioneer 3: the paper's reduced-order wheeled-robot dynamics, eq. (sys w2)::
+A simulated Pioneer 3: the paper's reduced-order wheeled-robot dynamics, eq. (sys w2):.
 
     M_R q_R_ddot + f(q_R_dot) + d_s = tau
 
@@ -228,7 +228,7 @@ class Pioneer3:
         return self.params.joints
 
     def signals(self) -> list[float]:
-        """The values of :data:`SIGNALS` now (the slip: of the last step)."""
+        """Return the values of :data:`SIGNALS` now (the slip: of the last step)."""
         pose = self.pose
         px = self.payload_x
         return [self.q[0], self.q[1], self.w[0], self.w[1], pose.x, pose.y, pose.phi,
@@ -336,9 +336,11 @@ class Pioneer3:
 
     def measure(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """
-        Encoder angles and rates at the current time (:class:`~asrc_ros.core.encoders.Encoders`:
-        the rates are the count differences over the latest ``velocity_window``, as the robot's
-        firmware reports them; read once per 20 ms period, those of the last period).
+        Read the encoders: angles and rates at the current time.
+
+        See :class:`~asrc_ros.core.encoders.Encoders`: the rates are the count differences over the
+        latest ``velocity_window``, as the robot's firmware reports them; read once per 20 ms
+        period, those of the last period.
         """
         self.encoders.window = self.params.velocity_window      # a live parameter
         return self.encoders.read(self.t, self.q)
@@ -354,16 +356,19 @@ class Pioneer3:
         return self._cv * w + coulomb * math.tanh(w * self._inv_ve)
 
     def _friction_fast(self, w: float) -> float:
-        """:meth:`friction` as :meth:`step` evaluates it: beyond ``+-_w_sat`` it is exactly
-        ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`), so the exponential and the
-        tanh are skipped there; equal to :meth:`friction` bit for bit (a test checks it).
+        """:meth:`friction` as :meth:`step` evaluates it.
+
+        Beyond ``+-_w_sat`` it is exactly ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`),
+        so the exponential and the tanh are skipped there; equal to :meth:`friction` bit for bit (a
+        test checks it).
         """
         cv, fc, sat = self._cv, self._coulomb, self._w_sat
         return cv * w + fc if w > sat else (cv * w - fc if w < -sat else self.friction(w))
 
     def _accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
-        """The wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2), with
-        ``pr, pl`` the drive minus the disturbance, ``u - d_s``.
+        """Return the wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``.
+
+        Eq. (sys w2), with ``pr, pl`` the drive minus the disturbance, ``u - d_s``.
         """
         m11, m12 = self._minv
         fr, fl = self._friction_fast(wr), self._friction_fast(wl)

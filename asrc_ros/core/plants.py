@@ -56,7 +56,7 @@ PLANTS: dict[str, tuple[type, type]] = {'pioneer3': (PlantParams, Pioneer3),
 
 
 def plant_kind(values: dict) -> str:
-    """The plant a simulator's parameters name (``plant``, default ``pioneer3``)."""
+    """Return the plant a simulator's parameters name (``plant``, default ``pioneer3``)."""
     kind = values.get('plant', 'pioneer3')
     if kind not in PLANTS:
         raise ParameterError('plant', kind, f'must be one of {sorted(PLANTS)}')
@@ -64,12 +64,12 @@ def plant_kind(values: dict) -> str:
 
 
 def plant_params(values: dict):
-    """The validated parameters of the plant a simulator's parameters name."""
+    """Return the validated parameters of the plant a simulator's parameters name."""
     return PLANTS[plant_kind(values)][0].from_values(values)
 
 
 def make_plant(params) -> Plant:
-    """The plant of validated parameters ``params``, or a kind's defaults (``'arm2'``)."""
+    """Return the plant of validated parameters ``params``, or a kind's defaults (``'arm2'``)."""
     if isinstance(params, str):
         kind = plant_kind({'plant': params})
         return PLANTS[kind][1](PLANTS[kind][0]())

@@ -67,8 +67,9 @@ def quintic(u: float) -> tuple[float, float, float]:
 
 
 def _hermite_v(u: float) -> tuple[float, float, float]:
-    """``h(u) = u - 6u^3 + 8u^4 - 3u^5``: h(0) = 0, h'(0) = 1, zero with h' and h'' at 1 and
-    h''(0) = 0; and its two derivatives.
+    """``h(u) = u - 6u^3 + 8u^4 - 3u^5``.
+
+    h(0) = 0, h'(0) = 1, zero with h' and h'' at 1 and h''(0) = 0; and its two derivatives.
     """
     u2 = u * u
     h = u - u2 * u * (6.0 - 8.0 * u + 3.0 * u2)
@@ -98,7 +99,7 @@ class Reference:
 
     def anchor(self, t: float, dq: Sequence[float], dv: Sequence[float] = (),
                blend: float = 0.0) -> None:
-        """The reference at ``t`` is the trajectory's plus ``dq``, its rate plus ``dv``."""
+        """Return the reference at ``t``: the trajectory's plus ``dq``, its rate plus ``dv``."""
         self.t_anchor = t
         self.blend = blend
         self.dv = tuple(dv) if blend > 0.0 and any(dv) else ()
@@ -168,7 +169,7 @@ class VelocityReference:
         self._accel = (0.0,) * n
 
     def set_target(self, rates: Sequence[float]) -> None:
-        """The wheel rates to reach [rad/s] (zero: come to rest)."""
+        """Set the wheel rates to reach [rad/s] (zero: come to rest)."""
         rates = tuple(float(r) for r in rates)
         if len(rates) != len(self.target) or not all(map(math.isfinite, rates)):
             raise ParameterError('target', list(rates), f'must be {len(self.target)} finite '
@@ -176,7 +177,7 @@ class VelocityReference:
         self.target = rates
 
     def sample(self, t: float):
-        """The reference at ``t``, advanced from the last call with the current target."""
+        """Return the reference at ``t``, advanced from the last call with the current target."""
         if self._t is None:
             self._t = t
         dt = t - self._t
@@ -241,7 +242,7 @@ class JointTrajectoryReference:
         self._knots = [(t, q, v) for (t, q), v in zip(pts, vels)]
 
     def sample(self, t: float):
-        """The reference at ``t``: on the current segment, or holding."""
+        """Return the reference at ``t``: on the current segment, or holding."""
         knots = self._knots
         zero = (0.0,) * self.n
         if not knots:

@@ -87,8 +87,10 @@ class SimulatorNodeParams:
 @dataclass(frozen=True)
 class SimulatorConfig:
     """
-    Every parameter of the simulator, validated as a whole: the node's, and every plant's
-    (``pioneer3.*``, ``arm2.*``; a value one plant would refuse is refused whichever runs).
+    Every parameter of the simulator, validated as a whole.
+
+    The node's, and every plant's (``pioneer3.*``, ``arm2.*``; a value one plant would refuse is
+    refused whichever runs).
     """
 
     node: SimulatorNodeParams
@@ -121,8 +123,10 @@ def _ros_default(value, kind: str):
 
 
 def _specs(groups) -> tuple[ParamSpec, ...]:
-    """The ParamSpecs of the declared fields of each ``(group, dataclass)``: a field ``f`` of
-    group ``g`` is the parameter ``g.f`` (nested YAML ``g: {f: ...}``), of group '' ``f``.
+    """Return the ParamSpecs of the declared fields of each ``(group, dataclass)``.
+
+    a field ``f`` of group ``g`` is the parameter ``g.f`` (nested YAML ``g: {f: ...}``), of group
+    '' ``f``.
     """
     out = []
     for group, cls in groups:
@@ -167,8 +171,10 @@ def defaults(node: str) -> dict[str, Any]:
 
 def validate(node: str, values: dict[str, Any]):
     """
-    The validated configuration of ``node`` from its flat values (ParameterError if any is
-    out of its range or breaks a precondition): a ControllerConfig or a SimulatorConfig.
+    Return the validated configuration of ``node`` from its flat values.
+
+    A ControllerConfig or a SimulatorConfig; ParameterError if any value is out of its range or
+    breaks a precondition.
 
     The one check of a parameter set, at start-up and live, in the nodes and in asrc_run.
     """

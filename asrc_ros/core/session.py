@@ -74,7 +74,7 @@ JOINT_GROUPS = ('qd', 'qd_dot', 'q', 'q_dot', 'e', 'e_dot', 'e_f')
 
 
 def base_signals(labels: Sequence[str]) -> tuple[str, ...]:
-    """The law-independent signals of a sample for joints labelled ``labels``."""
+    """Return the law-independent signals of a sample for joints labelled ``labels``."""
     return ('t', *(f'{g}_{label}' for g in JOINT_GROUPS for label in labels),
             'norm_e', 'norm_e_f', 'norm_xi', *(f'tau_{label}' for label in labels), 'norm_tau')
 
@@ -185,8 +185,9 @@ class ControllerConfig:
 
     @classmethod
     def from_values(cls, values: dict) -> 'ControllerConfig':
-        """From the controller's ``name -> value`` parameters (``rate_hz``, ``asrc.varpi``,
-        ``trajectory.kind`` ...); raises ParameterError.
+        """Build from the controller's ``name -> value`` parameters.
+
+        Names as ``rate_hz``, ``asrc.varpi``, ``trajectory.kind`` ...; raises ParameterError.
         """
         session = from_values(SessionParams, values)
         trajectory = TrajectoryParams.from_values(values)
@@ -240,8 +241,9 @@ class Controller:
         self._record = [math.nan] * len(self.signal_names)
 
     def update(self, config: ControllerConfig) -> None:
-        """Take ``config`` from the next sample on, keeping the adaptive state (a new
-        trajectory starts unanchored: the session anchors it at the next sample).
+        """Take ``config`` from the next sample on, keeping the adaptive state.
+
+        A new trajectory starts unanchored: the session anchors it at the next sample.
         """
         if config.kind != self.config.kind:
             raise ParameterError('controller', config.kind, 'cannot change while running')
@@ -289,7 +291,7 @@ class Controller:
         return [x / k for x in tau]                                       # N m on the wire
 
     def record(self) -> list[float]:
-        """The signals of the last sample, in the order of :attr:`signal_names`."""
+        """Return the signals of the last sample, in the order of :attr:`signal_names`."""
         return self._record
 
 
@@ -443,7 +445,7 @@ class ControlSession:
         self._pending = config
 
     def reset(self) -> None:
-        """The adaptive state back to its initial values; the trajectory carries on."""
+        """Reset the adaptive state to its initial values; the trajectory carries on."""
         self.law.reset()
 
     def set_enabled(self, enabled: bool) -> None:
@@ -455,7 +457,10 @@ class ControlSession:
     # -- commanded references ---------------------------------------------------------
 
     def command_velocity(self, v: float, omega: float) -> None:
-        """``reference: cmd_vel``: the base velocity [m/s, rad/s] to reach (0, 0: to rest)."""
+        """Set the base velocity [m/s, rad/s] to reach (``reference: cmd_vel``).
+
+        (0, 0): come to rest.
+        """
         ref = self.controller.reference.trajectory
         if not isinstance(ref, VelocityReference):
             raise Rejected('a velocity command, but the reference is not cmd_vel')
@@ -468,8 +473,9 @@ class ControlSession:
                            positions: Sequence[Sequence[float]],
                            velocities: Sequence[Sequence[float]] = (),
                            delay: float = 0.0) -> None:
-        """``reference: joint_trajectory``: track points for the named joints, ``times``
-        after the last sample plus ``delay``; raises Rejected.
+        """Track points for the named joints (``reference: joint_trajectory``).
+
+        The points are ``times`` after the last sample plus ``delay``; raises Rejected.
         """
         ref = self.controller.reference.trajectory
         if not isinstance(ref, JointTrajectoryReference):
@@ -624,7 +630,7 @@ class ControlSession:
         return self.controller.signal_names + SESSION_SIGNALS
 
     def record(self, stale: bool = False) -> list[float]:
-        """The last sample's signals, named by :attr:`signal_names`."""
+        """Return the last sample's signals, named by :attr:`signal_names`."""
         return self.controller.record() + [
             float(self.enabled), float(self.rejected), float(stale),
             float(self.controller.saturated), float(self.skipped), float(self.reanchors)]

@@ -76,7 +76,7 @@ class Straight(Circle):
 
 def _smooth_pulse(t: float, width: float, ramp: float) -> tuple[float, float, float]:
     """
-    Unit pulse on ``[0, width]`` with smoothstep edges of length ``ramp``.
+    Return unit pulse on ``[0, width]`` with smoothstep edges of length ``ramp``.
 
     Returns the pulse's integral from 0 to ``t``, its value and its derivative at ``t``.
     """
@@ -244,8 +244,10 @@ def _per_joint(name: str, value: tuple[float, ...], n: int) -> tuple[float, ...]
 
 
 def check_joints(p: TrajectoryParams, n: int) -> None:
-    """Every per-joint parameter has 1 or ``n`` entries, whichever trajectory is in use (a
-    value the other kind would refuse is refused now, not when it is switched to).
+    """Check that every per-joint parameter has 1 or ``n`` entries.
+
+    Whichever trajectory is in use: a value the other kind would refuse is refused now, not when it
+    is switched to.
     """
     for name in ('offset', 'sinusoid_amplitude', 'sinusoid_frequency'):
         _per_joint(f'trajectory.{name}', getattr(p, name), n)
@@ -253,8 +255,9 @@ def check_joints(p: TrajectoryParams, n: int) -> None:
 
 def make_trajectory(params: TrajectoryParams | dict, *, n: int = 2,
                     wheel_radius: float = 0.097, track_width: float = 0.381) -> Trajectory:
-    """Build the trajectory named by ``params.kind`` (or a node's parameters') for ``n``
-    joints; the wheels' trajectories need ``n = 2``.
+    """Build the trajectory named by ``params.kind`` (or a node's parameters') for ``n`` joints.
+
+    The wheels' trajectories need ``n = 2``.
     """
     p = params if isinstance(params, TrajectoryParams) else TrajectoryParams.from_values(params)
     if p.kind != 'sinusoid' and n != 2:

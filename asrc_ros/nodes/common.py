@@ -49,7 +49,9 @@ MATCH_WAIT = 2.0
 
 def unmatched(node: Node, publishers) -> list[str]:
     """
-    The topics of ``publishers`` whose writer has matched fewer readers than the graph shows.
+    Return the topics whose writer has matched fewer readers than the graph shows.
+
+    Of ``publishers``.
 
     DDS matching is one-sided: a reader the graph already lists may not be matched by the
     writer yet, and a volatile sample published in that moment never reaches it. A node that
@@ -61,7 +63,7 @@ def unmatched(node: Node, publishers) -> list[str]:
 
 
 def msg_class(msgtype: str):
-    """The rclpy message class of ``pkg/msg/Name``."""
+    """Return the rclpy message class of ``pkg/msg/Name``."""
     import importlib
     pkg, _, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
@@ -73,7 +75,10 @@ def stamp_to_sec(stamp) -> float:
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """The ROS descriptor of ``spec``: description, read-only flag, range, constraint text."""
+    """Return the ROS descriptor of ``spec``.
+
+    Description, read-only flag, range, constraint text.
+    """
     d = ParameterDescriptor(description=spec.description, read_only=spec.read_only,
                             additional_constraints=spec.constraint)
     if spec.lo is not None and spec.hi is not None:
@@ -90,8 +95,9 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
 
 def declare_schema(node: Node, schema: str) -> None:
     """
-    Declare every parameter of the schema node ``schema`` (``asrc_controller``,
-    ``asrc_simulator``) with its default and descriptor.
+    Declare every parameter of the schema node ``schema``.
+
+    That is ``asrc_controller`` or ``asrc_simulator``, each with its default and descriptor.
 
     A value from a parameter file or ``-p`` that has the wrong type or is out of range is an
     :class:`~asrc_ros.core.errors.ParameterError` naming it (one line at start-up), and so is
@@ -150,8 +156,10 @@ def schema_values(node: Node, schema: str) -> dict[str, Any]:
 
 
 def validated(node_name: str, values: dict[str, Any]):
-    """The node's configuration from ``values``, checked by the core as a whole (start-up and
-    live alike); raises :class:`~asrc_ros.core.errors.ParameterError`.
+    """Return the node's configuration from ``values``, checked by the core.
+
+    Checked as a whole, at start-up and live alike; raises
+    :class:`~asrc_ros.core.errors.ParameterError`.
     """
     return validate(node_name, values)
 
@@ -159,7 +167,7 @@ def validated(node_name: str, values: dict[str, Any]):
 def merge_parameters(specs: dict[str, ParamSpec], values: dict[str, Any],
                      params) -> dict[str, Any]:
     """
-    The node's values with a proposed change applied.
+    Return the node's values with a proposed change applied.
 
     Only names in ``specs`` are merged (``use_sim_time`` and the like pass through).
     """
@@ -171,12 +179,12 @@ def merge_parameters(specs: dict[str, ParamSpec], values: dict[str, Any],
 
 
 def reject(reason: str) -> SetParametersResult:
-    """A refused parameter change with its reason."""
+    """Return a refused parameter change with its reason."""
     return SetParametersResult(successful=False, reason=reason)
 
 
 def accept() -> SetParametersResult:
-    """An accepted parameter change."""
+    """Return an accepted parameter change."""
     return SetParametersResult(successful=True)
 
 
@@ -187,7 +195,10 @@ def sec_to_stamp(t: float, msg) -> None:
 
 
 def _check_params_files(argv: Sequence[str]) -> str | None:
-    """The problem with a ``--params-file`` among the ROS arguments, in one line, or None."""
+    """Return the problem with a ``--params-file`` of the ROS arguments, or None.
+
+    In one line.
+    """
     import yaml
     ros = False
     for i, arg in enumerate(argv):
@@ -218,7 +229,7 @@ def _check_params_files(argv: Sequence[str]) -> str | None:
 
 def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """
-    The Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up.
+    Return the Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up.
 
     Besides the ROS arguments, a node takes ``--executor single|events``: rclpy's
     SingleThreadedExecutor (default) or the experimental EventsExecutor (lower latency).
@@ -290,7 +301,7 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
 
 
 def parameter_value(param: Parameter) -> Any:
-    """A Parameter's value, arrays as lists."""
+    """Return a Parameter's value, arrays as lists."""
     value = param.value
     if isinstance(value, tuple) or type(value).__name__ == 'array':
         return list(value)

@@ -197,8 +197,10 @@ class AsrcController(LifecycleNode):
     # -- input ----------------------------------------------------------------------------
 
     def _writers_ready(self) -> bool:
-        """Before the first command: every reader the graph shows is matched by the writers
-        (so a recorder gets the first state), or MATCH_WAIT passed (then: warn, go on).
+        """Before the first command.
+
+        Every reader the graph shows is matched by the writers (so a recorder gets the first
+        state), or MATCH_WAIT passed (then: warn, go on).
         """
         if self._matched_since < 0.0:
             return True

@@ -1,7 +1,8 @@
 """
-The ``asrc_player`` node: publishes a bag's raw CDR messages on their recorded timing, with
-``/clock``. The command line (options, checks, the summary line) is
-:mod:`asrc_ros.cli.player`; this is the node it runs.
+The ``asrc_player`` node.
+
+Publishes a bag's raw CDR messages on their recorded timing, with ``/clock``. The command line
+(options, checks, the summary line) is :mod:`asrc_ros.cli.player`; this is the node it runs.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ VOLATILE_DEPTH = 10             # the run's nodes' (and rmw's) depth of a volati
 
 
 def qos_of(conn) -> Any:
-    """The QoS to republish ``conn`` with, from what its recorded publishers offered."""
+    """Return the QoS to republish ``conn`` with, from what its recorded publishers offered."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosbags.interfaces import QosDurability, QosReliability
 
@@ -71,7 +72,8 @@ class AsrcPlayer(Node):
         return rclpy.ok(context=self.context)
 
     def _sleep_until(self, deadline_ns: int) -> bool:
-        """Spin (parameter services, signals) until ``deadline_ns`` of time.monotonic_ns;
+        """Spin (parameter services, signals) until ``deadline_ns`` of time.monotonic_ns.
+
         False if ROS shut down meanwhile.
         """
         while self._ok():
@@ -93,8 +95,9 @@ class AsrcPlayer(Node):
     # -- playing --------------------------------------------------------------------
 
     def wait_for_subscribers(self) -> bool:
-        """Spin until the played topics and /clock have ``wait_for_subscribers``
-        subscriptions in all.
+        """Spin until the played topics and /clock have enough subscriptions.
+
+        That is ``wait_for_subscribers`` subscriptions in all.
         """
         want = self._opts.wait_for_subscribers
         if want <= 0:
@@ -140,8 +143,9 @@ class AsrcPlayer(Node):
         return True
 
     def flush(self) -> None:
-        """Wait (bounded) until every subscriber has acknowledged what was published,
-        so the last messages are not lost with the publishers.
+        """Wait (bounded) until every subscriber has acknowledged what was published.
+
+        So the last messages are not lost with the publishers.
         """
         from rclpy.duration import Duration
 

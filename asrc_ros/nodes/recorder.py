@@ -53,7 +53,7 @@ COMPRESSIONS = ('none', 'zstd')
 
 
 def to_rosbags_qos(profile):
-    """An rclpy QoSProfile as rosbags' ``Qos`` record (what metadata.yaml stores)."""
+    """Return an rclpy QoSProfile as rosbags' ``Qos`` record (what metadata.yaml stores)."""
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
 
@@ -126,8 +126,10 @@ class AsrcRecorder(Node):
         self.get_logger().info(f'recording {len(self._wanted)} topics to {self.path}')
 
     def _subscribe_early(self, topic: str, msgtype: str) -> None:
-        """Subscribe before any publisher exists; the bag connection (with the QoS the
-        publishers offer) is made when the first message arrives.
+        """Subscribe before any publisher exists.
+
+        The bag connection (with the QoS the publishers offer) is made when the first message
+        arrives.
         """
         counts = self.counts
         counts[topic] = 0
@@ -151,8 +153,9 @@ class AsrcRecorder(Node):
                                                      qos, raw=True)
 
     def _discover(self) -> None:
-        """Subscribe joint_states once the other run topics are matched, and every other
-        wanted topic that now has a publisher; fetch parameters.
+        """Subscribe to joint_states once the other run topics are matched.
+
+        Also to every other wanted topic that now has a publisher; fetch parameters.
         """
         self._params.poll()
         if self._gate in self._wanted and self._gate not in self._subs:
@@ -276,7 +279,7 @@ class ParameterSnapshot:
         return [n for n in self._clients if n not in self.values]
 
     def as_yaml(self) -> str:
-        """A ROS 2 parameter file of what was fetched ('' if nothing)."""
+        """Return a ROS 2 parameter file of what was fetched ('' if nothing)."""
         import yaml
         if not self.values:
             return ''

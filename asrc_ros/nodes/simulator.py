@@ -185,7 +185,7 @@ class AsrcSimulator(Node):
             path.poses = []
 
     def _on_reset(self, request, response):
-        """The robot back at rest at its start pose; time and payload schedule from 0."""
+        """Return the robot back at rest at its start pose; time and payload schedule from 0."""
         self._plant.reset()
         self._reset_paths()
         self._k = 0
@@ -332,7 +332,7 @@ class AsrcSimulator(Node):
             self._publish_base(stamp, q, w)
 
     def _publish_base(self, stamp, q, w) -> None:
-        """The mobile base's odometry, ground truth and paths."""
+        """Publish the mobile base's odometry, ground truth and paths."""
         plant = self._plant
         pose_odo = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
         self._q_last = q
