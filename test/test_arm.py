@@ -170,6 +170,10 @@ def test_motors_saturate_and_bad_input_is_refused():
     arm = Arm2()
     arm.step((1000.0, -1000.0), 0.001)
     assert arm.saturated and arm.tau_applied == [150.0, -15.0] and arm.saturated_steps == 1
+    arm.step((0.0, 20.0), 0.001)
+    assert arm.saturated and arm.tau_applied == [0.0, 15.0] and arm.saturated_steps == 2
+    arm.step((0.0, 0.0), 0.001)
+    assert not arm.saturated and arm.saturated_steps == 2
     with pytest.raises(InputError, match='2 finite numbers'):
         arm.step((math.nan, 0.0), 0.001)
     with pytest.raises(InputError, match='dt'):
@@ -183,6 +187,7 @@ def test_a_step_that_blows_up_is_undone():
     with pytest.raises(PlantFault, match='not finite'):
         arm.step((1e4, -1e4), 10.0)
     assert arm.q == [0.3, 0.2] and arm.w == [0.0, 0.0] and arm.faults == 1
+    assert arm.tau_applied == [0.0, 0.0]
 
 
 def test_parameters_are_checked():
@@ -211,3 +216,38 @@ def test_both_plants_are_plants():
         make_plant('arm3')
     with pytest.raises(TypeError, match='no plant takes float'):
         make_plant(1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(q1=angles, q2=angles, w1=rates, w2=rates, t=st.floats(0.0, 20.0),
+       u1=st.floats(-150.0, 150.0), u2=st.floats(-15.0, 15.0))
+def test_the_acceleration_is_eq_sys_with_friction_and_disturbance(q1, q2, w1, w2, t, u1, u2):
+    """q_ddot solves M q_ddot = tau - C q_dot - g - f - d_s, each term written out here."""
+    p = replace(Arm2Params(), disturbance_amplitude=(0.7, 0.3),
+                disturbance_frequency=(1.3, 0.7), friction_smoothing_velocity=0.2)
+    arm = Arm2(p)
+    q, w = (q1, q2), (w1, w2)
+    (fv1, fv2), (fc1, fc2), ve = p.viscous_friction, p.coulomb_friction, 0.2
+    f = np.array([fv1 * w1 + fc1 * math.tanh(w1 / ve), fv2 * w2 + fc2 * math.tanh(w2 / ve)])
+    d = np.array([0.7 * math.sin(2 * math.pi * 1.3 * t), 0.3 * math.cos(2 * math.pi * 0.7 * t)])
+    a = np.array(arm._accel(q1, q2, w1, w2, u1, u2, t))
+    np.testing.assert_allclose(model_torque(arm, q, w, a) + f + d, [u1, u2], atol=1e-9)
+
+
+def test_rk4_converges_at_fourth_order():
+    """One 20 ms hold at 1, 2 and 4 kHz against 64 kHz: each halving of the step cuts the
+    error about 16 times (a wrong stage would leave first or second order)."""
+    p = replace(Arm2Params(), disturbance_amplitude=(5.0, 2.0), disturbance_frequency=(7.0, 11.0),
+                payload_mass=0.0, friction_smoothing_velocity=0.5)
+
+    def end_state(rate):
+        arm = Arm2(replace(p, integration_rate_hz=rate))
+        arm.q, arm.w, arm.t = [0.4, -0.7], [2.0, -3.0], 0.37
+        arm.step((20.0, -3.0), 0.02)
+        return np.array(arm.q + arm.w)
+
+    ref = end_state(64000.0)
+    errors = [np.max(np.abs(end_state(r) - ref)) for r in (1000.0, 2000.0, 4000.0)]
+    assert errors[0] > 1e-12
+    for coarse, fine in zip(errors, errors[1:]):
+        assert 12.0 < coarse / fine < 20.0, errors

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -369,3 +370,97 @@ def test_make_law_refuses_names_that_are_not_the_laws():
         make_law('asrc', {'varpii': 0.01})
     with pytest.raises(ParameterError, match='varpi = 0.3: is not a parameter of asmc'):
         make_law('asmc', {'K0': 40.0, 'varpi': 0.3})
+
+
+# ------------------------------------------------------------------------------ signals, flags
+# (each test below was written against a mutant of the law that the rest of the suite let pass)
+
+def test_asrc_signals_by_name_are_the_gains_used_and_the_parts_of_the_condition():
+    # gamma0 just above beta: a decaying sample clips gamma on eq. (low bound) (gamma only),
+    # then a sample with e^T e_dot > 0 fires {e^T e_dot > 0} and {gamma <= beta}, not theta's
+    law = AsrcLaw(AsrcParams(gamma0=0.10001))
+    law.step([1.0, 0.0], [-0.2, 0.0], DT)          # e^T e_dot < 0, ||e_f|| = 0.8: decay
+    assert law.state.branch is Branch.DECAY and law.state.gamma == 0.1
+    assert law.state.clipped and 0.0 < law.state.theta_hat[0] < 20.0        # theta not clipped
+    theta_used, gamma_used = list(law.state.theta_hat), law.state.gamma
+    law.step([0.3, 0.4], [0.3, 0.0], DT)
+    sig = dict(zip(law.signal_names(), law.signals()))
+    assert list(sig) == ['theta_hat_0', 'theta_hat_1', 'gamma', 'rho_hat', 'branch',
+                         'trigger_e_dot_e', 'trigger_theta', 'trigger_gamma', 'clipped']
+    assert [sig['theta_hat_0'], sig['theta_hat_1'], sig['gamma']] == [*theta_used, gamma_used]
+    assert sig['rho_hat'] == law.state.rho_hat and sig['branch'] == 1.0
+    assert (sig['trigger_e_dot_e'], sig['trigger_theta'], sig['trigger_gamma']) == (1.0, 0.0, 1.0)
+    assert sig['clipped'] == 0.0
+
+
+def test_asrc_clipped_says_whether_a_bound_stopped_the_step():
+    law = AsrcLaw()
+    law.step([0.3, 0.4], [0.3, 0.0], DT)           # grow, far from the bounds
+    assert law.state.branch is Branch.GROW and not law.state.clipped
+    law.step([0.01, 0.0], [0.0, 0.0], DT)          # inside B_varpi: hold
+    assert law.state.branch is Branch.HOLD and not law.state.clipped
+    law = AsrcLaw(AsrcParams(gamma_max=20.001))    # gamma alone stops on its bound
+    law.step([0.3, 0.4], [0.3, 0.0], DT)
+    assert law.state.gamma == 20.001 and law.state.theta_hat[0] < THETA_HAT_MAX
+    assert law.state.clipped
+
+
+def test_asrc_a_gain_decays_below_one_without_being_zeroed():
+    law = AsrcLaw(AsrcParams(theta_hat0=[0.5, 0.5]))
+    law.step([1.0, 0.0], [-0.2, 0.0], 1e-4)        # a small decaying step
+    assert 0.4 < law.state.theta_hat[0] < 0.5 and 0.4 < law.state.theta_hat[1] < 0.5
+
+
+def test_asmc_on_the_boundary_holds_k_and_counts_as_growth():
+    # ||s|| = epsilon exactly: sgn(||s|| - epsilon) = 0, K_dot = 0 (eq. asmc 1)
+    law = AsmcLaw()
+    law.step([0.0, 0.0], [0.5, 0.0], DT)
+    assert law.state.K == 35.0 and law.state.branch is Branch.GROW
+    assert law.state.norm_s == 0.5 and not law.state.clipped
+    assert dict(zip(law.signal_names(), law.signals())) == {'K': 35.0, 'branch': 1.0,
+                                                            'clipped': 0.0}
+
+
+@pytest.mark.parametrize('law, big', [(AsrcLaw(), '1e+300'), (PidLaw(), '1e+307')])
+def test_an_overflowing_input_names_the_sample(law, big):
+    # (ASMC's input is bounded by K whatever the error: it cannot overflow)
+    msg = re.escape(f'e = [{big}, 0.0], e_dot = [{big}, 2.0]: too large')
+    with pytest.raises(InputError, match=msg):
+        law.step([float(big), 0.0], [float(big), 2.0], DT)
+
+
+def test_pid_signals_norms_and_unsaturated_flags():
+    law = PidLaw(PidParams(kp=2.0, ki=1.0, kd=0.5, i_clamp=100.0))
+    law.step([0.3, -0.4], [1.2, 0.0], 0.1)
+    assert not law.state.saturated
+    assert law.state.norm_xi == pytest.approx(math.sqrt(0.09 + 0.16 + 1.44), rel=1e-15)
+    close(law.e_f, [1.5, -0.4])                        # e_dot + e
+    assert list(zip(law.signal_names(), law.signals())) == [
+        ('integral_0', pytest.approx(0.03)), ('integral_1', pytest.approx(-0.04)),
+        ('branch', float(Branch.NONE)), ('clipped', 0.0)]
+
+
+def test_pid_clamps_the_integral_term_for_a_gain_below_one():
+    law = PidLaw(PidParams(kp=0.0, ki=0.5, kd=0.0, i_clamp=1.0))   # |ki * integral| <= 1
+    for _ in range(100):
+        tau = law.step([1.0, -1.0], [0.0, 0.0], 0.1)
+    close(tau, [-1.0, 1.0])
+
+
+def test_pid_output_exactly_at_the_limit_is_not_saturated():
+    law = PidLaw(PidParams(kp=10.0, ki=0.0, kd=0.0, torque_limit=10.0))
+    tau = law.step([1.0, 0.0], [0.0, 0.0], 0.1)
+    assert tau[0] == -10.0 and not law.state.saturated
+
+
+def test_pid_saturated_keeps_the_old_integral_and_recomputes_the_output():
+    law = PidLaw(PidParams(kp=100.0, ki=1.0, kd=2.0, i_clamp=1e5, torque_limit=10.0))
+    law.step([0.01, 0.0], [0.5, 0.0], 0.1)               # -(1 + 0.001 + 1): inside the limit
+    assert not law.state.saturated and law.state.integral[0] == pytest.approx(0.001)
+    tau = law.step([2.0, 0.0], [0.5, 0.0], 0.1)          # -(200 + ...): pushes further out
+    assert law.state.saturated and law.state.integral[0] == pytest.approx(0.001)
+    assert tau[0] == pytest.approx(-(200.0 + 0.001 + 1.0), rel=1e-15)
+    # a small positive output past a small limit, e < 0: the integral would push it further
+    law = PidLaw(PidParams(kp=10.0, ki=1.0, kd=0.0, i_clamp=1e5, torque_limit=0.5))
+    law.step([-0.08, 0.0], [0.0, 0.0], 0.1)              # u = 0.8 + 0.008 > 0.5
+    assert law.state.saturated and law.state.integral[0] == 0.0

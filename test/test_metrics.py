@@ -16,11 +16,15 @@ N = 101
 T = 0.02
 
 
-def straight(lag_rad: np.ndarray, tau_r=None, tau_l=None, norm_e_f=None) -> dict:
-    """Both wheels of the desired robot turn 0.1 rad a sample (a straight line along x from
-    the start pose); the robot's wheels lag by ``lag_rad``. Ground truth: the robot."""
+def straight(lag_rad: np.ndarray, tau_r=None, tau_l=None, norm_e_f=None,
+             offset: float = 0.0) -> dict:
+    """Both wheels of the desired robot turn 0.1 rad a sample from ``offset``.
+
+    A straight line along x from the start pose; the robot's wheels lag by ``lag_rad``. Ground
+    truth: the robot.
+    """
     k = np.arange(N, dtype=float)
-    qd = 0.1 * k
+    qd = 0.1 * k + offset
     q = qd - lag_rad
     zeros = np.zeros(N)
     tau_r = zeros + 1.0 if tau_r is None else tau_r
@@ -112,3 +116,42 @@ def test_a_plant_without_a_base_has_the_joint_metrics_and_no_e_p():
     assert m['final_gamma'] == m.final_gains['gamma']
     assert m.settling_s is None                         # ends at 1.0 > 0.5: outside the band
     assert dict(m) == m.as_dict() and 'base' not in m and 'final_gains' not in m
+
+
+def test_e_p_from_the_zero_pose_by_rates_and_over_the_last_half():
+    # the desired wheels start at 0.5 rad: from the pose where the wheels read 0 the desired
+    # robot starts r * 0.5 ahead; integrating the rates alone both start together
+    lag = 0.01 * np.arange(N)
+    m, derived = metrics_of(straight(lag, offset=0.5), PlantParams())
+    k = np.arange(N)
+    assert m['rms_ep_m'] == pytest.approx(R * 0.01 * math.sqrt(np.mean(k ** 2.0)), rel=1e-12)
+    assert m['rms_ep_rates_m'] == pytest.approx(
+        R * math.sqrt(np.mean((0.5 - 0.01 * k) ** 2)), rel=1e-9)
+    np.testing.assert_allclose(derived['x_des'] - derived['x_enc'], R * lag, atol=1e-12)
+    # the last half: samples from t_end / 2 on (k = 50 .. 100)
+    assert m['rms_ep_last_half_m'] == pytest.approx(
+        R * 0.01 * math.sqrt(np.mean(k[50:] ** 2.0)), rel=1e-12)
+
+
+def test_rates_and_duration_on_a_short_run_that_starts_late():
+    # 26 samples from t = 5 s: 0.5 s between the first and last sample, 0.52 s of run
+    s = {key: v[:26] for key, v in straight(np.zeros(N)).items()}
+    s['t'] = 5.0 + s['t']
+    s['tau_r'] = np.where(np.arange(26) % 2 == 0, 1.0, -1.0)     # 25 sign changes
+    m, _ = metrics_of(s, PlantParams())
+    assert m['chatter_hz'] == pytest.approx((25 + 0) / 2 / 0.5)
+    assert m['duration_s'] == pytest.approx(5.0 + 0.5 + T)      # the last stamp plus a period
+    assert m['samples'] == 26
+
+
+def test_two_samples_and_one():
+    s = {key: v[:2] for key, v in straight(np.zeros(N)).items()}
+    s['tau_r'] = np.array([1.0, 3.0])
+    s['norm_tau'] = np.hypot(s['tau_r'], s['tau_l'])            # sqrt(2), sqrt(10)
+    m, _ = metrics_of(s, PlantParams())
+    # ripple: sqrt(mean(diff_r^2) + mean(diff_l^2)) / RMS ||tau|| = 2 / sqrt((2 + 10) / 2)
+    assert m['tau_ripple'] == pytest.approx(2.0 / math.sqrt(6.0))
+    assert m['duration_s'] == pytest.approx(2 * T)
+    one = {key: v[:1] for key, v in straight(np.zeros(N)).items()}
+    m, _ = metrics_of(one, PlantParams())
+    assert m['tau_ripple'] == 0.0 and m['chatter_hz'] == 0.0 and m['duration_s'] == 0.0

@@ -239,3 +239,38 @@ def test_encoder_rates_are_over_the_velocity_window_however_often_read():
     # close to the true rate (the window's lag under acceleration): a 1 ms count difference
     # could be off by a whole count, 0.082 rad/s
     assert abs(wr - plant.w[0]) < 0.03 < res / 0.001
+
+
+def test_the_disturbance_drives_the_wheels_as_its_integral():
+    """Friction, slip and payload off, zero torque from rest: M_R w_dot = -d_s(t), so
+    w(T) = -M_R^-1 [a_r (1 - cos w_r T) / w_r, a_l sin(w_l T) / w_l]."""
+    p = PlantParams(**QUIET, viscous_friction=0.0, coulomb_friction=0.0, stribeck_friction=0.0)
+    p = replace(p, disturbance_amplitude=(0.2, 0.1), disturbance_frequency=(3.0, 5.0))
+    plant = Pioneer3(p)
+    for _ in range(10):
+        plant.step([0.0, 0.0], 0.02)
+    mass = mass_properties(p, None)
+    k1, k2 = mass_matrix(mass.m, mass.I_bar, p.wheel_inertia, p.wheel_radius, p.track_width,
+                         mass.d)
+    om_r, om_l, t_end = 2 * math.pi * 3.0, 2 * math.pi * 5.0, 0.2
+    impulse = [0.2 * (1.0 - math.cos(om_r * t_end)) / om_r, 0.1 * math.sin(om_l * t_end) / om_l]
+    np.testing.assert_allclose(plant.w, -np.linalg.solve([[k1, k2], [k2, k1]], impulse),
+                               rtol=1e-9)
+
+
+@pytest.mark.parametrize('w', [(4.0, 3.0), (150.0, -50.0)])
+def test_ground_truth_with_slip_is_the_circle_of_the_slipping_wheels(w):
+    """Constant wheel rates with a constant slip: the axle turns at r (1 - s)(w_r - w_l) / b
+    on the circle of radius (b/2)(w_r + w_l)/(w_r - w_l) (the fast case turns 2.9 degrees per
+    integration step, past the series branch of the exact arc)."""
+    p = PlantParams(**{**QUIET, 'slip_ratio': 0.1}, viscous_friction=0.0,
+                    coulomb_friction=0.0, stribeck_friction=0.0)
+    plant = Pioneer3(p)
+    plant.w = list(w)
+    for _ in range(10):
+        plant.step([0.0, 0.0], 0.02)
+    r, b = p.wheel_radius, p.track_width
+    assert plant.slip == [0.1, 0.1]
+    assert plant.phi == pytest.approx(r * 0.9 * (w[0] - w[1]) / b * 0.2, rel=1e-12)
+    radius = b / 2 * (w[0] + w[1]) / (w[0] - w[1])
+    assert math.hypot(plant.x, plant.y - radius) == pytest.approx(radius, rel=1e-12)
