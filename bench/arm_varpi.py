@@ -3,7 +3,7 @@ The paper's claims on the two-link arm (C != 0, the general law): ASRC vs ASMC, 
 
 Prints, per run of 60 s (config/arm2.yaml and config/arm2_asmc.yaml, one parameter changed):
 RMS and max ||e|| [rad], RMS ||tau|| [N m], the chattering index, the samples clipped at
-the motors' limits and the final gains. The README's table, 'The arm', is this output.
+the motors' limits and the final gains. docs/calibration.md's table of the arm is this output.
 
     python bench/arm_varpi.py [--duration 60]
 """

@@ -41,8 +41,8 @@
       integration_rate_hz: 4000.0         # RK4, four steps per 1 ms control period
 
 # The general law: Y = [1, ||xi||, ||xi||^2], eqs. (input), (rho), (gain 11) - (init). In the
-# arm's own units (N m, command_units_per_nm 1). Calibrated on this plant (README, 'The
-# arm'): the sampled loop holds while (rho_hat / varpi + g) T / lambda_min(M) < 2, that is
+# arm's own units (N m, command_units_per_nm 1). Calibrated on this plant (docs/calibration.md,
+# 'The two-link arm'): the sampled loop holds while (rho_hat / varpi + g) T / lambda_min(M) < 2, that is
 # rho_hat / varpi < 21.8 at 1 ms (g ~ 1, the elbow's G); the projection bounds keep
 # rho_hat(||xi|| = varpi) within 4.8, k = 16 at varpi = 0.3. G = diag(100, 1) carries the
 # shoulder's gravity (up to 14.5 N m with the payload) on the PD part; Omega = 10 I.

@@ -3,7 +3,7 @@
 # ASMC has no PD term: K carries gravity and friction alone, and K / epsilon is its gain on
 # s, bounded by the same sampled-loop limit as ASRC's rho_hat / varpi (< 21.8 at 1 ms):
 # epsilon = 1.0 with K up to 20 (the shoulder needs ~20 N m with the payload). Smaller
-# epsilon chatters on the elbow's 15 N m limit (README, 'The arm').
+# epsilon chatters on the elbow's 15 N m limit (docs/calibration.md).
 /**/asrc_simulator:
   ros__parameters:
     plant: arm2                           # the defaults of config/arm2.yaml

@@ -5,7 +5,7 @@
     controller: asrc
     rate_hz: 50.0            # 20 ms sampling interval
     # The paper's torque is a command unit: the law commands in it, the wire carries N m
-    # (README, 'Calibration'); the motors' limit, 3.0 N m (config/pioneer3.yaml).
+    # (docs/calibration.md, 'Calibration'); the motors' limit, 3.0 N m (config/pioneer3.yaml).
     command_units_per_nm: 300.0
     torque_limit: [3.0]
     asrc:

@@ -11,7 +11,7 @@
 # - The paper's reduced-order model, eq. (sys w2), is the truth: no motor electrics, no
 #   velocity loop in the robot's firmware, wheels act as torque sources.
 # - The paper's torque is a command unit, not N m at the wheel (the controller's
-#   command_units_per_nm = 300 maps it; README, 'Calibration'): with it M_R has eigenvalues
+#   command_units_per_nm = 300 maps it; docs/calibration.md, 'Calibration'): with it M_R has eigenvalues
 #   of about 16.3 and 14.0 kg m^2 in command units (bare robot), up to 21.5 with the payload.
 # - The payload sits on the centre line of the deck, so the model's symmetric M_R still holds.
 /**/asrc_simulator:

@@ -149,11 +149,11 @@ Structure = Literal['special', 'general']
 
 #: Default upper bounds of the adaptive gains (projection; see :class:`AsrcParams`). Inside
 #: B_varpi the input is the gain ``rho_hat / varpi`` on ``e_f``, and the 20 ms sampled loop
-#: is stable while ``(rho_hat / varpi) T / lambda_min(M) < 2`` (README, 'Calibration'). For
-#: the default Pioneer profile (``lambda_min(M_R)`` = 14.0 in command units) at the paper's
-#: ``varpi = 0.5`` that is ``rho_hat < 700``; these bounds keep ``rho_hat`` at
-#: ``||xi|| = varpi`` within 325 (special) / 363 (general), about half of it, while the
-#: paper's runs stay far below them (largest theta_hat 92.5, gamma 38.2).
+#: is stable while ``(rho_hat / varpi) T / lambda_min(M) < 2`` (docs/calibration.md,
+#: 'Calibration'). For the default Pioneer profile (``lambda_min(M_R)`` = 14.0 in command
+#: units) at the paper's ``varpi = 0.5`` that is ``rho_hat < 700``; these bounds keep
+#: ``rho_hat`` at ``||xi|| = varpi`` within 325 (special) / 363 (general), about half of it,
+#: while the paper's runs stay far below them (largest theta_hat 92.5, gamma 38.2).
 THETA_HAT_MAX = 150.0
 GAMMA_MAX = 100.0
 #: ASMC's ``K / epsilon`` gain has the same limit, ``K < 700`` at ``epsilon = 0.5``; half of
@@ -526,7 +526,7 @@ class AsmcLaw(_LawBase):
 
 #: The paper's torque is a command unit: its gains command tens to hundreds of them, while the
 #: robot's wheels need well under 1 N m. The controller's ``command_units_per_nm`` maps them to
-#: N m at its output (README, 'Calibration').
+#: N m at its output (docs/calibration.md, 'Calibration').
 COMMAND_UNITS_PER_NM = 300.0
 #: The actuators' limit: 3.0 N m per wheel (the Pioneer's motors, ``config/pioneer3.yaml``,
 #: ``torque_limit_nm``); in command units, 900.

@@ -9,7 +9,7 @@ with ``M_R = [[k1, k2], [k2, k1]]`` from ``(m, I_bar, I_w, r_w, b, d)`` exactly 
     k2 = (m (b^2/4 + d^2) - I_bar) r_w^2 / b^2
 
 - ``tau`` is the wheel torque in N m (SI, as on the wire). The paper's command units are the
-  controller's: it divides its law's output by ``command_units_per_nm`` (README,
+  controller's: it divides its law's output by ``command_units_per_nm`` (docs/calibration.md,
   'Calibration').
 - ``f``: viscous + Coulomb friction per wheel, smooth through zero (``tanh``), with an optional
   Stribeck term; the Coulomb part is rolling resistance and scales with the robot's weight.
