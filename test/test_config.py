@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import fields
 from pathlib import Path
 
@@ -10,7 +11,8 @@ import yaml
 
 from asrc_ros.core.arm import Arm2Params
 from asrc_ros.core.config import LegacyParameterWarning, apply_override, load_params
-from asrc_ros.core.errors import ConfigError
+from asrc_ros.core import checks, schema
+from asrc_ros.core.errors import ConfigError, ParameterError
 from asrc_ros.core.plant import PlantParams
 from asrc_ros.core.schema import CONTROLLER, NODES, SIMULATOR
 
@@ -156,3 +158,56 @@ def test_schema_names_are_unique_per_node_and_described():
         names = [s.name for s in specs]
         assert len(names) == len(set(names))
         assert all(s.description for s in specs)
+
+
+# -- every parameter's range, at the core (the nodes' fuzz in test_faults.py, over ROS) --------
+
+def _out_of_range(spec):
+    """Values of the right kind that ``spec`` must refuse: not finite, absurd, beyond range."""
+    if spec.kind == 'double':
+        bad = [math.nan, math.inf, -math.inf, 1e308, -1e308]
+        bad += [v for v in (spec.lo - abs(spec.lo) - 1.0, spec.hi * 2.0 + 1.0)]
+        return bad + ([1e-308] if spec.lo > 1e-308 else [])
+    if spec.kind == 'double_array':
+        n = len(spec.default)
+        return [[math.nan] * n, [math.inf] * n, [1e308] * n, [spec.hi * 2 + 1] * n,
+                [spec.lo - abs(spec.lo) - 1.0] * n]
+    if spec.kind == 'integer':
+        return [int(spec.lo) - 1, int(spec.hi) + 1]
+    if spec.kind == 'string' and spec.choices:
+        return ['no-such-choice']
+    return []
+
+
+@pytest.mark.parametrize('node', sorted(schema.NODES))
+def test_every_parameter_refuses_what_is_out_of_its_range_by_name(node):
+    checked = 0
+    for spec in schema.NODES[node]:
+        for value in _out_of_range(spec):
+            with pytest.raises(ParameterError) as info:
+                schema.validate(node, {spec.name: value})
+            assert info.value.name == spec.name, (spec.name, value, str(info.value))
+            checked += 1
+    assert checked > 4 * len(schema.NODES[node])           # most parameters several times
+
+
+@pytest.mark.parametrize('node', sorted(schema.NODES))
+def test_every_default_is_normalized_to_its_kind(node):
+    """Arrays become tuples of floats, doubles floats, whatever the file wrote (a list, an int)."""
+    from dataclasses import fields, is_dataclass
+    groups = schema.CONTROLLER_GROUPS if node == 'asrc_controller' else schema.SIMULATOR_GROUPS
+    as_written = {s.name: (list(s.default) if isinstance(s.default, tuple) else s.default)
+                  for s in schema.NODES[node]}
+    schema.validate(node, as_written)                       # the whole set is valid
+    for prefix, cls in groups:
+        params = checks.from_values(cls, as_written, prefix)
+        assert is_dataclass(params)
+        for f in fields(params):
+            spec = checks.spec_of(cls, f.name)
+            value = getattr(params, f.name)
+            if spec is None or spec.internal:
+                continue
+            if spec.kind == 'double':
+                assert type(value) is float, (prefix, f.name, value)
+            elif spec.kind in ('double_array', 'string_array') and not spec.gain_matrix:
+                assert isinstance(value, tuple), (prefix, f.name, value)

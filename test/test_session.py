@@ -326,3 +326,51 @@ def test_absurd_values_are_refused_by_the_sampler_and_the_law():
     with pytest.raises(InputError, match='not finite'):       # ||xi||^2 overflows
         law.step([0.0, 0.0], [0.0, 1e160], 0.02)
     assert repr(law.state) == before
+
+
+# (the tests below were written against mutants of the session that the suite let pass)
+
+def test_a_negative_torque_is_clipped_to_minus_the_limit():
+    s = session(torque_limit=0.2)
+    s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
+    out = s.on_sample(T_NS, (0.08, 0.06), (20.0, 20.0))     # far too fast: brake hard
+    assert list(out.tau) == [-0.2, -0.2] and s.saturated == 2
+
+
+def test_what_cannot_change_while_running_is_refused_by_name():
+    from asrc_ros.core.session import ControllerConfig
+    s = session()
+    s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
+    for values in ({'rate_hz': 100.0}, {'joints': ['a', 'b'], 'joint_labels': ['a', 'b']},
+                   {'publish_on': 'timer'}):
+        with pytest.raises(ParameterError) as info:
+            s.check_update(ControllerConfig.from_values(values))
+        assert info.value.name == 'rate_hz' and 'cannot change while running' in str(info.value)
+    with pytest.raises(ParameterError) as info:
+        s.check_update(ControllerConfig.from_values({'controller': 'pid'}))
+    assert info.value.name == 'controller' and info.value.value == 'pid'
+    with pytest.raises(ParameterError) as info:
+        s.check_update(ControllerConfig.from_values({'asrc.structure': 'general'}))
+    assert info.value.name == 'structure' and info.value.value == 'general'
+    assert str(info.value).endswith('cannot change while running')
+
+
+def test_enable_while_enabled_does_not_reanchor():
+    s = session()
+    s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
+    s.set_enabled(True)
+    s.on_sample(T_NS, (0.0, 0.0), (0.0, 0.0))
+    assert s.reanchors == 0 and s.reason == ''
+
+
+def test_a_joint_trajectory_with_velocities_and_a_delay_maps_by_name():
+    s = ControlSession({'reference': 'joint_trajectory'})
+    s.on_sample(0, (1.0, 2.0), (0.0, 0.0))
+    # points (left, right) 0.5 s and 1.0 s after now + 0.1 s, the first with its velocities
+    s.command_trajectory(['left_wheel_joint', 'right_wheel_joint'], [0.5, 1.0],
+                         [[3.0, 4.0], [5.0, 6.0]], [[1.0, 2.0], [0.0, 0.0]], delay=0.1)
+    for k in range(1, 31):
+        s.on_sample(k * T_NS, (1.0, 2.0), (0.0, 0.0))
+    r = s.record()
+    assert r[0] == pytest.approx(0.6)
+    assert r[1:3] == pytest.approx([4.0, 3.0]) and r[3:5] == pytest.approx([2.0, 1.0])

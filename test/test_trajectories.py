@@ -91,3 +91,31 @@ def test_odometry_follows_S_q_for_fine_steps():
         rates = S[:3] @ wk
         x, y, phi = x + dt * rates[0], y + dt * rates[1], phi + dt * rates[2]
     np.testing.assert_allclose(exact, [x, y, phi], atol=2e-4)
+
+
+def test_the_wheel_trajectories_normalize_and_name_what_they_refuse():
+    c = Circle(rates=[4, 3], offset=0.5)
+    assert c.rates == (4.0, 3.0) and c.offset == (0.5, 0.5)
+    assert all(type(x) is float for x in (*c.rates, *c.offset))
+    s = Straight(rate=2, offset=[0, 1])
+    assert type(s.rate) is float and s.rate == 2.0 and s.offset == (0.0, 1.0)
+    m = LawnMower(rate=3, leg_time=0, turn_time=3, ramp_time=1, offset=0)
+    assert (m.rate, m.leg_time, m.turn_time, m.ramp_time, m.offset) == (3.0, 0.0, 3.0, 1.0,
+                                                                        (0.0, 0.0))
+    assert all(type(x) is float for x in (m.rate, m.leg_time, m.turn_time, m.ramp_time))
+    cases = [(Circle, {'rates': [math.nan, 3.0]}, 'trajectory.circle_rates'),
+             (Circle, {'offset': [0.0, math.inf]}, 'trajectory.offset'),
+             (Straight, {'rate': math.nan}, 'trajectory.straight_rate'),
+             (Straight, {'offset': 'x'}, 'trajectory.offset'),
+             (LawnMower, {'rate': math.inf}, 'trajectory.lawnmower_rate'),
+             (LawnMower, {'leg_time': -1.0}, 'trajectory.lawnmower_leg_time'),
+             (LawnMower, {'turn_time': 0.0}, 'trajectory.lawnmower_turn_time'),
+             (LawnMower, {'ramp_time': 0.0}, 'trajectory.lawnmower_ramp_time'),
+             (LawnMower, {'ramp_time': 1.6}, 'trajectory.lawnmower_ramp_time'),
+             (LawnMower, {'wheel_radius': 0.0}, 'wheel_radius'),
+             (LawnMower, {'track_width': -0.1}, 'track_width'),
+             (LawnMower, {'offset': [0.0, math.nan]}, 'trajectory.offset')]
+    for cls, kwargs, name in cases:
+        with pytest.raises(ParameterError) as info:
+            cls(**kwargs)
+        assert info.value.name == name, (cls.__name__, kwargs, str(info.value))

@@ -108,6 +108,8 @@ def matrix(name: str, value: GainMatrix, n: int, *, lo: float | None = None,
     except (TypeError, ValueError):
         raise ParameterError(name, value, 'must be a number, a diagonal or an n x n matrix') \
             from None
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, value, 'must be finite')
     if arr.ndim == 0 or arr.size == 1:
         mat = np.eye(n) * float(arr.reshape(-1)[0])
     elif arr.ndim == 1 and arr.size == n:
@@ -117,8 +119,6 @@ def matrix(name: str, value: GainMatrix, n: int, *, lo: float | None = None,
     else:
         raise ParameterError(
             name, value, f'must have 1 (scalar), {n} (diagonal) or {n * n} (full) entries')
-    if not np.all(np.isfinite(mat)):
-        raise ParameterError(name, value, 'must be finite')
     if not np.allclose(mat, mat.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(mat).max()))):
         raise ParameterError(name, value, 'must be symmetric')
     eig = np.linalg.eigvalsh(mat)
