@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>asrc_ros</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>
     Adaptive Switching-gain based Robust Control (ASRC, Roy, Basu Roy and Kar) and its baseline
     ASMC for a simulated Pioneer 3 wheeled robot: control laws, simulator, ROS 2 nodes, MCAP

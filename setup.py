@@ -21,7 +21,7 @@ if any(cmd in sys.argv for cmd in ('bdist_wheel', 'editable_wheel')):
 
 setup(
     name=PACKAGE,
-    version='0.1.0',
+    version='0.2.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench']),
     data_files=DATA_FILES,
     install_requires=['setuptools', 'numpy', 'PyYAML'],

@@ -2,7 +2,7 @@
 
 import os
 
-__version__ = '0.1.0'
+__version__ = '0.2.0'
 
 # Every process of the project keeps DDS discovery on this machine unless the user chose
 # otherwise; rcl reads the variable when a context is initialized, so this must come first.

@@ -53,8 +53,12 @@ def lagrangian(p: Arm2Params, payload: bool):
     return L
 
 
-def euler_lagrange(L, q, w, a, h=1e-3):
-    """d/dt dL/dq_dot - dL/dq along (q, w, a), by central differences."""
+def euler_lagrange(L, q, w, a, h=2.5e-4):
+    """d/dt dL/dq_dot - dL/dq along (q, w, a), by central differences.
+
+    The step: its truncation error (about 4e-6 N m at h = 1e-3, 2e-7 at 2.5e-4 over the
+    tested range) well below the 1e-6 the test asks, its rounding error too.
+    """
     q, w, a = (np.asarray(x, float) for x in (q, w, a))
     e = np.eye(2)
 
