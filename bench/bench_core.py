@@ -105,8 +105,7 @@ class IvpPlant:
 
     def step(self, tau, dt):
         p, s = self.p, self.sched
-        kappa = p.torque_units_per_nm
-        u_r, u_l = tau[0] / kappa, tau[1] / kappa
+        u_r, u_l = float(tau[0]), float(tau[1])               # N m, as Pioneer3.step takes
         gr = 1.0 - min(p.slip_ratio + p.slip_per_nm * abs(u_r), p.slip_max)
         gl = 1.0 - min(p.slip_ratio + p.slip_per_nm * abs(u_l), p.slip_max)
         m11, m12 = s._minv

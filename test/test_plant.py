@@ -139,12 +139,17 @@ def test_energy_decays_with_zero_torque():
     assert energy[-1] < 1e-6 * energy[0]
 
 
-def test_friction_fast_path_is_bit_identical():
+def test_the_accelerations_use_the_friction_bit_for_bit():
+    """The step's accelerations take f(w) by a fast path: equal to friction() bit for bit."""
     plant = Pioneer3()
     for payload_on in (False, True):
         assert plant._w_sat < 1.0
+        m11, m12 = plant._minv
         for w in np.linspace(-10.0, 10.0, 20001):
-            assert plant._friction_fast(w) == plant.friction(w)
+            w = float(w)
+            dr, dl = 0.5 - plant.friction(w), -0.25 - plant.friction(-0.5 * w)
+            expected = (m11 * dr + m12 * dl, m12 * dr + m11 * dl)
+            assert plant._accel(w, -0.5 * w, 0.5, -0.25) == expected
         plant._switch_payload()
 
 

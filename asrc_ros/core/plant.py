@@ -355,24 +355,20 @@ class Pioneer3:
         coulomb = self._coulomb + self._fs * math.exp(-(w * self._inv_vs) ** 2)
         return self._cv * w + coulomb * math.tanh(w * self._inv_ve)
 
-    def _friction_fast(self, w: float) -> float:
-        """:meth:`friction` as :meth:`step` evaluates it.
-
-        Beyond ``+-_w_sat`` it is exactly ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`),
-        so the exponential and the tanh are skipped there; equal to :meth:`friction` bit for bit (a
-        test checks it).
-        """
-        cv, fc, sat = self._cv, self._coulomb, self._w_sat
-        return cv * w + fc if w > sat else (cv * w - fc if w < -sat else self.friction(w))
-
     def _accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
         """Return the wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``.
 
-        Eq. (sys w2), with ``pr, pl`` the drive minus the disturbance, ``u - d_s``.
+        Eq. (sys w2), with ``pr, pl`` the drive minus the disturbance, ``u - d_s``. ``f`` is
+        :meth:`friction`, bit for bit (a test checks it), by its fast path: beyond ``+-_w_sat``
+        it is exactly ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`), so the
+        exponential and the tanh are skipped there (the plant's hot path: 80 calls a period).
         """
+        cv, fc, sat = self._cv, self._coulomb, self._w_sat
+        fr = cv * wr + fc if wr > sat else (cv * wr - fc if wr < -sat else self.friction(wr))
+        fl = cv * wl + fc if wl > sat else (cv * wl - fc if wl < -sat else self.friction(wl))
         m11, m12 = self._minv
-        fr, fl = self._friction_fast(wr), self._friction_fast(wl)
-        return m11 * (pr - fr) + m12 * (pl - fl), m12 * (pr - fr) + m11 * (pl - fl)
+        dr, dl = pr - fr, pl - fl
+        return m11 * dr + m12 * dl, m12 * dr + m11 * dl
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
