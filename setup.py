@@ -43,6 +43,7 @@ setup(
             'asrc_analyze = asrc_ros.cli.analyze:main',
             'asrc_player = asrc_ros.cli.player:main',
             'asrc_whatif = asrc_ros.cli.whatif:main',
+            'asrc_sweep = asrc_ros.cli.sweep:main',
         ],
     },
 )

@@ -12,7 +12,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
-               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif')
+               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif',
+               'asrc_sweep')
 BIN = Path(sys.executable).parent
 
 

@@ -28,7 +28,8 @@ from rosutil import RosSession
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
-               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif')
+               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif',
+               'asrc_sweep')
 DOMAINS: list[int] = []
 
 

@@ -41,8 +41,8 @@ import yaml
 from .errors import ConfigError
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
-__all__ = ['load_params', 'apply_override', 'check_value', 'upgrade', 'legacy_names', 'flatten',
-           'unknown_name', 'LegacyParameterWarning']
+__all__ = ['load_params', 'apply_override', 'resolve_name', 'check_value', 'upgrade',
+           'legacy_names', 'flatten', 'unknown_name', 'LegacyParameterWarning']
 
 
 class LegacyParameterWarning(UserWarning):
@@ -313,21 +313,14 @@ def load_params(paths: Iterable[str | Path]) -> dict[str, dict[str, Any]]:
     return params
 
 
-def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, str]:
+def resolve_name(name: str, text: str | None = None) -> tuple[str, ParamSpec]:
     """
-    Apply one ``NAME=VALUE`` (or ``NODE.NAME=VALUE``) to ``params``; return ``(node, name)``.
+    Return the node and the spec of a parameter name, ``NAME`` or ``NODE.NAME``.
 
-    ``VALUE`` is read as YAML (``0.3``, ``[10.0, 10.0]``, ``asmc``). A bare ``NAME`` must belong
-    to exactly one node.
+    A bare ``NAME`` must belong to exactly one node. ``text`` is what the user wrote (the
+    ``--set`` argument), quoted in the errors.
     """
-    name, sep, raw = text.partition('=')
-    name = name.strip()
-    if not sep or not name:
-        raise ConfigError(f"--set {text!r}: expected NAME=VALUE")
-    try:
-        value = yaml.safe_load(raw) if raw.strip() else ''
-    except yaml.YAMLError:
-        raise ConfigError(f'--set {text!r}: cannot read the value as YAML') from None
+    text = name if text is None else text
     node, dot, short = name.partition('.')
     if dot and node in NODES:
         nodes, name = [node], short
@@ -346,8 +339,27 @@ def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, s
     spec = _spec(node, name)
     if spec is None:
         raise ConfigError(f'--set {text!r}: {_unknown(node, name)}')
+    return node, spec
+
+
+def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, str]:
+    """
+    Apply one ``NAME=VALUE`` (or ``NODE.NAME=VALUE``) to ``params``; return ``(node, name)``.
+
+    ``VALUE`` is read as YAML (``0.3``, ``[10.0, 10.0]``, ``asmc``). A bare ``NAME`` must belong
+    to exactly one node.
+    """
+    name, sep, raw = text.partition('=')
+    name = name.strip()
+    if not sep or not name:
+        raise ConfigError(f"--set {text!r}: expected NAME=VALUE")
     try:
-        params[node][name] = check_value(spec, value, lenient=True)
+        value = yaml.safe_load(raw) if raw.strip() else ''
+    except yaml.YAMLError:
+        raise ConfigError(f'--set {text!r}: cannot read the value as YAML') from None
+    node, spec = resolve_name(name, text)
+    try:
+        params[node][spec.name] = check_value(spec, value, lenient=True)
     except ValueError as exc:
         raise ConfigError(f'--set: {exc}') from None
-    return node, name
+    return node, spec.name

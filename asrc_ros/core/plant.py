@@ -47,6 +47,7 @@ from typing import NamedTuple, Sequence
 from .checks import from_values, joint_names, param, payload_schedule, validate_fields
 from .encoders import Encoders
 from .errors import AsrcError, InputError, ParameterError
+from .kernels import Kernel
 from .odometry import Pose
 
 __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix',
@@ -194,6 +195,87 @@ def mass_matrix(m: float, I_bar: float, I_w: float, r: float, b: float,
     return k1, k2
 
 
+def _friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
+              inv_ve: float) -> float:
+    """``f(w) = c_v w + (F_c + F_s exp(-(w / v_s)^2)) tanh(w / v_eps)`` [N m]."""
+    coulomb = fc + fs * math.exp(-(w * inv_vs) ** 2)
+    return cv * w + coulomb * math.tanh(w * inv_ve)
+
+
+def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, cv: float,
+           fc: float, fs: float, inv_vs: float, inv_ve: float,
+           sat: float) -> tuple[float, float]:
+    """Return ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2); see :meth:`Pioneer3._accel`."""
+    if wr > sat:
+        fr = cv * wr + fc
+    elif wr < -sat:
+        fr = cv * wr - fc
+    else:
+        fr = _friction(wr, cv, fc, fs, inv_vs, inv_ve)
+    if wl > sat:
+        fl = cv * wl + fc
+    elif wl < -sat:
+        fl = cv * wl - fc
+    else:
+        fl = _friction(wl, cv, fc, fs, inv_vs, inv_ve)
+    dr, dl = pr - fr, pl - fl
+    return m11 * dr + m12 * dl, m12 * dr + m11 * dl
+
+
+def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
+               ql: float, x: float, y: float, phi: float, pr1: float, pl1: float, u_r: float,
+               u_l: float, a_r: float, a_l: float, om_r: float, om_l: float, m11: float,
+               m12: float, cv: float, fc: float, fs: float, inv_vs: float, inv_ve: float,
+               sat: float, gr: float, gl: float, r: float, b: float):
+    """
+    Integrate substeps ``i0 .. i1 - 1`` of a step (``t = t0 + i h``), the mass unchanged.
+
+    Classical RK4 on the wheel rates, eq. (sys w2), ``d_s`` at the stage times; the ground
+    truth on exact arcs, the contact moving ``(1 - slip)`` of the wheel's turn. ``pr1, pl1``
+    is ``u - d_s`` at the first substep's start; returns the state and it at the end.
+    The plant's hot loop: compiled by :data:`INTEGRATE` (one source, see ``kernels``).
+    """
+    h2, h6 = 0.5 * h, h / 6.0
+    for i in range(i0, i1):
+        th = t0 + i * h + h2
+        pr2, pl2 = u_r - a_r * math.sin(om_r * th), u_l - a_l * math.cos(om_l * th)
+        te = t0 + (i + 1) * h
+        pr4, pl4 = u_r - a_r * math.sin(om_r * te), u_l - a_l * math.cos(om_l * te)
+        # classical RK4 on the wheel rates, eq. (sys w2)
+        ar1, al1 = _accel(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
+        wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
+        ar2, al2 = _accel(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
+        wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
+        ar3, al3 = _accel(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
+        wr4, wl4 = wr + h * ar3, wl + h * al3
+        ar4, al4 = _accel(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
+        dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
+        dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
+        wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
+        wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
+        qr += dqr
+        ql += dql
+        pr1, pl1 = pr4, pl4
+        # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
+        gqr, gql = gr * dqr, gl * dql
+        dphi = r * (gqr - gql) / b
+        half = 0.5 * dphi
+        if -0.02 < half < 0.02:     # sin(half)/half by its series, exact to 1e-15 here
+            hh = half * half
+            chord = 0.5 * r * (gqr + gql) * (1.0 - hh / 6.0 + hh * hh / 120.0)
+        else:
+            chord = 0.5 * r * (gqr + gql) * math.sin(half) / half
+        mid = phi + half
+        x += chord * math.cos(mid)
+        y += chord * math.sin(mid)
+        phi += dphi
+    return wr, wl, qr, ql, x, y, phi, pr1, pl1
+
+
+#: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
+INTEGRATE = Kernel(_integrate, helpers=(_friction, _accel))
+
+
 class Pioneer3:
     """
     The simulated robot: wheel dynamics, slip, payload schedule, encoders, ground-truth pose.
@@ -220,6 +302,7 @@ class Pioneer3:
                  pose0: Pose = Pose(0.0, 0.0, 0.0)) -> None:
         self.params = params if params is not None else PlantParams()
         self._pose0 = pose0
+        self._integrate = INTEGRATE.ready()      # compiled (or loaded) now, not mid-run
         self.reset()
 
     @property
@@ -352,8 +435,7 @@ class Pioneer3:
         ``f(w) = c_v w + (F_c + F_s exp(-(w / v_s)^2)) tanh(w / v_eps)``, the Coulomb part
         ``F_c`` scaled by the robot's weight.
         """
-        coulomb = self._coulomb + self._fs * math.exp(-(w * self._inv_vs) ** 2)
-        return self._cv * w + coulomb * math.tanh(w * self._inv_ve)
+        return _friction(w, self._cv, self._coulomb, self._fs, self._inv_vs, self._inv_ve)
 
     def _accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
         """Return the wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``.
@@ -363,12 +445,8 @@ class Pioneer3:
         it is exactly ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`), so the
         exponential and the tanh are skipped there (the plant's hot path: 80 calls a period).
         """
-        cv, fc, sat = self._cv, self._coulomb, self._w_sat
-        fr = cv * wr + fc if wr > sat else (cv * wr - fc if wr < -sat else self.friction(wr))
-        fl = cv * wl + fc if wl > sat else (cv * wl - fc if wl < -sat else self.friction(wl))
-        m11, m12 = self._minv
-        dr, dl = pr - fr, pl - fl
-        return m11 * dr + m12 * dl, m12 * dr + m11 * dl
+        return _accel(wr, wl, pr, pl, *self._minv, self._cv, self._coulomb, self._fs,
+                      self._inv_vs, self._inv_ve, self._w_sat)
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
@@ -425,54 +503,30 @@ class Pioneer3:
         a_r, a_l = p.disturbance_amplitude
         om_r, om_l = 2.0 * math.pi * p.disturbance_frequency[0], \
             2.0 * math.pi * p.disturbance_frequency[1]
-        sin, cos = math.sin, math.cos
-        qr, ql = self.q
-        wr, wl = self.w
+        (qr, ql), (wr, wl) = self.q, self.w
         x, y, phi = self.x, self.y, self.phi
         t0 = self.t
-        h2, h6 = 0.5 * h, h / 6.0
-        # drive minus disturbance, u - d_s(t), at the step's start (reused from the last step)
-        pr1, pl1 = u_r - a_r * sin(om_r * t0), u_l - a_l * cos(om_l * t0)
-        accel = self._accel
-        next_switch = self._next_switch - 1e-9
-        for i in range(n_sub):
-            t = t0 + i * h
-            if t >= next_switch:
-                while t >= self._next_switch - 1e-9:
+        # drive minus disturbance, u - d_s(t), at the step's start (then carried on)
+        pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
+        integrate = self._integrate
+        i = 0
+        while i < n_sub:
+            # the substeps before the next payload change (a change due at a substep's
+            # start applies to that substep)
+            k = n_sub
+            if t0 + (n_sub - 1) * h >= self._next_switch - 1e-9:
+                k = i
+                while t0 + k * h < self._next_switch - 1e-9:
+                    k += 1
+            if k > i:
+                wr, wl, qr, ql, x, y, phi, pr1, pl1 = integrate(
+                    i, k, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l,
+                    om_r, om_l, self._minv[0], self._minv[1], self._cv, self._coulomb,
+                    self._fs, self._inv_vs, self._inv_ve, self._w_sat, gr, gl, r, b)
+            if k < n_sub:
+                while t0 + k * h >= self._next_switch - 1e-9:
                     self._switch_payload()
-                next_switch = self._next_switch - 1e-9
-            th = t + h2
-            pr2, pl2 = u_r - a_r * sin(om_r * th), u_l - a_l * cos(om_l * th)
-            te = t0 + (i + 1) * h
-            pr4, pl4 = u_r - a_r * sin(om_r * te), u_l - a_l * cos(om_l * te)
-            # classical RK4 on the wheel rates, eq. (sys w2)
-            ar1, al1 = accel(wr, wl, pr1, pl1)
-            wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-            ar2, al2 = accel(wr2, wl2, pr2, pl2)
-            wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-            ar3, al3 = accel(wr3, wl3, pr2, pl2)
-            wr4, wl4 = wr + h * ar3, wl + h * al3
-            ar4, al4 = accel(wr4, wl4, pr4, pl4)
-            dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
-            dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
-            wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
-            wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
-            qr += dqr
-            ql += dql
-            pr1, pl1 = pr4, pl4
-            # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
-            gqr, gql = gr * dqr, gl * dql
-            dphi = r * (gqr - gql) / b
-            half = 0.5 * dphi
-            if -0.02 < half < 0.02:     # sin(half)/half by its series, exact to 1e-15 here
-                hh = half * half
-                chord = 0.5 * r * (gqr + gql) * (1.0 - hh / 6.0 + hh * hh / 120.0)
-            else:
-                chord = 0.5 * r * (gqr + gql) * sin(half) / half
-            mid = phi + half
-            x += chord * cos(mid)
-            y += chord * sin(mid)
-            phi += dphi
+            i = k
         self.t = t0 + dt
         while self.t >= self._next_switch - 1e-9:     # a change due now shows from now on
             self._switch_payload()

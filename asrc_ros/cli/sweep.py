@@ -1,0 +1,198 @@
+r"""
+``asrc_sweep``: grids, Monte Carlo draws of the plant and laws compared, headless, in parallel.
+
+Examples
+--------
+::
+
+    asrc_sweep --params-file asrc1 --grid asrc.varpi=0.1,0.3,0.5 \\
+               --grid asrc.alpha3=5:20:4 --duration 20 --out sweeps/varpi_alpha3
+    asrc_sweep --params-file pioneer3 --compare asrc1,asmc,pid --monte-carlo 100 \\
+               --perturb pioneer3.base_mass=20% --perturb pioneer3.coulomb_friction=50% \\
+               --seed 1 --out sweeps/robustness
+    asrc_sweep ... --scheduler tcp://10.0.0.5:8786      # an existing Dask cluster
+
+Every run is ``asrc_run`` with its parameters (the same call, the same metrics); the table
+has one row per run: its number, law, grid point, draw and drawn values, every metric of
+``asrc_run --json``, ``bounded`` and ``error``. Re-running the same command with the same
+``--out`` resumes: finished runs are not run again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from ..core.errors import AsrcError
+from ..core.experiment import run
+from ..sweep.execute import default_workers, execute
+from ..sweep.plan import Axis, Perturbation, SweepPlan
+from ..sweep.runner import DEFAULT_BOUND_RAD
+from ..sweep.store import SweepStore
+from .common import fail
+
+PROG = 'asrc_sweep'
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog=PROG, description='Sweep gains, draw plants around the profile and compare laws, '
+                               'headless (the loop of asrc_run), on this machine\'s cores or '
+                               'a Dask cluster.')
+    ap.add_argument('--params-file', action='append', default=[], metavar='FILE',
+                    help='ROS 2 parameter file (repeatable; later files win); a bare name '
+                         '(asrc1, pioneer3 ...) is looked up in config/')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
+                    help='fix one parameter for every run (repeatable)')
+    ap.add_argument('--compare', action='append', default=[], metavar='FILE[,FILE...]',
+                    help='run everything once per parameter file, on the same draws (e.g. '
+                         'asrc1,asmc,pid: the robustness report compares them); '
+                         'FILE@NAME=VALUE[@...] adds overrides to one (asrc1@asrc.varpi=0.1)')
+    ap.add_argument('--grid', action='append', default=[], metavar='NAME=VALUES',
+                    help='a swept parameter: NAME=v1,v2,... or NAME=LO:HI:N (repeatable; the '
+                         'runs are every combination)')
+    ap.add_argument('--monte-carlo', type=int, default=0, metavar='N',
+                    help='N draws of the perturbed parameters per grid point and law')
+    ap.add_argument('--perturb', action='append', default=[], metavar='NAME=P%|LO:HI',
+                    help='a drawn parameter: uniform within +-P %% of its value, or in '
+                         '[LO, HI] (repeatable)')
+    ap.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
+    ap.add_argument('--duration', type=float, default=60.0, metavar='S',
+                    help='simulated seconds per run (default 60)')
+    ap.add_argument('--workers', type=int, default=None, metavar='N',
+                    help='local Dask worker processes (default: the cores, '
+                         f'{default_workers()} here); 0 runs in this process')
+    ap.add_argument('--scheduler', metavar='ADDRESS',
+                    help='run on this Dask scheduler (tcp://host:8786) instead')
+    ap.add_argument('--chunk', type=int, default=None, metavar='N',
+                    help='runs per task (default: about 8 tasks per worker, at most 50)')
+    ap.add_argument('--bound', type=float, default=DEFAULT_BOUND_RAD, metavar='RAD',
+                    help='a run is bounded when its max ||e|| stays below this (default 2 pi)')
+    ap.add_argument('--out', metavar='DIR',
+                    help='the sweep\'s directory: table, summary, report and figures; the '
+                         'same command with the same DIR resumes (default: sweeps/<time>, '
+                         'no figures)')
+    ap.add_argument('--format', choices=('parquet', 'csv'), default='parquet',
+                    help='the table: runs.parquet (default) or runs.csv')
+    ap.add_argument('--no-series', action='store_true',
+                    help='keep no series (no percentile bands): metrics only')
+    ap.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    return ap
+
+
+def _plan(args: argparse.Namespace) -> SweepPlan:
+    compare = tuple(f.strip() for text in args.compare for f in text.split(',') if f.strip())
+    return SweepPlan(params_files=tuple(args.params_file), overrides=tuple(args.overrides),
+                     compare=compare, axes=tuple(Axis.parse(g) for g in args.grid),
+                     draws=args.monte_carlo, perturb=tuple(Perturbation.parse(p)
+                                                           for p in args.perturb),
+                     seed=args.seed, duration=args.duration)
+
+
+def preflight(plan: SweepPlan) -> None:
+    """Refuse a sweep whose runs cannot start, before any is run: one short run per law."""
+    from ..core.config import apply_override
+    from ..core.schema import validate
+    for config in plan.configs:
+        for axis in plan.axes:
+            for value in axis.values:
+                params = plan.base_params(config)
+                node, _ = apply_override(params, f'{axis.name}={json.dumps(value)}')
+                try:
+                    validate(node, params[node])
+                except AsrcError as exc:
+                    raise AsrcError(f'--grid {axis.name}={value}: {exc}') from None
+        spec = next(s for s in plan.runs() if s.config == config)
+        params, _ = plan.params_of(spec)
+        run(params['asrc_controller'], params['asrc_simulator'], min(plan.duration, 0.1))
+
+
+def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
+           figures: bool) -> dict:
+    """Write the table, the series, the summary, the report and (``figures``) the pictures."""
+    from ..sweep import report
+    rows = store.rows()
+    table = store.write_table(rows, fmt)
+    series = store.series()
+    store.write_series(series)
+    summary = report.summarize(rows, planned)
+    summary['plan'] = plan.to_dict()
+    summary['table'] = table.name
+    if figures and rows:
+        from ..sweep.figures import draw_all
+        drawn = draw_all(rows, series, [a.name for a in plan.axes], summary['metric'],
+                         store.root)
+        summary['figures'] = [p.name for p in drawn]
+    store.write_json('summary.json', summary)
+    (store.root / 'report.md').write_text(report.markdown(summary))
+    return summary
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``asrc_sweep``."""
+    args = _parser().parse_args(argv)
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 0:
+        return fail(PROG, f'--workers {workers}: must be >= 0')
+    if args.chunk is not None and args.chunk < 1:
+        return fail(PROG, f'--chunk {args.chunk}: must be >= 1')
+    if not args.params_file and not args.compare:
+        return fail(PROG, 'give --params-file FILE and/or --compare FILE,... (e.g. asrc1)')
+    if not args.bound > 0.0:
+        return fail(PROG, f'--bound {args.bound:g}: must be > 0')
+    try:
+        plan = _plan(args)
+        preflight(plan)
+        specs = plan.runs()
+        out = Path(args.out) if args.out else \
+            Path('sweeps') / time.strftime('%Y%m%d-%H%M%S')
+        store = SweepStore(out)
+        store.open(plan)
+        done = store.done()
+    except AsrcError as exc:
+        return fail(PROG, str(exc))
+    todo = [s for s in specs if s.run not in done]
+    from tqdm import tqdm
+    bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit='run', file=sys.stderr,
+               disable=args.json or not sys.stderr.isatty(), dynamic_ncols=True,
+               desc=PROG)
+    failed = [0]
+
+    def on_done(results: list) -> None:
+        store.write_part(results)
+        failed[0] += sum(bool(row.get('error')) for row, _ in results)
+        bar.update(len(results))
+        bar.set_postfix(failed=failed[0], refresh=False)
+
+    code, interrupted = 0, False
+    try:
+        execute(plan, todo, on_done, workers=workers, scheduler=args.scheduler,
+                chunk=args.chunk, series=not args.no_series, bound=args.bound)
+    except KeyboardInterrupt:
+        interrupted, code = True, 130
+    except AsrcError as exc:
+        bar.close()
+        return fail(PROG, str(exc))
+    finally:
+        bar.close()
+    try:
+        summary = finish(store, plan, len(specs), args.format, figures=bool(args.out))
+    except AsrcError as exc:
+        return fail(PROG, str(exc))
+    if interrupted:
+        print(f'{PROG}: interrupted: {summary["done"]} of {len(specs)} runs done in {out}; '
+              'the same command resumes', file=sys.stderr)
+    elif args.json:
+        print(json.dumps(summary, sort_keys=True, default=str))
+    else:
+        print((store.root / 'report.md').read_text(), end='')
+        print(f'\n{summary["done"]} runs in {out}/', file=sys.stderr)
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

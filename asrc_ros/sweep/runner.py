@@ -1,0 +1,89 @@
+"""
+One run of a sweep, and a chunk of them: what a worker process executes.
+
+A run is :func:`asrc_ros.core.experiment.run` with the run's parameters, the same call
+``asrc_run`` makes, so a sweep's row equals ``asrc_run --json`` with the same parameters (a
+test checks it). What comes back is small: one row (the run's parameters, its draw, every
+metric, whether it stayed bounded) and, unless asked not to, two short series (the tracking
+error and ``||tau||`` on :data:`SERIES_POINTS` samples) for the percentile bands; never the
+full time series.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..core.errors import AsrcError
+from ..core.experiment import run
+from .plan import RunSpec, SweepPlan
+
+__all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_chunk', 'primary_metric']
+
+#: samples of each run's series kept for the percentile bands
+SERIES_POINTS = 300
+#: a run stayed bounded when it finished with finite metrics and ``max ||e||`` below this
+#: [rad]: one wheel turn (the robot), one turn of a joint (the arm)
+DEFAULT_BOUND_RAD = 2.0 * math.pi
+
+
+def primary_metric(plant: str) -> str:
+    """Return the tracking metric of a sweep: the paper's E_p on the robot, ``||e||`` else."""
+    return 'rms_ep_m' if plant == 'pioneer3' else 'rms_e_rad'
+
+
+def run_one(plan: SweepPlan, spec: RunSpec, series: bool = True,
+            bound: float = DEFAULT_BOUND_RAD) -> tuple[dict[str, Any], dict | None]:
+    """
+    Return the row of one run, and its short series (None when ``series`` is false or it failed).
+
+    A run that fails (a parameter its draw or grid point makes invalid, a plant fault) gives a
+    row with ``error`` set and ``bounded`` false; it never raises for that.
+    """
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {'run': spec.run, 'config': spec.config, 'draw': spec.draw}
+    row.update({f'grid.{name}': value for name, value in spec.point})
+    out = None
+    try:
+        params, drawn = plan.params_of(spec)
+        row.update({f'draw.{name}': _scalar(v) for name, v in drawn.items()})
+        result = run(params['asrc_controller'], params['asrc_simulator'], plan.duration)
+        metrics = result.metrics.as_dict()
+        row.update(metrics)
+        finite = all(math.isfinite(v) for v in metrics.values()
+                     if isinstance(v, float))
+        row['bounded'] = bool(finite and metrics['max_e_rad'] <= bound)
+        row['error'] = ''
+        if series:
+            sig, der = result.signals, result.derived
+            err = der['E_p'] if 'E_p' in der else sig['norm_e']
+            at = np.unique(np.linspace(0, len(err) - 1, min(len(err), SERIES_POINTS))
+                           .round().astype(int))      # evenly over the run, both ends in
+            out = {'t': sig['t'][at].astype(np.float32),
+                   'error': err[at].astype(np.float32),
+                   'norm_tau': sig['norm_tau'][at].astype(np.float32)}
+    except AsrcError as exc:
+        row.update(bounded=False, error=str(exc))
+    row['wall_s'] = time.perf_counter() - t0
+    return row, out
+
+
+def _scalar(value: Any) -> Any:
+    """Return a drawn array as its entries' text (a table cell), a number as it is."""
+    return ' '.join(f'{v:.17g}' for v in value) if isinstance(value, list) else value
+
+
+def run_chunk(plan: dict, specs: Sequence[tuple], series: bool = True,
+              bound: float = DEFAULT_BOUND_RAD) -> list[tuple[dict, dict | None]]:
+    """
+    Run a chunk of a sweep: what one Dask task (or the local loop) executes.
+
+    ``plan`` is :meth:`SweepPlan.to_dict`'s data and ``specs`` the runs as tuples (``run,
+    config, point, draw``), so the task pickles small.
+    """
+    sweep = SweepPlan.from_dict(plan)
+    return [run_one(sweep, RunSpec(r, c, tuple(tuple(p) for p in point), d), series, bound)
+            for r, c, point, d in specs]
