@@ -337,3 +337,81 @@ def test_a_compared_file_takes_its_own_overrides():
     with pytest.raises(ConfigError, match='varpy'):
         SweepPlan(compare=('asrc1@asrc.varpy=1',)).params_of(RunSpec(0, 'asrc1@asrc.varpy=1',
                                                                      (), -1))
+
+
+# -- tuning -------------------------------------------------------------------------------------
+
+TUNE = ('--params-file', 'asrc1', '--tune', '10', '--range', 'asrc.varpi=0.05:1.0',
+        '--range', 'asrc.alpha3=1:40:log', '--duration', '1', '--seed', '3', '--workers', '0')
+
+
+def test_tuning_finds_a_non_dominated_front_and_resumes_after_ctrl_c(tmp_path):
+    out = tmp_path / 'tune'
+    proc = subprocess.Popen([str(BIN / 'asrc_sweep'), *TUNE, '--out', str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=_env())
+    deadline = time.monotonic() + 60
+    while len(list((out / 'parts').glob('*.parquet'))) < 3 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    done = _sweep(*TUNE, '--out', str(out), '--json')
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    rows = _table(out)
+    assert sorted(rows) == list(range(10))               # every trial once, none lost
+    values = {r['run']: (r['rms_ep_m'], r['rms_tau_nm']) for r in rows.values()}
+    front = summary['tuning']['front']
+    assert front and all(t['values'] == list(values[t['trial']]) for t in front)
+    on = {t['trial'] for t in front}
+    for t in on:                                         # nobody dominates a front trial
+        assert not any(all(a <= b for a, b in zip(values[o], values[t])) and
+                       values[o] != values[t] for o in values)
+    for o in set(values) - on:                           # every other trial is dominated
+        assert any(all(a <= b for a, b in zip(values[t], values[o])) for t in on)
+    for r in rows.values():
+        assert 0.05 <= r['grid.asrc.varpi'] <= 1.0 and 1.0 <= r['grid.asrc.alpha3'] <= 40.0
+    assert '## Tuning: the non-dominated trials (tpe, 10 trials' in \
+        (out / 'report.md').read_text()
+
+
+@pytest.mark.parametrize('args, message', [
+    (('--tune', '4'), 'needs at least one --range'),
+    (('--range', 'asrc.varpi=0.1:1'), 'needs --tune N'),
+    (('--tune', '4', '--range', 'asrc.varpi=1:0.1'), 'LO < HI'),
+    (('--tune', '4', '--range', 'asrc.varpi=0:1:log'), 'LO > 0'),
+    (('--tune', '4', '--range', 'asrc.varpi=0.1:1e9'), "outside asrc.varpi's range"),
+    (('--tune', '4', '--range', 'asrc.varpi=0.1:1', '--objectives', 'rms_ep'),
+     '--objectives rms_ep: not a metric'),
+    (('--tune', '4', '--range', 'asrc.varpi=0.1:1', '--grid', 'asrc.alpha3=1,2'),
+     'give no --grid'),
+])
+def test_bad_tunings_get_one_line(tmp_path, args, message):
+    done = _sweep('--params-file', 'asrc1', *args, '--workers', '0', '--duration', '0.2',
+                  '--out', str(tmp_path / 's'), timeout=60)
+    assert done.returncode == 2 and done.stderr.count('\n') == 1, done.stderr
+    assert message in done.stderr
+
+
+@pytest.mark.parametrize('sampler', ['nsga2', 'random'])
+def test_every_sampler_runs_its_trials_through_the_executor(tmp_path, sampler):
+    from asrc_ros.sweep.execute import Executor
+    from asrc_ros.sweep.plan import Range
+    from asrc_ros.sweep.store import SweepStore
+    from asrc_ros.sweep.tune import tune
+    plan = SweepPlan(params_files=('asrc1',), duration=0.3, trials=6, sampler=sampler,
+                     ranges=(Range('asrc.varpi', 0.1, 1.0),), seed=1,
+                     objectives=('rms_ep_m', 'rms_tau_nm'), draws=2,
+                     perturb=(Perturbation.parse('pioneer3.base_mass=10%'),))
+    store = SweepStore(tmp_path / 'tune')
+    store.open(plan)
+    with Executor() as ex:
+        front = tune(plan, store, lambda s: ex.run(plan, s, store.write_part), batch=4)
+    rows = store.rows()
+    assert [r['run'] for r in rows] == list(range(12))   # 6 trials x 2 draws
+    for t in front:                                      # the median over the trial's draws
+        mine = [r for r in rows if r['run'] // 2 == t['trial']]
+        assert {r['draw'] for r in mine} == {0, 1}
+        assert t['values'][0] == pytest.approx(np.median([r['rms_ep_m'] for r in mine]))
+        assert mine[0]['grid.asrc.varpi'] == t['params']['asrc.varpi']

@@ -29,9 +29,10 @@ from typing import Sequence
 
 from ..core.errors import AsrcError
 from ..core.experiment import run
-from ..sweep.execute import default_workers, execute
-from ..sweep.plan import Axis, Perturbation, SweepPlan
-from ..sweep.runner import DEFAULT_BOUND_RAD
+from ..sweep.execute import Executor, default_workers
+from ..sweep.plan import Axis, Perturbation, Range, SweepPlan
+from ..sweep.runner import DEFAULT_BOUND_RAD, primary_metric
+from ..sweep.tune import SAMPLERS
 from ..sweep.store import SweepStore
 from .common import fail
 
@@ -60,7 +61,19 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--perturb', action='append', default=[], metavar='NAME=P%|LO:HI',
                     help='a drawn parameter: uniform within +-P %% of its value, or in '
                          '[LO, HI] (repeatable)')
-    ap.add_argument('--seed', type=int, default=0, help='seed of the draws (default 0)')
+    ap.add_argument('--tune', type=int, default=0, metavar='N',
+                    help='search the --range parameters for the Pareto front of the '
+                         '--objectives with N trials (optuna) instead of a grid')
+    ap.add_argument('--range', action='append', default=[], metavar='NAME=LO:HI[:log]',
+                    dest='ranges', help='a searched parameter of --tune (repeatable)')
+    ap.add_argument('--sampler', choices=SAMPLERS, default='tpe',
+                    help='the optimizer of --tune: tpe (multi-objective TPE, the default: the '
+                         'best front per run in bench/bench_tune.py), nsga2, random')
+    ap.add_argument('--objectives', default=None, metavar='M1,M2',
+                    help='metrics --tune minimizes (median over the draws; default: the '
+                         'tracking metric and rms_tau_nm)')
+    ap.add_argument('--seed', type=int, default=0,
+                    help='seed of the draws and of the optimizer (default 0)')
     ap.add_argument('--duration', type=float, default=60.0, metavar='S',
                     help='simulated seconds per run (default 60)')
     ap.add_argument('--workers', type=int, default=None, metavar='N',
@@ -71,7 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--chunk', type=int, default=None, metavar='N',
                     help='runs per task (default: about 8 tasks per worker, at most 50)')
     ap.add_argument('--bound', type=float, default=DEFAULT_BOUND_RAD, metavar='RAD',
-                    help='a run is bounded when its max ||e|| stays below this (default 2 pi)')
+                    help='a run is bounded when its max ||e|| stays below this (default 50)')
     ap.add_argument('--out', metavar='DIR',
                     help='the sweep\'s directory: table, summary, report and figures; the '
                          'same command with the same DIR resumes (default: sweeps/<time>, '
@@ -86,11 +99,33 @@ def _parser() -> argparse.ArgumentParser:
 
 def _plan(args: argparse.Namespace) -> SweepPlan:
     compare = tuple(f.strip() for text in args.compare for f in text.split(',') if f.strip())
-    return SweepPlan(params_files=tuple(args.params_file), overrides=tuple(args.overrides),
+    objectives: tuple[str, ...] = ()
+    if args.tune:
+        objectives = tuple(o.strip() for o in args.objectives.split(',')) if args.objectives \
+            else ('', 'rms_tau_nm')
+    plan = SweepPlan(params_files=tuple(args.params_file), overrides=tuple(args.overrides),
                      compare=compare, axes=tuple(Axis.parse(g) for g in args.grid),
                      draws=args.monte_carlo, perturb=tuple(Perturbation.parse(p)
                                                            for p in args.perturb),
-                     seed=args.seed, duration=args.duration)
+                     seed=args.seed, duration=args.duration,
+                     ranges=tuple(Range.parse(r) for r in args.ranges), trials=args.tune,
+                     sampler=args.sampler if args.tune else '', objectives=objectives)
+    if '' in objectives:            # the tracking metric of the plant the files name
+        plant = plan.base_params()['asrc_simulator'].get('plant', 'pioneer3')
+        objectives = tuple(o or primary_metric(plant) for o in objectives)
+        plan = SweepPlan.from_dict({**plan.to_dict(), 'objectives': list(objectives)})
+    return plan
+
+
+def _check_objectives(plan: SweepPlan) -> None:
+    """Refuse an objective that is not a metric of the plan's runs."""
+    params = plan.base_params()
+    known = set(run(params['asrc_controller'], params['asrc_simulator'], 0.04).metrics)
+    known -= {'controller', 'plant'}
+    for name in plan.objectives:
+        if name not in known:
+            raise AsrcError(f'--objectives {name}: not a metric of these runs; one of '
+                            f'{", ".join(sorted(known))}')
 
 
 def preflight(plan: SweepPlan) -> None:
@@ -98,21 +133,25 @@ def preflight(plan: SweepPlan) -> None:
     from ..core.config import apply_override
     from ..core.schema import validate
     for config in plan.configs:
-        for axis in plan.axes:
-            for value in axis.values:
+        checked = [(a.name, v) for a in plan.axes for v in a.values] + \
+            [(r.name, v) for r in plan.ranges for v in (r.low, r.high)]
+        if checked:
+            for name, value in checked:
                 params = plan.base_params(config)
-                node, _ = apply_override(params, f'{axis.name}={json.dumps(value)}')
+                node, _ = apply_override(params, f'{name}={json.dumps(value)}')
                 try:
                     validate(node, params[node])
                 except AsrcError as exc:
-                    raise AsrcError(f'--grid {axis.name}={value}: {exc}') from None
+                    raise AsrcError(f'{name}={value}: {exc}') from None
         spec = next(s for s in plan.runs() if s.config == config)
         params, _ = plan.params_of(spec)
         run(params['asrc_controller'], params['asrc_simulator'], min(plan.duration, 0.1))
+    if plan.objectives:
+        _check_objectives(plan)
 
 
 def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
-           figures: bool) -> dict:
+           figures: bool, tuning: list | None = None) -> dict:
     """Write the table, the series, the summary, the report and (``figures``) the pictures."""
     from ..sweep import report
     rows = store.rows()
@@ -122,6 +161,9 @@ def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
     summary = report.summarize(rows, planned)
     summary['plan'] = plan.to_dict()
     summary['table'] = table.name
+    if tuning is not None:
+        summary['tuning'] = {'sampler': plan.sampler, 'objectives': list(plan.objectives),
+                             'trials': plan.trials, 'front': tuning}
     if figures and rows:
         from ..sweep.figures import draw_all
         drawn = draw_all(rows, series, [a.name for a in plan.axes], summary['metric'],
@@ -147,7 +189,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         plan = _plan(args)
         preflight(plan)
-        specs = plan.runs()
+        specs = [] if plan.trials else plan.runs()
+        total = plan.trials * max(1, plan.draws) if plan.trials else len(specs)
         out = Path(args.out) if args.out else \
             Path('sweeps') / time.strftime('%Y%m%d-%H%M%S')
         store = SweepStore(out)
@@ -155,11 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         done = store.done()
     except AsrcError as exc:
         return fail(PROG, str(exc))
-    todo = [s for s in specs if s.run not in done]
     from tqdm import tqdm
-    bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit='run', file=sys.stderr,
-               disable=args.json or not sys.stderr.isatty(), dynamic_ncols=True,
-               desc=PROG)
+    bar = tqdm(total=total, initial=len(done), unit='run', file=sys.stderr, desc=PROG,
+               disable=args.json or not sys.stderr.isatty(), dynamic_ncols=True)
     failed = [0]
 
     def on_done(results: list) -> None:
@@ -168,10 +209,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         bar.update(len(results))
         bar.set_postfix(failed=failed[0], refresh=False)
 
-    code, interrupted = 0, False
+    code, interrupted, tuning = 0, False, None
     try:
-        execute(plan, todo, on_done, workers=workers, scheduler=args.scheduler,
-                chunk=args.chunk, series=not args.no_series, bound=args.bound)
+        with Executor(workers=workers, scheduler=args.scheduler, chunk=args.chunk,
+                      series=not args.no_series, bound=args.bound) as ex:
+            if plan.trials:
+                from ..sweep.tune import tune
+                tuning = tune(plan, store, lambda s: ex.run(plan, s, on_done),
+                              batch=4 * max(1, workers))
+            else:
+                ex.run(plan, [s for s in specs if s.run not in done], on_done)
     except KeyboardInterrupt:
         interrupted, code = True, 130
     except AsrcError as exc:
@@ -180,11 +227,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         bar.close()
     try:
-        summary = finish(store, plan, len(specs), args.format, figures=bool(args.out))
+        summary = finish(store, plan, total, args.format, figures=bool(args.out),
+                         tuning=tuning)
     except AsrcError as exc:
         return fail(PROG, str(exc))
     if interrupted:
-        print(f'{PROG}: interrupted: {summary["done"]} of {len(specs)} runs done in {out}; '
+        print(f'{PROG}: interrupted: {summary["done"]} of {total} runs done in {out}; '
               'the same command resumes', file=sys.stderr)
     elif args.json:
         print(json.dumps(summary, sort_keys=True, default=str))

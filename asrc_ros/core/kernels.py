@@ -39,15 +39,20 @@ def jit_enabled() -> bool:
 class Kernel:
     """A plain Python function, and its compiled twin once :meth:`ready` is called."""
 
-    def __init__(self, fn: Callable, helpers: Sequence[Callable] = ()) -> None:
+    def __init__(self, fn: Callable, helpers: Sequence[Callable] = (),
+                 warm: tuple | None = None) -> None:
         self.py = fn
         self.helpers = tuple(helpers)
+        self.warm = warm            #: arguments of a call that compiles it (types as in use)
         self._fn: Callable | None = None
 
     def ready(self) -> Callable:
         """Return the function to call: compiled (loaded from the cache) when possible."""
         if self._fn is None:
-            self._fn = self._compile() if jit_enabled() else self.py
+            fn = self._compile() if jit_enabled() else self.py
+            if self.warm is not None and fn is not self.py:
+                fn(*self.warm)          # compile (or load from the cache) now, not mid-run
+            self._fn = fn
         return self._fn
 
     @property

@@ -273,7 +273,7 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
 
 
 #: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
-INTEGRATE = Kernel(_integrate, helpers=(_friction, _accel))
+INTEGRATE = Kernel(_integrate, helpers=(_friction, _accel), warm=(0, 0) + (1.0,) * 29)
 
 
 class Pioneer3:

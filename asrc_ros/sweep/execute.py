@@ -17,7 +17,7 @@ from ..core.errors import AsrcError
 from .plan import RunSpec, SweepPlan
 from .runner import DEFAULT_BOUND_RAD, run_chunk
 
-__all__ = ['default_workers', 'chunk_size', 'chunks', 'execute']
+__all__ = ['default_workers', 'chunk_size', 'chunks', 'Executor', 'execute']
 
 OnDone = Callable[[list], None]
 
@@ -41,49 +41,76 @@ def chunks(specs: Sequence[RunSpec], size: int) -> list[list[tuple]]:
     return [rows[i:i + size] for i in range(0, len(rows), size)]
 
 
-def execute(plan: SweepPlan, specs: Sequence[RunSpec], on_done: OnDone, *, workers: int = 0,
-            scheduler: str | None = None, chunk: int | None = None, series: bool = True,
-            bound: float = DEFAULT_BOUND_RAD) -> None:
+class Executor:
     """
-    Run ``specs`` and hand each finished chunk's results to ``on_done``.
+    Where chunks run, kept open across calls (a tuning runs one generation per call).
 
     ``workers`` 0 runs in this process; N > 0 starts a local Dask cluster of N single-threaded
-    worker processes; ``scheduler`` (``tcp://host:8786``) uses a running cluster instead. A
-    KeyboardInterrupt cancels what is left and propagates, after every chunk finished so far
-    has been handed over.
+    worker processes; ``scheduler`` (``tcp://host:8786``) uses a running cluster instead. Use
+    it as a context manager: the cluster it started stops on exit.
     """
-    if not specs:
-        return
-    data = plan.to_dict()
-    if not scheduler and workers <= 0:
-        for part in chunks(specs, chunk or 1):
-            on_done(run_chunk(data, part, series, bound))
-        return
-    from dask.distributed import Client, LocalCluster, as_completed
-    cluster = None
-    try:
-        if scheduler:
+
+    def __init__(self, *, workers: int = 0, scheduler: str | None = None,
+                 chunk: int | None = None, series: bool = True,
+                 bound: float = DEFAULT_BOUND_RAD) -> None:
+        self.workers, self.scheduler, self.chunk = workers, scheduler, chunk
+        self.series, self.bound = series, bound
+        self.client = self.cluster = None
+
+    def __enter__(self) -> 'Executor':
+        if not self.scheduler and self.workers <= 0:
+            return self
+        from dask.distributed import Client, LocalCluster
+        if self.scheduler:
             try:
-                client = Client(scheduler, timeout='5s')
+                self.client = Client(self.scheduler, timeout='5s')
             except (OSError, TimeoutError, ValueError) as exc:
-                raise AsrcError(f'--scheduler {scheduler}: cannot reach the Dask scheduler '
-                                f'({exc})') from None
+                raise AsrcError(f'--scheduler {self.scheduler}: cannot reach the Dask '
+                                f'scheduler ({exc})') from None
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
-            client = Client(cluster)
-        n_workers = max(1, len(client.scheduler_info().get('workers', {})) or workers)
-        parts = chunks(specs, chunk or chunk_size(len(specs), n_workers))
-        futures = client.map(run_chunk, [data] * len(parts), parts, [series] * len(parts),
-                             [bound] * len(parts), pure=False, retries=2)
+            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                        processes=True, dashboard_address=None,
+                                        silence_logs=logging.ERROR)
+            self.client = Client(self.cluster)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def run(self, plan: SweepPlan, specs: Sequence[RunSpec], on_done: OnDone) -> None:
+        """
+        Run ``specs`` and hand each finished chunk's results to ``on_done``.
+
+        A KeyboardInterrupt cancels what is left and propagates, after every chunk finished
+        so far has been handed over.
+        """
+        if not specs:
+            return
+        data = plan.to_dict()
+        if self.client is None:
+            for part in chunks(specs, self.chunk or 1):
+                on_done(run_chunk(data, part, self.series, self.bound))
+            return
+        from dask.distributed import as_completed
+        n_workers = max(1, len(self.client.scheduler_info().get('workers', {}))
+                        or self.workers)
+        parts = chunks(specs, self.chunk or chunk_size(len(specs), n_workers))
+        futures = self.client.map(run_chunk, [data] * len(parts), parts,
+                                  [self.series] * len(parts), [self.bound] * len(parts),
+                                  pure=False, retries=2)
         try:
             for future in as_completed(futures):
                 on_done(future.result())
         except BaseException:
-            client.cancel(futures)
+            self.client.cancel(futures)
             raise
-        finally:
-            client.close()
-    finally:
-        if cluster is not None:
-            cluster.close()
+
+
+def execute(plan: SweepPlan, specs: Sequence[RunSpec], on_done: OnDone, **where) -> None:
+    """Run ``specs`` on an :class:`Executor` made of ``where`` (workers, scheduler ...)."""
+    with Executor(**where) as ex:
+        ex.run(plan, specs, on_done)

@@ -29,7 +29,7 @@ def _save(fig, path: Path) -> Path:
 
 
 def heatmaps(rows: Sequence[dict], axes: Sequence[str], metric: str, out: Path) -> Path | None:
-    """Draw the median of ``metric`` over the draws on the first two grid axes, one panel per law."""
+    """Draw the median of ``metric`` over the draws on two grid axes, one panel per law."""
     if len(axes) < 2:
         return None
     ax_x, ax_y = f'grid.{axes[0]}', f'grid.{axes[1]}'
@@ -67,7 +67,7 @@ def heatmaps(rows: Sequence[dict], axes: Sequence[str], metric: str, out: Path) 
 
 def bands(rows: Sequence[dict], series: dict[int, dict], out: Path,
           error_label: str) -> Path | None:
-    """Draw percentile bands (5-95 %, 25-75 %, median) of the error and torque norm."""
+    """Draw the 5-95 % and 25-75 % bands and the median of the error and torque norm."""
     laws = sorted({label(r) for r in rows if r['run'] in series})
     if not laws:
         return None

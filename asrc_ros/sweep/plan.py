@@ -37,14 +37,22 @@ from ..cli.common import config_path
 from ..core.config import apply_override, check_value, load_params, resolve_name
 from ..core.errors import ConfigError
 
-__all__ = ['Axis', 'Perturbation', 'RunSpec', 'SweepPlan']
+__all__ = ['Axis', 'Perturbation', 'Range', 'RunSpec', 'SweepPlan']
 
 
 def _number(text: str, what: str) -> Any:
+    """Read a grid value: an int, a float (``1e9`` too, which YAML reads as a word), a word."""
+    text = text.strip()
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        value = None
+        value = int(text)
+    except ValueError:
+        try:
+            value = float(text)
+        except ValueError:
+            try:
+                value = yaml.safe_load(text)
+            except yaml.YAMLError:
+                value = None
     if isinstance(value, bool) or not isinstance(value, (int, float, str)) or \
             (isinstance(value, float) and not math.isfinite(value)):
         raise ConfigError(f'{what}: {text!r} is not a finite number or a word')
@@ -85,6 +93,44 @@ class Axis:
             except ValueError as exc:
                 raise ConfigError(f'--grid {text!r}: {exc}') from None
         return cls(name, values)
+
+
+@dataclass(frozen=True)
+class Range:
+    """A searched parameter of a tuning: a continuous range, uniform or on a log scale."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+
+    @classmethod
+    def parse(cls, text: str) -> 'Range':
+        """``NAME=LO:HI`` or ``NAME=LO:HI:log``."""
+        name, sep, raw = text.partition('=')
+        name = name.strip()
+        parts = raw.strip().split(':')
+        if not sep or not name or len(parts) not in (2, 3) or \
+                (len(parts) == 3 and parts[2] != 'log'):
+            raise ConfigError(f'--range {text!r}: expected NAME=LO:HI or NAME=LO:HI:log')
+        _, spec = resolve_name(name, text)
+        if spec.kind != 'double':
+            raise ConfigError(f'--range {text!r}: {spec.name} is a {spec.kind}; a range '
+                              'needs a double')
+        lo, hi = (_number(x, f'--range {text!r}') for x in parts[:2])
+        log = len(parts) == 3
+        if not all(isinstance(x, (int, float)) for x in (lo, hi)) or not lo < hi or \
+                (log and lo <= 0.0):
+            raise ConfigError(f'--range {text!r}: needs numbers LO < HI' +
+                              (' and LO > 0 on a log scale' if log else ''))
+        for value in (lo, hi):
+            if (spec.lo is not None and value < spec.lo) or \
+                    (spec.hi is not None and value > spec.hi):
+                lo_s = '-inf' if spec.lo is None else f'{spec.lo:g}'
+                hi_s = 'inf' if spec.hi is None else f'{spec.hi:g}'
+                raise ConfigError(f'--range {text!r}: {value:g} is outside {spec.name}\'s '
+                                  f'range [{lo_s}, {hi_s}]')
+        return cls(name, float(lo), float(hi), log)
 
 
 @dataclass(frozen=True)
@@ -153,6 +199,10 @@ class SweepPlan:
     perturb: tuple[Perturbation, ...] = ()
     seed: int = 0
     duration: float = 60.0
+    ranges: tuple[Range, ...] = ()     #: a tuning's searched parameters
+    trials: int = 0                     #: a tuning's trials (0: no tuning)
+    sampler: str = ''                   #: a tuning's optimizer (see ``tune``)
+    objectives: tuple[str, ...] = ()    #: a tuning's objectives, minimized
     extra: dict = field(default_factory=dict, compare=False)   #: notes kept with the plan
 
     def __post_init__(self) -> None:
@@ -167,6 +217,15 @@ class SweepPlan:
         names = [a.name for a in self.axes]
         if len(set(names)) != len(names):
             raise ConfigError('--grid: a parameter is given twice')
+        if self.trials < 0:
+            raise ConfigError(f'--tune {self.trials}: must be >= 0')
+        if self.trials and not self.ranges:
+            raise ConfigError('--tune needs at least one --range NAME=LO:HI')
+        if self.ranges and not self.trials:
+            raise ConfigError('--range needs --tune N (the number of trials)')
+        if self.trials and (self.axes or self.compare):
+            raise ConfigError('--tune searches its --range parameters: give no --grid and no '
+                              '--compare with it')
 
     # -- serialization ------------------------------------------------------------------------
 
@@ -182,7 +241,8 @@ class SweepPlan:
         data = dict(data)
         data['axes'] = tuple(Axis(a['name'], tuple(a['values'])) for a in data.get('axes', ()))
         data['perturb'] = tuple(Perturbation(**p) for p in data.get('perturb', ()))
-        for key in ('params_files', 'overrides', 'compare'):
+        data['ranges'] = tuple(Range(**r) for r in data.get('ranges', ()))
+        for key in ('params_files', 'overrides', 'compare', 'objectives'):
             data[key] = tuple(data.get(key, ()))
         return cls(**data)
 

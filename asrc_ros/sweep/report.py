@@ -144,4 +144,15 @@ def markdown(summary: dict[str, Any], title: str = 'Sweep report') -> str:
                      f"{p['rms_tau_nm']:.4g} | {p['chatter_hz']:.3g} |")
     if len(front) > 40:
         lines.append(f'| ... | {len(front) - 40} more in summary.json | | | | | |')
+    tuning = summary.get('tuning')
+    if tuning:
+        names = [r['name'] for r in summary['plan']['ranges']]
+        objs = tuning['objectives']
+        lines += ['', f"## Tuning: the non-dominated trials ({tuning['sampler']}, "
+                      f"{tuning['trials']} trials; medians over the draws)", '',
+                  '| trial | ' + ' | '.join(f'`{n}`' for n in names + objs) + ' |',
+                  '|---:|' + '---:|' * (len(names) + len(objs))]
+        for t in tuning['front']:
+            lines.append(f"| {t['trial']} | " + ' | '.join(
+                f'{x:.4g}' for x in [t['params'][n] for n in names] + t['values']) + ' |')
     return '\n'.join(lines) + '\n'

@@ -26,8 +26,10 @@ __all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_chunk', 'primar
 #: samples of each run's series kept for the percentile bands
 SERIES_POINTS = 300
 #: a run stayed bounded when it finished with finite metrics and ``max ||e||`` below this
-#: [rad]: one wheel turn (the robot), one turn of a joint (the arm)
-DEFAULT_BOUND_RAD = 2.0 * math.pi
+#: [rad]: a stable loop lags by far less (ASMC's start-up lag, the largest, is up to 14 rad
+#: over the calibration map's profiles), a runaway one at the motors' limits falls behind
+#: the 60 s circle by hundreds
+DEFAULT_BOUND_RAD = 50.0
 
 
 def primary_metric(plant: str) -> str:

@@ -1,0 +1,126 @@
+"""
+The speed targets of sweeps, side by side with their baselines, in one process; asserts nothing.
+
+1. one 60 s paper run (ASRC1, the full record and its metrics): the Pioneer's RK4 loop
+   compiled (numba, the default) against the same loop as pure Python (its one source), and
+   the real-time factor against the target 5,000x;
+2. the closed loop with the plant integrated by ``solve_ivp`` (RK45 at the core's accuracy,
+   see ``bench_core.py``) against the core, and the target 20x;
+3. a sweep of ``--runs`` 60 s runs (Monte Carlo draws of the plant) on a local Dask cluster of
+   one and of two workers: aggregate real-time factor per core (target 20,000x) and the
+   speed-up of two workers over one (target 1.8x);
+4. memory: the RSS growth over 200 runs in this process with only metrics kept;
+5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s).
+
+Run: ``.venv/bin/python bench/bench_sweep.py [--runs 200] [--repeat 5]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+from asrc_ros.core import plant as plant_module  # noqa: E402
+from asrc_ros.core.experiment import Controller, run  # noqa: E402
+from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
+from asrc_ros.core.schema import defaults  # noqa: E402
+from asrc_ros.sweep.execute import Executor  # noqa: E402
+from asrc_ros.sweep.plan import Perturbation, SweepPlan  # noqa: E402
+from asrc_ros.sweep.runner import run_one  # noqa: E402
+
+from bench_core import IvpPlant, closed_loop  # noqa: E402
+
+PERTURB = tuple(Perturbation.parse(p) for p in (
+    'pioneer3.base_mass=20%', 'pioneer3.coulomb_friction=50%', 'pioneer3.payload_mass=0:7',
+    'pioneer3.disturbance_amplitude=0:0.05'))
+
+
+def best_run(repeat: int, python: bool) -> float:
+    kernel = plant_module.INTEGRATE
+    saved = kernel.ready()
+    kernel._fn = kernel.py if python else saved      # the same function, not compiled
+    try:
+        c, s = defaults('asrc_controller'), defaults('asrc_simulator')
+        walls = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            run(c, s, 60.0)
+            walls.append(time.perf_counter() - t0)
+        return min(walls)
+    finally:
+        kernel._fn = saved
+
+
+def sweep_wall(runs: int, workers: int) -> float:
+    plan = SweepPlan(params_files=('asrc1',), draws=runs, perturb=PERTURB, seed=1)
+    with Executor(workers=workers, series=False) as ex:
+        ex.run(plan, plan.runs()[:workers], lambda r: None)        # workers warm
+        t0 = time.perf_counter()
+        ex.run(plan, plan.runs(), lambda r: None)
+        return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    ap.add_argument('--runs', type=int, default=200, help='runs of the Dask sweeps')
+    ap.add_argument('--repeat', type=int, default=5, help='60 s runs timed (best of)')
+    args = ap.parse_args()
+
+    py = best_run(args.repeat, python=True)
+    jit = best_run(args.repeat, python=False)
+    print(f'1. 60 s paper run: compiled {jit * 1e3:.1f} ms ({60 / jit:.0f}x real time), pure '
+          f'Python {py * 1e3:.1f} ms ({60 / py:.0f}x): {py / jit:.2f}x; target 5000x real time'
+          f' ({"met" if 60 / jit >= 5000 else "NOT met"})')
+
+    params = PlantParams.from_values(defaults('asrc_simulator'))
+    c = defaults('asrc_controller')
+    t0 = time.perf_counter()
+    closed_loop(IvpPlant(params, 'RK45', 1e-6, 1e-8), Controller(c), 3000)
+    ivp = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    closed_loop(Pioneer3(params), Controller(c), 3000)
+    core = time.perf_counter() - t0
+    print(f'2. closed loop 60 s: solve_ivp RK45 rtol 1e-6 {ivp:.2f} s, core {core:.3f} s: '
+          f'{ivp / core:.1f}x; target 20x ({"met" if ivp / core >= 20 else "NOT met"})')
+
+    one = sweep_wall(args.runs, 1)
+    two = sweep_wall(args.runs, 2)
+    rt1 = args.runs * 60.0 / one
+    rt2 = args.runs * 60.0 / two / 2
+    print(f'3. sweep of {args.runs} runs of 60 s: 1 worker {one:.1f} s ({rt1:.0f}x real time '
+          f'per core), 2 workers {two:.1f} s ({rt2:.0f}x per core); 2 over 1: {one / two:.2f}x'
+          f'; targets 20000x per core ({"met" if rt2 >= 20000 else "NOT met"}), 1.8x '
+          f'({"met" if one / two >= 1.8 else "NOT met"})')
+
+    plan = SweepPlan(params_files=('asrc1',), draws=200, perturb=PERTURB, seed=2)
+    specs = plan.runs()
+    for spec in specs[:20]:
+        run_one(plan, spec, series=False)
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    for spec in specs[20:]:
+        run_one(plan, spec, series=False)
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f'4. RSS: max {rss1 / 1024:.0f} MB after 200 runs, grew {(rss1 - rss0) / 1024:.1f} MB'
+          ' over the last 180 (metrics kept, not the series)')
+
+    exe = Path(sys.executable).parent / 'asrc_run'
+    cold = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([str(exe), '--params-file', 'asrc1', '--json'], check=True,
+                       capture_output=True)
+        cold.append(time.perf_counter() - t0)
+    print(f'5. cold asrc_run (60 s run, new process, compiled code from the cache): '
+          f'{min(cold):.2f} s best, {max(cold):.2f} s worst of 3; target < 2 s')
+
+
+if __name__ == '__main__':
+    main()
