@@ -31,7 +31,10 @@ setup(
     description='ASRC and ASMC for a simulated Pioneer 3 on ROS 2 Jazzy',
     license='Apache-2.0',
     python_requires='>=3.10',
-    extras_require={'test': ['pytest', 'hypothesis']},
+    # numba: the compiled kernels (without it the same equations run as Python, slower);
+    # sweep: asrc_sweep's table, progress, Dask cluster and tuning
+    extras_require={'test': ['pytest', 'hypothesis'], 'fast': ['numba'],
+                    'sweep': ['pyarrow', 'tqdm', 'dask', 'distributed', 'optuna']},
     entry_points={
         'console_scripts': [
             'asrc_run = asrc_ros.cli.run:main',

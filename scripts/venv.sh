@@ -35,6 +35,8 @@ if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ] || [ ! -x "$VENV/bin/asr
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$ROOT/requirements.txt"
   "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
     --no-build-isolation -e "$ROOT"
+  # compile the headless loop's kernels once now (about 10 s), not in the first run
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.fastloop >&2
   echo "$WANT" > "$STAMP"
 fi
 # The editable install puts no data files under the prefix: lay out what `ros2 run` and

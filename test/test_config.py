@@ -211,3 +211,12 @@ def test_every_default_is_normalized_to_its_kind(node):
                 assert type(value) is float, (prefix, f.name, value)
             elif spec.kind in ('double_array', 'string_array') and not spec.gain_matrix:
                 assert isinstance(value, tuple), (prefix, f.name, value)
+
+
+def test_an_override_in_exponent_notation_is_a_number():
+    from asrc_ros.core.config import apply_override, load_params
+    params = load_params([])
+    apply_override(params, 'asrc.varpi=5e-1')
+    assert params['asrc_controller']['asrc.varpi'] == 0.5
+    with pytest.raises(Exception, match='must be a double'):
+        apply_override(params, 'asrc.varpi=half')

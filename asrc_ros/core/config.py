@@ -358,6 +358,11 @@ def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, s
     except yaml.YAMLError:
         raise ConfigError(f'--set {text!r}: cannot read the value as YAML') from None
     node, spec = resolve_name(name, text)
+    if spec.kind == 'double' and isinstance(value, str):
+        try:
+            value = float(value)       # 1e-6: YAML 1.1 reads it as a word, a user means a number
+        except ValueError:
+            pass
     try:
         params[node][spec.name] = check_value(spec, value, lenient=True)
     except ValueError as exc:

@@ -12,10 +12,47 @@ of the last period.
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import Sequence
 
 __all__ = ['Encoders']
+
+
+def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_out):
+    """
+    One reading at ``t`` of true angles ``q``: writes the angles ``q_out`` and ``rates``.
+
+    ``hist_t[start:start + count]`` / ``hist_c`` are the earlier readings (times, counts),
+    oldest first; returns the new ``(start, count, full)``, ``full`` when the buffer has no
+    room left (the caller grows it and reads again: nothing has changed that a second call
+    would not do the same way). The equations of :class:`Encoders`, also compiled into the
+    headless loop.
+    """
+    n = len(q)
+    rad = 1.0 / per_rad
+    w = window - 1e-9
+    while count > 1 and t - hist_t[start + 1] >= w:
+        start += 1                          # hist[start]: the latest reading old enough
+        count -= 1
+    if count > 0 and t > hist_t[start]:
+        t0 = hist_t[start]
+        for i in range(n):
+            rates[i] = (math.floor(q[i] * per_rad) - hist_c[start][i]) * rad / (t - t0)
+    if count == 0 or t > hist_t[start + count - 1]:
+        if start + count >= len(hist_t):    # compact to the front
+            for k in range(count):
+                hist_t[k] = hist_t[start + k]
+                for i in range(n):
+                    hist_c[k][i] = hist_c[start + k][i]
+            start = 0
+        if count >= len(hist_t):
+            return start, count, True
+        hist_t[start + count] = t
+        for i in range(n):
+            hist_c[start + count][i] = math.floor(q[i] * per_rad)
+        count += 1
+    for i in range(n):
+        q_out[i] = math.floor(q[i] * per_rad) * rad
+    return start, count, False
 
 
 class Encoders:
@@ -29,7 +66,9 @@ class Encoders:
 
     def reset(self) -> None:
         """Forget every earlier reading."""
-        self._hist: deque[tuple[float, tuple[int, ...]]] = deque()
+        self._hist_t: list[float] = [0.0] * 8
+        self._hist_c: list[list[int]] = [[0] * self.n for _ in range(8)]
+        self._start = self._count = 0
         self._rates = [0.0] * self.n
 
     def counts(self, q: Sequence[float]) -> tuple[int, ...]:
@@ -39,15 +78,13 @@ class Encoders:
 
     def read(self, t: float, q: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Report the encoders' angles and rates at time ``t`` for the true angles ``q``."""
-        counts = self.counts(q)
-        rad = 1.0 / self.per_rad
-        hist = self._hist
-        window = self.window - 1e-9
-        while len(hist) > 1 and t - hist[1][0] >= window:
-            hist.popleft()                      # hist[0]: the latest reading old enough
-        if hist and t > hist[0][0]:
-            t0, c0 = hist[0]
-            self._rates = [(c - b) * rad / (t - t0) for c, b in zip(counts, c0)]
-        if not hist or t > hist[-1][0]:
-            hist.append((t, counts))
-        return tuple(c * rad for c in counts), tuple(self._rates)
+        out = [0.0] * self.n
+        while True:
+            self._start, self._count, full = _encoder_read(
+                t, q, self.per_rad, self.window, self._hist_t, self._hist_c, self._start,
+                self._count, self._rates, out)
+            if not full:
+                return tuple(out), tuple(self._rates)
+            grow = len(self._hist_t)                 # room for more readings per window
+            self._hist_t += [0.0] * grow
+            self._hist_c += [[0] * self.n for _ in range(grow)]

@@ -296,8 +296,8 @@ def max_samples() -> int:
     return int(free // 2 // BYTES_PER_SAMPLE)
 
 
-def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) -> \
-        ExperimentResult:
+def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float,
+        compiled: bool = True) -> ExperimentResult:
     """
     Run one closed-loop experiment of ``duration`` seconds.
 
@@ -309,6 +309,9 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
     duration : float
         Seconds of simulated time (> 0). Its time series must fit in half the memory
         available (:func:`max_samples`): an hour at 50 Hz needs about 0.2 GB.
+    compiled : bool
+        Run the wheeled robot's regular loop compiled (:mod:`~asrc_ros.core.fastloop`, the
+        same equations and the same record) where it applies; False: always the Python loop.
 
     """
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) \
@@ -329,7 +332,22 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
                              f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
                              f'{limit * period:.6g} s fit in the memory available')
     names = session.signal_names + plant.SIGNALS
-    table = np.empty((n, len(names)))
+    table = None
+    if compiled:
+        from .fastloop import run_fast
+        table = run_fast(session, plant, n)
+    if table is None:
+        table = _python_loop(session, plant, n, period, period_ns, len(names))
+    signals = {name: table[:, i] for i, name in enumerate(names)}
+    metrics, derived = metrics_of(signals, sim.plant, settling_band(controller),
+                                  session.law.kind)
+    return ExperimentResult(signals, metrics, derived, session.signal_names)
+
+
+def _python_loop(session: ControlSession, plant, n: int, period: float, period_ns: int,
+                 width: int) -> np.ndarray:
+    """Return the table of ``n`` samples of the loop, every case handled (see :func:`run`)."""
+    table = np.empty((n, width))
     n_ctrl = len(session.signal_names)
     for k in range(n):
         q, q_dot = plant.measure()
@@ -339,7 +357,4 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float) 
             raise AsrcError(f'sample {k} (t = {k * period:g} s) refused: {out.reason}')
         plant.step(out.tau, period)
         table[k, :n_ctrl] = session.record()
-    signals = {name: table[:, i] for i, name in enumerate(names)}
-    metrics, derived = metrics_of(signals, sim.plant, settling_band(controller),
-                                  session.law.kind)
-    return ExperimentResult(signals, metrics, derived, session.signal_names)
+    return table

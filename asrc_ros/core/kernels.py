@@ -18,6 +18,8 @@ Usage::
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import os
 import types
 from typing import Callable, Sequence
@@ -60,21 +62,32 @@ class Kernel:
         """Whether the compiled twin runs."""
         return self.ready() is not self.py
 
+    @property
+    def key(self) -> str:
+        """The hash of the kernel's source and its helpers' (it names the cached code)."""
+        text = ''.join(inspect.getsource(f) for f in (self.py, *self.helpers))
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
     def _compile(self) -> Callable:
         import numba
+        # numba's cache knows the file of a function, not the helpers it calls from other
+        # files: the cached code is named after the hash of every source it compiles, so a
+        # change to any of them compiles anew (a stale kernel would differ from the Python)
+        key = self.key
+        jit = numba.njit(cache=True, nogil=True, error_model='numpy')
         glob = dict(self.py.__globals__)
         for helper in self.helpers:
-            glob[helper.__name__] = numba.njit(cache=True, nogil=True)(_rebind(helper, glob))
-        return numba.njit(cache=True, nogil=True)(_rebind(self.py, glob))
+            glob[helper.__name__] = jit(_rebind(helper, glob, key))
+        return jit(_rebind(self.py, glob, key))
 
     def __call__(self, *args):
         """Call the kernel."""
         return (self._fn or self.ready())(*args)
 
 
-def _rebind(fn: Callable, glob: dict) -> Callable:
-    """``fn`` seeing ``glob`` as its globals (the helpers compiled), same code and name."""
+def _rebind(fn: Callable, glob: dict, key: str) -> Callable:
+    """Return ``fn`` seeing ``glob`` as its globals (the helpers compiled), named by ``key``."""
     out = types.FunctionType(fn.__code__, glob, fn.__name__, fn.__defaults__, fn.__closure__)
-    out.__qualname__ = fn.__qualname__
+    out.__qualname__ = f'{fn.__qualname__}_{key}'
     out.__module__ = fn.__module__
     return out

@@ -95,18 +95,178 @@ def _check_output(tau: list[float], e: list[float], e_dot: list[float]) -> None:
         raise InputError(f'e = {e}, e_dot = {e_dot}: too large, the input is not finite')
 
 
-def _matvec(mat: list[list[float]], vec: list[float]) -> list[float]:
-    return [sum(m_ij * v_j for m_ij, v_j in zip(row, vec)) for row in mat]
+# ---------------------------------------------------------------------------------------------
+# the equations, once: plain Python on sequences, also compiled into the headless loop
+# (asrc_ros.core.fastloop). Index loops in the order of the formulas, so both give the same
+# floats; outputs go to the caller's buffers, the state is never touched here.
+
+def _asrc_update(e, e_dot, dt, theta_hat, gamma, G, Omega, varpi, alpha, alpha3, varsigma,
+                 beta, theta_max, gamma_max, n_theta, xi_power, tau, e_f, theta_new):
+    """
+    One ASRC sample: writes ``tau``, ``e_f`` and the updated ``theta_new``.
+
+    Returns ``(gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, trigger_e,
+    trigger_theta, trigger_gamma, clipped)``.
+    """
+    n = len(e)
+    for i in range(n):                                               # eq. (r)
+        acc = 0.0
+        for j in range(n):
+            acc += Omega[i][j] * e[j]
+        e_f[i] = e_dot[i] + acc
+    ss = 0.0
+    for i in range(n):
+        ss += e_f[i] * e_f[i]
+    norm_e_f = math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        ss += e[i] * e[i]
+    norm_e = math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        ss += e_dot[i] * e_dot[i]
+    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    # Y(xi) = [1, ||xi||(, ||xi||^2)]; rho_hat = Y^T theta_hat + gamma     eq. (rho1)/(rho)
+    xi2 = norm_xi * norm_xi             # products, not **: they overflow to inf, not raise
+    rho_hat = 0.0
+    for i in range(n_theta):
+        rho_hat += theta_hat[i] * (1.0 if i == 0 else (norm_xi if i == 1 else xi2))
+    rho_hat += gamma
+    # delta_tau = rho_hat e_f / max(||e_f||, varpi)                       eq. (input)
+    scale = rho_hat / (norm_e_f if norm_e_f >= varpi else varpi)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += G[i][j] * e_f[j]
+        tau[i] = -e[i] - acc - scale * e_f[i]                          # eq. (input)
+    e_dot_e = 0.0
+    for i in range(n):
+        e_dot_e += e[i] * e_dot[i]
+    trig_e = e_dot_e > 0.0
+    trig_theta = False
+    for i in range(n_theta):
+        if theta_hat[i] <= 0.0:
+            trig_theta = True
+    trig_gamma = gamma <= beta
+    clipped = False
+    gamma_new = gamma
+    if norm_e_f >= varpi:
+        if trig_e or trig_theta or trig_gamma:                         # eq. (gain 13)/(gain 11)
+            branch = 1
+            for i in range(n_theta):
+                yi = 1.0 if i == 0 else (norm_xi if i == 1 else xi2)
+                new = theta_hat[i] + dt * alpha[i] * yi * norm_e_f
+                # projection (not in the paper): a growing step stops on its upper bound
+                if new <= theta_max[i]:
+                    theta_new[i] = new
+                else:
+                    theta_new[i] = theta_max[i]
+                    clipped = True
+            new = gamma + dt * alpha3 * norm_e_f                        # eq. (gain 223)/(222)
+            if new <= gamma_max:
+                gamma_new = new
+            else:
+                gamma_new, clipped = gamma_max, True
+        else:
+            branch = -1
+            for i in range(n_theta):
+                yi = 1.0 if i == 0 else (norm_xi if i == 1 else xi2)
+                new = theta_hat[i] - dt * alpha[i] * yi * norm_e_f
+                # eq. (low bound): a decreasing step stops on its bound
+                if new >= 0.0:
+                    theta_new[i] = new
+                else:
+                    theta_new[i] = 0.0
+                    clipped = True
+            xi_pow = xi2 * norm_xi if xi_power == 3 else xi2 * xi2
+            new = gamma - dt * varsigma * alpha3 * xi_pow
+            if new >= beta:
+                gamma_new = new
+            else:
+                gamma_new, clipped = beta, True
+    else:
+        branch = 0                                                     # eq. (gain 23)/(gain 22)
+        for i in range(n_theta):
+            theta_new[i] = theta_hat[i]
+    return (gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, trig_e,
+            trig_theta, trig_gamma, clipped)
 
 
-def _filtered_error(omega: list[list[float]], e: list[float],
-                    e_dot: list[float]) -> list[float]:
-    """e_f = e_dot + Omega e, eq. (r)."""
-    return [ed + oe for ed, oe in zip(e_dot, _matvec(omega, e))]
+def _asmc_update(e, e_dot, dt, K, Omega, K_bar, K_max, epsilon, beta, u, s):
+    """
+    One ASMC sample, eq. (asmc 1): writes ``u`` and ``s = e_f``.
+
+    Returns ``(K_new, norm_s, norm_e, norm_xi, branch, clipped)``.
+    """
+    n = len(e)
+    for i in range(n):                                               # s = e_f, eq. (r)
+        acc = 0.0
+        for j in range(n):
+            acc += Omega[i][j] * e[j]
+        s[i] = e_dot[i] + acc
+    ss = 0.0
+    for i in range(n):
+        ss += s[i] * s[i]
+    norm_s = math.sqrt(ss)
+    scale = K / (norm_s if norm_s >= epsilon else epsilon)
+    for i in range(n):
+        u[i] = -scale * s[i]
+    clipped = False
+    if K > beta:                                                     # eq. (asmc 1)
+        sgn = (norm_s > epsilon) - (norm_s < epsilon)
+        branch = 1 if sgn >= 0 else -1
+        K_new = K + dt * K_bar * norm_s * sgn
+        if K_new < beta:
+            K_new, clipped = beta, True
+    else:
+        branch = 2
+        K_new = K + dt * beta
+    if K_new > K_max:                                                # projection
+        K_new, clipped = K_max, True
+    ss = 0.0
+    for i in range(n):
+        ss += e[i] * e[i]
+    norm_e = math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        ss += e_dot[i] * e_dot[i]
+    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    return K_new, norm_s, norm_e, norm_xi, branch, clipped
 
 
-def _norm(vec: list[float]) -> float:
-    return math.sqrt(sum(x * x for x in vec))
+def _pid_update(e, e_dot, dt, integral, kp, ki, kd, i_clamp, torque_limit, tau, integral_new,
+                e_f):
+    """
+    One PID sample: writes ``tau``, the new integral and ``e_f = e_dot + e``.
+
+    Returns ``(norm_e, norm_xi, saturated)``.
+    """
+    n = len(e)
+    saturated = False
+    for i in range(n):
+        acc = integral[i] + dt * e[i]
+        if ki[i] > 0.0:
+            bound = i_clamp[i] / ki[i]
+            acc = min(max(acc, -bound), bound)
+        u = -(kp[i] * e[i] + ki[i] * acc + kd[i] * e_dot[i])
+        if abs(u) > torque_limit:
+            saturated = True
+            # conditional integration: keep the old integral if it pushes further out
+            if (u > 0.0) == (-e[i] > 0.0):
+                acc = integral[i]
+                u = -(kp[i] * e[i] + ki[i] * acc + kd[i] * e_dot[i])
+        integral_new[i] = acc
+        tau[i] = u
+        e_f[i] = e_dot[i] + e[i]
+    ss = 0.0
+    for i in range(n):
+        ss += e[i] * e[i]
+    norm_e = math.sqrt(ss)
+    ss = 0.0
+    for i in range(n):
+        ss += e_dot[i] * e_dot[i]
+    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    return norm_e, norm_xi, saturated
 
 
 class _LawBase:
@@ -329,49 +489,12 @@ class AsrcLaw(_LawBase):
         p = self.params
         s = self.state
         e, e_dot = _read_errors(e, e_dot, dt, p.n)
-        e_f = _filtered_error(p.Omega, e, e_dot)                     # eq. (r)
-        norm_e_f = _norm(e_f)
-        norm_e = _norm(e)
-        norm_xi = math.sqrt(norm_e * norm_e + sum(x * x for x in e_dot))
-        theta_hat = s.theta_hat
-        gamma = s.gamma
-        # Y(xi) = [1, ||xi||(, ||xi||^2)]; rho_hat = Y^T theta_hat + gamma  eq. (rho1)/(rho)
-        xi2 = norm_xi * norm_xi             # products, not **: they overflow to inf, not raise
-        y = [1.0, norm_xi, xi2][:p.n_theta]
-        rho_hat = sum(t * yi for t, yi in zip(theta_hat, y)) + gamma
-        # delta_tau = rho_hat e_f / max(||e_f||, varpi)                      eq. (input)
-        scale = rho_hat / (norm_e_f if norm_e_f >= p.varpi else p.varpi)
-        g_e_f = _matvec(p.G, e_f)
-        tau = [-ei - gi - scale * fi for ei, gi, fi in zip(e, g_e_f, e_f)]  # eq. (input)
+        tau, e_f, theta_hat = [0.0] * p.n, [0.0] * p.n, [0.0] * p.n_theta
+        gamma, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_theta, t_gamma, \
+            clipped = _asrc_update(e, e_dot, dt, s.theta_hat, s.gamma, p.G, p.Omega, p.varpi,
+                                   p.alpha, p.alpha3, p.varsigma, p.beta, p.theta_hat_max,
+                                   p.gamma_max, p.n_theta, p.xi_power, tau, e_f, theta_hat)
         _check_output(tau, e, e_dot)
-
-        e_dot_e = sum(a * b for a, b in zip(e, e_dot))
-        triggers = (e_dot_e > 0.0, any(t <= 0.0 for t in theta_hat), gamma <= p.beta)
-        clipped = False
-        if norm_e_f >= p.varpi:
-            if any(triggers):                                         # eq. (gain 13)/(gain 11)
-                branch = Branch.GROW
-                new_theta = [t + dt * a * yi * norm_e_f
-                             for t, a, yi in zip(theta_hat, p.alpha, y)]
-                new_gamma = gamma + dt * p.alpha3 * norm_e_f           # eq. (gain 223)/(222)
-                # projection (not in the paper): a growing step stops on its upper bound
-                theta_hat = [t if t <= t_max else t_max
-                             for t, t_max in zip(new_theta, p.theta_hat_max)]
-                gamma = new_gamma if new_gamma <= p.gamma_max else p.gamma_max
-                clipped = theta_hat != new_theta or gamma != new_gamma
-            else:
-                branch = Branch.DECAY
-                new_theta = [t - dt * a * yi * norm_e_f
-                             for t, a, yi in zip(theta_hat, p.alpha, y)]
-                xi_pow = xi2 * norm_xi if p.xi_power == 3 else xi2 * xi2
-                new_gamma = gamma - dt * p.varsigma * p.alpha3 * xi_pow
-                # eq. (low bound): a decreasing step stops on its bound
-                theta_hat = [t if t >= 0.0 else 0.0 for t in new_theta]
-                gamma = new_gamma if new_gamma >= p.beta else p.beta
-                clipped = theta_hat != new_theta or gamma != new_gamma
-        else:
-            branch = Branch.HOLD                                      # eq. (gain 23)/(gain 22)
-
         s.theta_hat_used, s.gamma_used = s.theta_hat, s.gamma
         s.theta_hat = theta_hat
         s.gamma = gamma
@@ -381,8 +504,8 @@ class AsrcLaw(_LawBase):
         s.norm_e_f = norm_e_f
         s.norm_xi = norm_xi
         s.e_dot_e = e_dot_e
-        s.branch = branch
-        s.triggers = triggers
+        s.branch = Branch(branch)
+        s.triggers = (t_e, t_theta, t_gamma)
         s.clipped = clipped
         return tau
 
@@ -492,31 +615,17 @@ class AsmcLaw(_LawBase):
         p = self.params
         st = self.state
         e, e_dot = _read_errors(e, e_dot, dt, p.n)
-        s = _filtered_error(p.Omega, e, e_dot)                        # s = e_f, eq. (r)
-        norm_s = _norm(s)
-        K = st.K
-        scale = K / (norm_s if norm_s >= p.epsilon else p.epsilon)
-        u = [-scale * si for si in s]
+        u, s = [0.0] * p.n, [0.0] * p.n
+        K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
+            e, e_dot, dt, st.K, p.Omega, p.K_bar, p.K_max, p.epsilon, p.beta, u, s)
         _check_output(u, e, e_dot)
-        clipped = False
-        if K > p.beta:                                           # eq. (asmc 1)
-            sgn = (norm_s > p.epsilon) - (norm_s < p.epsilon)
-            branch = Branch.GROW if sgn >= 0 else Branch.DECAY
-            new_K = K + dt * p.K_bar * norm_s * sgn
-            if new_K < p.beta:
-                new_K, clipped = p.beta, True
-        else:
-            branch = Branch.FLOOR
-            new_K = K + dt * p.beta
-        if new_K > p.K_max:                                           # projection
-            new_K, clipped = p.K_max, True
-        st.K_used = K
-        st.K = new_K
+        st.K_used = st.K
+        st.K = K_new
         st.s = s
         st.norm_s = norm_s
-        st.norm_e = _norm(e)
-        st.norm_xi = math.sqrt(st.norm_e * st.norm_e + sum(x * x for x in e_dot))
-        st.branch = branch
+        st.norm_e = norm_e
+        st.norm_xi = norm_xi
+        st.branch = Branch(branch)
         st.clipped = clipped
         return u
 
@@ -603,29 +712,15 @@ class PidLaw(_LawBase):
         p = self.params
         st = self.state
         e, e_dot = _read_errors(e, e_dot, dt, p.n)
-        tau = []
-        integrals = []
-        saturated = False
-        for i in range(p.n):
-            integral = st.integral[i] + dt * e[i]
-            if p.ki[i] > 0.0:
-                bound = p.i_clamp[i] / p.ki[i]
-                integral = min(max(integral, -bound), bound)
-            u = -(p.kp[i] * e[i] + p.ki[i] * integral + p.kd[i] * e_dot[i])
-            if abs(u) > p.torque_limit:
-                saturated = True
-                # conditional integration: keep the old integral if it pushes further out
-                if (u > 0.0) == (-e[i] > 0.0):
-                    integral = st.integral[i]
-                    u = -(p.kp[i] * e[i] + p.ki[i] * integral + p.kd[i] * e_dot[i])
-            integrals.append(integral)
-            tau.append(u)
+        tau, integral, e_f = [0.0] * p.n, [0.0] * p.n, [0.0] * p.n
+        norm_e, norm_xi, saturated = _pid_update(e, e_dot, dt, st.integral, p.kp, p.ki, p.kd,
+                                                 p.i_clamp, p.torque_limit, tau, integral, e_f)
         _check_output(tau, e, e_dot)
-        st.integral = integrals
-        st.norm_e = _norm(e)
-        st.norm_xi = math.sqrt(st.norm_e * st.norm_e + sum(x * x for x in e_dot))
+        st.integral = integral
+        st.norm_e = norm_e
+        st.norm_xi = norm_xi
         st.saturated = saturated
-        st.e_f = [a + b for a, b in zip(e_dot, e)]
+        st.e_f = e_f
         return tau
 
 

@@ -1,0 +1,116 @@
+"""The compiled headless loop: the same record as the Python loop, and where it steps aside."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asrc_ros.core import experiment, fastloop
+from asrc_ros.core.config import apply_override, load_params
+from asrc_ros.core.kernels import Kernel
+from asrc_ros.core.plants import make_plant
+from asrc_ros.core.session import ControlSession
+
+pytestmark = pytest.mark.skipif(not fastloop.LOOP.compiled, reason='numba not installed')
+
+#: the two columns the Python loop computes with CPython's math.hypot and the kernel with the
+#: C library's: equal to an ulp, not always bit for bit
+HYPOT = ('norm_e_f', 'norm_tau')
+
+
+def _params(files, sets=()):
+    params = load_params([Path('config') / f'{f}.yaml' for f in files])
+    for text in sets:
+        apply_override(params, text)
+    return params
+
+
+@pytest.mark.parametrize('files, sets', [
+    (('pioneer3', 'asrc1'), ()),
+    (('pioneer3', 'asrc1'), ('asrc.varpi=0.1',)),
+    (('pioneer3', 'asrc2'), ()),
+    (('pioneer3', 'asmc'), ()),
+    (('pioneer3', 'pid'), ()),
+    (('pioneer3', 'asrc1'), ('pioneer3.payload_mass=7.0', 'pioneer3.coulomb_friction=0.3',
+                             'pioneer3.stribeck_friction=0.05', 'command_units_per_nm=150.0',
+                             'pioneer3.velocity_window=0.05')),
+    (('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3', 'pioneer3.slip_per_nm=0.1',
+                            'trajectory.kind=straight')),
+    (('pioneer3', 'pid'), ('trajectory.kind=lawnmower',)),
+], ids=['asrc1', 'varpi0.1', 'asrc2', 'asmc', 'pid', 'heavy-slow-encoder', 'saturating',
+        'lawnmower'])
+def test_the_compiled_loop_records_what_the_python_loop_records(files, sets):
+    params = _params(files, sets)
+    a = experiment.run(params['asrc_controller'], params['asrc_simulator'], 30.0)
+    b = experiment.run(params['asrc_controller'], params['asrc_simulator'], 30.0,
+                       compiled=False)
+    assert list(a.signals) == list(b.signals)
+    for name, x in b.signals.items():
+        if name in HYPOT:
+            np.testing.assert_allclose(a.signals[name], x, rtol=5e-16, atol=0, err_msg=name)
+        else:
+            np.testing.assert_array_equal(a.signals[name], x, err_msg=name)
+    for key, value in b.metrics.items():
+        if isinstance(value, float):
+            assert a.metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        else:
+            assert a.metrics[key] == value, key
+
+
+def test_the_saturating_case_does_saturate():
+    params = _params(('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3',))
+    r = experiment.run(params['asrc_controller'], params['asrc_simulator'], 5.0)
+    assert np.max(np.abs(r.signals['tau_r'])) > 0.3 * 300.0     # the law asked for more
+
+
+def test_the_loop_steps_aside_where_the_session_would_re_anchor():
+    # rates averaged over 1 s lag the angles' motion by far more than 1 mrad: a "jump"
+    params = _params(('pioneer3', 'asrc1'), ('max_joint_jump=0.001',
+                                             'pioneer3.velocity_window=1.0'))
+    session = ControlSession(params['asrc_controller'])
+    plant = make_plant('pioneer3')
+    assert fastloop.eligible(session, plant)
+    assert fastloop.run_fast(session, plant, 100) is None
+    r = experiment.run(params['asrc_controller'], params['asrc_simulator'], 2.0)
+    assert r.signals['reanchors'][-1] > 0                    # the Python path ran it
+
+
+def test_the_arm_and_an_absolute_trajectory_run_in_python():
+    arm = _params(('arm2',))
+    assert not fastloop.eligible(ControlSession(arm['asrc_controller']), make_plant('arm2'))
+    p = _params(('pioneer3', 'asrc1'))
+    session, plant = ControlSession(p['asrc_controller']), make_plant('pioneer3')
+    plant.step([0.5, 0.5], 0.02)                             # not a fresh plant
+    assert not fastloop.eligible(session, plant)
+
+
+def test_a_change_to_any_helper_renames_the_cached_kernel():
+    def f(x):
+        return g(x)
+
+    def g(x):
+        return x + 1.0
+
+    def g2(x):
+        return x + 2.0
+    assert Kernel(f, helpers=(g,)).key == Kernel(f, helpers=(g,)).key
+    assert Kernel(f, helpers=(g,)).key != Kernel(f, helpers=(g2,)).key
+
+
+def test_without_numba_the_same_run_gives_the_same_metrics():
+    exe = Path(sys.executable).parent / 'asrc_run'
+    out = {}
+    for jit in ('1', '0'):
+        done = subprocess.run([str(exe), '--params-file', 'asrc1', '--duration', '10',
+                               '--json'], capture_output=True, text=True, timeout=120,
+                              env={**os.environ, 'ASRC_JIT': jit,
+                                   'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+        assert done.returncode == 0, done.stderr
+        out[jit] = json.loads(done.stdout)
+    for key, value in out['0'].items():
+        if isinstance(value, float):
+            assert out['1'][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
