@@ -95,7 +95,7 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'control',
 PARAMETER_EVENTS = Topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', 'control',
                          'every node: parameter changes')
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'control',
-                    'recorder: messages written per topic')
+                    "recorder: messages written per topic; simulator: the loop's timeliness")
 
 TOPICS: tuple[Topic, ...] = (JOINT_STATES, WHEEL_TORQUES, DESIRED, STATE, ODOM, GROUND_TRUTH,
                              PAYLOAD, *PATHS, CMD_VEL, JOINT_TRAJECTORY, CLOCK,

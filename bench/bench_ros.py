@@ -8,7 +8,10 @@ Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
   over ``--jitter-seconds`` (default 600, the issue's 10 minutes);
 - ``maxrate``: the highest control rate at which fewer than 0.1 % of periods miss their
   command (the command answering a JointState arrives before the next one is due);
-- ``lockstep``: wall time and real-time factor of the 60 s paper run through both nodes.
+- ``lockstep``: wall time and real-time factor of the 60 s paper run through both nodes;
+- ``kilohertz``: both nodes free-running at ``--khz-rate`` (default 1000 Hz) for
+  ``--khz-seconds`` (default 600): the share of the simulator's periods stepped without the
+  answer to its last JointState, from its /diagnostics (target < 0.1 %).
 
 Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID are set here.
@@ -40,8 +43,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def spawn(args):
-    return subprocess.Popen([sys.executable, *args], stdout=subprocess.DEVNULL,
+def spawn(args, prefix=()):
+    return subprocess.Popen([*prefix, sys.executable, *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
 
 
@@ -213,6 +216,53 @@ def maxrate(args):
           '(controller with the EventsExecutor)')
 
 
+def kilohertz(args):
+    from diagnostic_msgs.msg import DiagnosticArray
+    ros_args = ['--ros-args', '-p', f'rate_hz:={float(args.khz_rate)}', '-p',
+                f'monitor_rate_hz:={float(args.khz_monitor)}']
+    rt = ('chrt', '-f', str(args.khz_rt)) if args.khz_rt else ()
+    sim = spawn(['-m', 'asrc_ros.nodes.simulator', '--executor', args.khz_executor, *ros_args,
+                 '-p', f'path_length:={args.khz_path_length}'], rt)
+    ctrl = spawn(['-m', 'asrc_ros.nodes.controller', '--executor', args.khz_executor,
+                  *ros_args], rt)
+    node = rclpy.create_node('asrc_bench_khz')
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    last: dict[str, int] = {}
+
+    def on_diag(msg):
+        for status in msg.status:
+            if status.name == 'asrc_simulator: loop':
+                last.update({kv.key: int(kv.value) for kv in status.values})
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
+    try:
+        deadline = time.monotonic() + 30
+        while last.get('answered_periods', 0) < 2 * args.khz_rate and \
+                time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        first = dict(last)
+        end = time.monotonic() + args.khz_seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.1)
+        final = dict(last)
+    finally:
+        stop(ctrl)
+        stop(sim)
+        ex.shutdown()
+        node.destroy_node()
+    if not first or not final:
+        raise SystemExit('bench: no /diagnostics from the simulator')
+    answered = final['answered_periods'] - first['answered_periods']
+    late = final['late_periods'] - first['late_periods']
+    periods = final['periods'] - first['periods']
+    print(f'{args.khz_rate:g} Hz free-running, both nodes, {args.khz_seconds:g} s '
+          f'({args.khz_executor} executors, monitor_rate_hz {args.khz_monitor:g}, path_length '
+          f'{args.khz_path_length}'
+          f'{f", SCHED_FIFO {args.khz_rt}" if args.khz_rt else ""}): {periods} periods stepped '
+          f'({periods / args.khz_seconds:.1f} per s), {late} without the answer to the last '
+          f'sample: {100 * late / max(1, answered + late):.3f} % (target < 0.1 %)')
+
+
 def lockstep(args):
     from asrc_ros.processes import run_ros
     from asrc_ros.core.config import load_params
@@ -229,8 +279,18 @@ def lockstep(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    ap.add_argument('parts', nargs='*', default=['latency', 'maxrate', 'lockstep', 'jitter'],
-                    choices=['latency', 'jitter', 'maxrate', 'lockstep'])
+    ap.add_argument('parts', nargs='*', default=['latency', 'maxrate', 'lockstep', 'jitter',
+                                                 'kilohertz'],
+                    choices=['latency', 'jitter', 'maxrate', 'lockstep', 'kilohertz'])
+    ap.add_argument('--khz-rate', type=float, default=1000.0)
+    ap.add_argument('--khz-seconds', type=float, default=600.0)
+    ap.add_argument('--khz-executor', default='events', choices=['events', 'single'])
+    ap.add_argument('--khz-rt', type=int, default=0, metavar='PRIO',
+                    help='run both nodes SCHED_FIFO at this priority (chrt -f; needs root)')
+    ap.add_argument('--khz-path-length', type=int, default=600,
+                    help="the simulator's path_length (600 poses take 2.6 ms to publish)")
+    ap.add_argument('--khz-monitor', type=float, default=50.0,
+                    help='monitor_rate_hz of both nodes (0: every period)')
     ap.add_argument('--samples', type=int, default=1000, help='latency samples per setup')
     ap.add_argument('--jitter-seconds', type=float, default=600.0)
     ap.add_argument('--rate-seconds', type=float, default=5.0, help='seconds per rate tried')

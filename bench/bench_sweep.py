@@ -1,16 +1,21 @@
 """
 The speed targets of sweeps, side by side with their baselines, in one process; asserts nothing.
 
-1. one 60 s paper run (ASRC1, the full record and its metrics): the Pioneer's RK4 loop
-   compiled (numba, the default) against the same loop as pure Python (its one source), and
-   the real-time factor against the target 5,000x;
+1. one 60 s paper run (ASRC1, the full record and its metrics) as ``asrc_run`` runs it: the
+   compiled loop (``core/fastloop.py``, the default) against the Python loop of the same
+   equations (``compiled=False`` and the plant's own kernel as Python: what runs without
+   numba), and the real-time factor against the target 5,000x;
 2. the closed loop with the plant integrated by ``solve_ivp`` (RK45 at the core's accuracy,
-   see ``bench_core.py``) against the core, and the target 20x;
+   see ``bench_core.py``, the law in Python) against the compiled run (target 20x), and
+   against the same Python loop with the core's compiled plant step;
 3. a sweep of ``--runs`` 60 s runs (Monte Carlo draws of the plant) on a local Dask cluster of
    one and of two workers: aggregate real-time factor per core (target 20,000x) and the
    speed-up of two workers over one (target 1.8x);
 4. memory: the RSS growth over 200 runs in this process with only metrics kept;
-5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s).
+5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s);
+6. the alternative not chosen, measured: the plant's 60 s of RK4 substeps with numpy across
+   ``L`` lanes (the wheel dynamics and friction's saturated branch only, no law, no payload,
+   no ground truth: a lower bound of that design's cost), per lane, beside the compiled run.
 
 Run: ``.venv/bin/python bench/bench_sweep.py [--runs 200] [--repeat 5]``.
 """
@@ -49,10 +54,11 @@ def best_run(repeat: int, python: bool) -> float:
     kernel._fn = kernel.py if python else saved      # the same function, not compiled
     try:
         c, s = defaults('asrc_controller'), defaults('asrc_simulator')
+        run(c, s, 1.0, compiled=not python)
         walls = []
         for _ in range(repeat):
             t0 = time.perf_counter()
-            run(c, s, 60.0)
+            run(c, s, 60.0, compiled=not python)
             walls.append(time.perf_counter() - t0)
         return min(walls)
     finally:
@@ -66,6 +72,38 @@ def sweep_wall(runs: int, workers: int) -> float:
         t0 = time.perf_counter()
         ex.run(plan, plan.runs(), lambda r: None)
         return time.perf_counter() - t0
+
+
+def numpy_lanes_plant_s(lanes: int, seconds: float = 60.0) -> float:
+    """Return the wall time per lane of the plant's RK4 substeps with numpy across lanes."""
+    import math
+    import numpy as np
+    p = PlantParams()
+    rng = np.random.default_rng(0)
+    m11 = np.full(lanes, 0.05) * (1 + 0.1 * rng.random(lanes))
+    m12 = np.full(lanes, 0.01)
+    cv, fc = p.viscous_friction, p.coulomb_friction
+    wr, wl = np.full(lanes, 1.0), np.full(lanes, 1.0)
+    u_r, u_l = np.full(lanes, 0.3), np.full(lanes, 0.25)
+    h, om = 1e-3, 2 * math.pi * 0.5
+
+    def accel(wr, wl, pr, pl):
+        fr = cv * wr + np.where(wr > 0, fc, -fc)
+        fl = cv * wl + np.where(wl > 0, fc, -fc)
+        dr, dl = pr - fr, pl - fl
+        return m11 * dr + m12 * dl, m12 * dr + m11 * dl
+    t0 = time.perf_counter()
+    for i in range(int(seconds / h)):
+        t = i * h
+        pr2 = u_r - 0.007 * math.sin(om * (t + h / 2))
+        pl2 = u_l - 0.007 * math.cos(om * (t + h / 2))
+        a1 = accel(wr, wl, u_r, u_l)
+        a2 = accel(wr + h / 2 * a1[0], wl + h / 2 * a1[1], pr2, pl2)
+        a3 = accel(wr + h / 2 * a2[0], wl + h / 2 * a2[1], pr2, pl2)
+        a4 = accel(wr + h * a3[0], wl + h * a3[1], u_r, u_l)
+        wr = wr + h / 6 * (a1[0] + 2 * (a2[0] + a3[0]) + a4[0])
+        wl = wl + h / 6 * (a1[1] + 2 * (a2[1] + a3[1]) + a4[1])
+    return (time.perf_counter() - t0) / lanes
 
 
 def main() -> None:
@@ -88,8 +126,10 @@ def main() -> None:
     t0 = time.perf_counter()
     closed_loop(Pioneer3(params), Controller(c), 3000)
     core = time.perf_counter() - t0
-    print(f'2. closed loop 60 s: solve_ivp RK45 rtol 1e-6 {ivp:.2f} s, core {core:.3f} s: '
-          f'{ivp / core:.1f}x; target 20x ({"met" if ivp / core >= 20 else "NOT met"})')
+    print(f'2. closed loop 60 s, plant by solve_ivp RK45 rtol 1e-6: {ivp:.2f} s; the compiled '
+          f'run {jit * 1e3:.1f} ms: {ivp / jit:.0f}x (target 20x: '
+          f'{"met" if ivp / jit >= 20 else "NOT met"}); the same Python loop with the core\'s '
+          f'compiled plant step {core:.3f} s: {ivp / core:.1f}x')
 
     one = sweep_wall(args.runs, 1)
     two = sweep_wall(args.runs, 2)
@@ -120,6 +160,12 @@ def main() -> None:
         cold.append(time.perf_counter() - t0)
     print(f'5. cold asrc_run (60 s run, new process, compiled code from the cache): '
           f'{min(cold):.2f} s best, {max(cold):.2f} s worst of 3; target < 2 s')
+
+    for lanes in (100, 1000, 10000):
+        per = numpy_lanes_plant_s(lanes, 10.0) * 6.0          # 10 s timed, scaled to 60 s
+        print(f'6. numpy across {lanes:5d} lanes, the plant\'s substeps alone: '
+              f'{per * 1e3:.2f} ms per lane per 60 s (the whole compiled run: '
+              f'{jit * 1e3:.1f} ms)')
 
 
 if __name__ == '__main__':

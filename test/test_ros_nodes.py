@@ -582,3 +582,32 @@ def test_the_arm_through_every_tool(tmp_path):
     assert (same['samples'], same['matched'], same['max_tau_difference']) == (2000, 2000, 0.0)
     replayed = read_run(tmp_path / 'same')
     assert replayed.result.metrics.as_dict() == recorded.result.metrics.as_dict()
+
+
+def test_monitoring_topics_decimate_and_the_simulator_reports_its_timeliness(ros):
+    """monitor_rate_hz: ~/state and odom at 10 Hz of a 50 Hz loop; /diagnostics counts."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
+    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'monitor_rate_hz': 10.0}})
+    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {'monitor_rate_hz': 10.0}})
+    js, states, odom, torques, diags = [], [], [], [], []
+    ros.node.create_subscription(JointState, 'joint_states', js.append, QOS)
+    ros.node.create_subscription(JointState, 'asrc_controller/state', states.append, QOS)
+    ros.node.create_subscription(Odometry, 'odom', odom.append, QOS)
+    ros.node.create_subscription(Float64MultiArray, 'wheel_torques', torques.append, QOS)
+
+    def on_diag(m):
+        diags.extend(s for s in m.status if s.name == 'asrc_simulator: loop')
+    ros.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
+    ros.spin_until(lambda: len(states) > 3 and len(diags) > 1, DISCOVERY,
+                   'decimated states and the diagnostics')
+    n0 = [len(x) for x in (js, states, odom, torques)]
+    ros.spin_for(3.0)
+    n_js, n_state, n_odom, n_tau = (len(x) - n for x, n in zip((js, states, odom, torques), n0))
+    assert n_js > 100 and n_tau > 100                   # the loop itself at 50 Hz
+    assert n_state == pytest.approx(n_js / 5, abs=3)    # every fifth sample
+    assert n_odom == pytest.approx(n_js / 5, abs=3)
+    values = {kv.key: int(kv.value) for kv in diags[-1].values}
+    assert values['periods'] > 100
+    assert values['answered_periods'] + values['late_periods'] > 100
+    assert values['late_periods'] <= 0.05 * values['answered_periods']   # 50 Hz: in time

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -93,6 +94,7 @@ def _parser() -> argparse.ArgumentParser:
                     help='the table: runs.parquet (default) or runs.csv')
     ap.add_argument('--no-series', action='store_true',
                     help='keep no series (no percentile bands): metrics only')
+    ap.add_argument('--title', default='Sweep report', help='the heading of report.md')
     ap.add_argument('--json', action='store_true', help='print the summary as one JSON object')
     return ap
 
@@ -151,7 +153,8 @@ def preflight(plan: SweepPlan) -> None:
 
 
 def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
-           figures: bool, tuning: list | None = None) -> dict:
+           figures: bool, tuning: list | None = None, title: str = 'Sweep report',
+           command: str = '') -> dict:
     """Write the table, the series, the summary, the report and (``figures``) the pictures."""
     from ..sweep import report
     rows = store.rows()
@@ -161,6 +164,8 @@ def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
     summary = report.summarize(rows, planned)
     summary['plan'] = plan.to_dict()
     summary['table'] = table.name
+    if command:
+        summary['command'] = command
     if tuning is not None:
         summary['tuning'] = {'sampler': plan.sampler, 'objectives': list(plan.objectives),
                              'trials': plan.trials, 'front': tuning}
@@ -170,7 +175,7 @@ def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
                          store.root)
         summary['figures'] = [p.name for p in drawn]
     store.write_json('summary.json', summary)
-    (store.root / 'report.md').write_text(report.markdown(summary))
+    (store.root / 'report.md').write_text(report.markdown(summary, title))
     return summary
 
 
@@ -227,8 +232,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         bar.close()
     try:
+        command = shlex.join(['asrc_sweep', *(sys.argv[1:] if argv is None else argv)])
         summary = finish(store, plan, total, args.format, figures=bool(args.out),
-                         tuning=tuning)
+                         tuning=tuning, title=args.title, command=command)
     except AsrcError as exc:
         return fail(PROG, str(exc))
     if interrupted:

@@ -26,9 +26,12 @@ a decreasing step that would cross a bound stops on it (``state.clipped``). A ga
 its bound then satisfies the growth condition ``{theta_hat_i <= 0} U {gamma <= beta}`` at the next
 sample, exactly as the law is written.
 
-The inner loop is plain Python arithmetic on float lists: for the 2-DOF robot this is several
-times faster than numpy on 2-element arrays (see ``bench/bench_core.py``). numpy is used only to
-validate matrices when a law is built.
+Each law's equations are one plain function on sequences (``_asrc_update``,
+``_asmc_update``, ``_pid_update``): the classes call it on float lists, for the 2-DOF robot
+several times faster than numpy on 2-element arrays (``bench/bench_core.py``), and the
+headless loop compiles the very same function with numba (:mod:`asrc_ros.core.fastloop`), so
+there is one source of the equations. numpy is used only to validate matrices when a law is
+built.
 """
 
 from __future__ import annotations

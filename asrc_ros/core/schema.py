@@ -69,6 +69,10 @@ class SimulatorNodeParams:
                                       'many subscribers.', lo=0, hi=1000, read_only=True)
     duration: float = param(0.0, 'double', 'Stop stepping after this much simulated time; 0: '
                             'run until stopped.', lo=0.0, hi=1e7, unit='s', read_only=True)
+    monitor_rate_hz: float = param(0.0, 'double', 'Rate of odom, ground_truth and ~/payload, '
+                                   'which the loop does not need; 0: every period. About 50 '
+                                   'for rates of hundreds of Hz.', lo=0.0, hi=10000.0,
+                                   unit='Hz', read_only=True)
     odom_frame: str = param('odom', 'string', 'Mobile base: frame of the odometry and paths.',
                             read_only=True)
     path_length: int = param(600, 'integer', 'Mobile base: poses kept in each nav_msgs/Path '

@@ -130,6 +130,10 @@ class SessionParams:
     joint_labels: tuple[str, ...] = param(('r', 'l'), 'string_array', 'The suffixes of their '
                                           'signals in ~/state (q_r, tau_l ...).',
                                           read_only=True)
+    monitor_rate_hz: float = param(0.0, 'double', 'Rate of ~/state and desired_joint_states, '
+                                   'which the loop does not need; 0: every sample. About 50 '
+                                   'for control rates of hundreds of Hz.', lo=0.0, hi=10000.0,
+                                   unit='Hz', read_only=True)
     publish_on: str = param('joint_state', 'string', 'joint_state: one command per arriving '
                             'JointState (lowest latency, lockstep); timer: commands from a '
                             'timer at rate_hz on the node clock.',

@@ -133,10 +133,15 @@ class AsrcController(LifecycleNode):
         self._state_msg = JointState(name=list(session.signal_names))
         self._desired_msg = JointState(name=list(joints))
         period = session.period
+        monitor = session.config.session.monitor_rate_hz
+        self._monitor_every = max(1, round(session.config.session.rate_hz / monitor)) \
+            if monitor > 0.0 else 1
         self._timer_mode = session.config.session.publish_on == 'timer'
         if self._timer_mode:
             self._entities.append(self.create_timer(period, self._on_timer))
-        self._entities.append(self.create_timer(period, self._on_watchdog))
+        # the watchdog: every period, but not more often than 200 Hz (a 1 kHz loop need not
+        # wake it 1000 times a second to notice sensor_timeout, 0.1 s by default)
+        self._entities.append(self.create_timer(max(period, 0.005), self._on_watchdog))
         limits = ', '.join(f'{x:g}' for x in session.config.session.limits)
         self.get_logger().info(
             f"{session.law.kind} on {', '.join(map(repr, joints))}, {1.0 / period:g} Hz, "
@@ -332,6 +337,10 @@ class AsrcController(LifecycleNode):
             self.get_logger().info(f're-anchored the trajectory: {session.reason}',
                                    throttle_duration_sec=1.0)
         self._publish_torque(tau, answers=stamp)
+        if self._monitor_every > 1 and round(
+                (int(stamp.sec) * 10 ** 9 + int(stamp.nanosec)) / session.period_ns) \
+                % self._monitor_every:
+            return                               # monitoring decimated (monitor_rate_hz)
         stamp = Time(sec=int(stamp.sec), nanosec=int(stamp.nanosec))   # rosbags' -> rclpy's
         record = session.record(self._stale)
         state = self._state_msg

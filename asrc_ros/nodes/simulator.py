@@ -50,6 +50,7 @@ import math
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -111,6 +112,11 @@ class AsrcSimulator(Node):
         self._answered = False                # lockstep: a command has answered once
         self.resent = 0
         self.missed_commands = 0
+        # free-running: periods stepped with the answer to the last JointState, and without
+        self._cmd_label = ''
+        self._js_label = ''
+        self.answered_periods = 0
+        self.late_periods = 0
         self._started = False
         self._done = False
         self._tick_wall = 0.0                 # free-running: when the plant last stepped
@@ -134,6 +140,8 @@ class AsrcSimulator(Node):
         self._cmd_sub = self.create_subscription(Float64MultiArray, c.WHEEL_TORQUES.name,
                                                  self._on_command, QOS[c.WHEEL_TORQUES.qos])
         self.create_service(Trigger, '~/reset', self._on_reset)
+        self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
+        self.create_timer(1.0, self._publish_diagnostics)
 
         self._js = JointState(name=list(plant.joints))
         self._payload_msg = JointState(name=['payload_on', 'payload_mass', 'payload_x'])
@@ -147,6 +155,11 @@ class AsrcSimulator(Node):
             path.header.frame_id = v['odom_frame']
         self._path_length = int(v['path_length']) if self._mobile else 0
         self._path_every = max(1, int(round(0.1 / self._period)))
+        self._monitor_every = m = max(1, round(v['rate_hz'] / v['monitor_rate_hz'])) \
+            if v['monitor_rate_hz'] > 0.0 else 1
+        # the paths' poses (0.1 s apart) and their publishing (1 s) on monitored periods
+        self._path_every = m * max(1, round(self._path_every / m))
+        self._path_publish_every = m * max(1, round(max(1, round(1.0 / self._period)) / m))
 
         self._start_timer = self.create_timer(0.01, self._maybe_start)
         if self._lockstep:
@@ -181,6 +194,7 @@ class AsrcSimulator(Node):
         self._odo_des = WheelOdometry(p.wheel_radius, p.track_width, p.cm_offset)
         self._qd_last = (0.0, 0.0)                 # the desired robot starts where q = 0
         self._n_des = 0
+        self._t_des_path = -math.inf              # stamp of the last desired path pose
         for path in getattr(self, '_paths', ()):
             path.poses = []
 
@@ -237,6 +251,7 @@ class AsrcSimulator(Node):
         else:
             self._cmd = data
             self._cmd_wall = time.monotonic()
+            self._cmd_label = msg.layout.dim[0].label if msg.layout.dim else ''
 
     def _tick(self) -> None:
         if not self._started or self._done:
@@ -256,7 +271,32 @@ class AsrcSimulator(Node):
             cmd = self._zero
         else:
             cmd = self._cmd
+        if self._cmd_wall > -math.inf:       # the controller is there: was it in time?
+            if self._cmd_label == self._js_label:
+                self.answered_periods += 1
+            else:
+                self.late_periods += 1
         self._advance(cmd, dt)
+
+    def _publish_diagnostics(self) -> None:
+        """Publish the loop's timeliness on /diagnostics (rqt_robot_monitor, bench_ros.py).
+
+        Free-running: ``answered_periods`` stepped with the command answering the JointState
+        before, ``late_periods`` with an older one; lockstep: ``missed_commands``.
+        """
+        total = self.answered_periods + self.late_periods
+        late = self.late_periods / total if total else 0.0
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK if late < 0.001 else DiagnosticStatus.WARN,
+            name=f'{self.get_name()}: loop', hardware_id='',
+            message=f'{100 * late:.3f} % of periods without the answer to the last sample')
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ('periods', self._k), ('answered_periods', self.answered_periods),
+            ('late_periods', self.late_periods), ('missed_commands', self.missed_commands),
+            ('resent', self.resent))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
 
     def _lockstep_watchdog(self) -> None:
         if self._awaiting is None or self._done:
@@ -322,7 +362,13 @@ class AsrcSimulator(Node):
         if self._lockstep:
             self._awaiting = stamp_label(stamp)
             self._published_wall = self._sent_wall = time.monotonic()
+        else:
+            self._js_label = stamp_label(stamp)
         self._js_pub.publish(js)
+        if self._k % self._monitor_every:
+            if self._mobile:
+                self._odo_step(q)
+            return                               # monitoring decimated (monitor_rate_hz)
         pm = self._payload_msg
         pm.header.stamp = stamp
         on, mass, where = plant.payload()
@@ -331,11 +377,16 @@ class AsrcSimulator(Node):
         if self._mobile:
             self._publish_base(stamp, q, w)
 
+    def _odo_step(self, q):
+        """Advance the wheel odometry to the encoder angles ``q`` (every period)."""
+        pose = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
+        self._q_last = q
+        return pose
+
     def _publish_base(self, stamp, q, w) -> None:
         """Publish the mobile base's odometry, ground truth and paths."""
         plant = self._plant
-        pose_odo = self._odo.update(q[0] - self._q_last[0], q[1] - self._q_last[1])
-        self._q_last = q
+        pose_odo = self._odo_step(q)
         r, b = plant.params.wheel_radius, plant.params.track_width
         for msg, pose, (wr, wl), pub in ((self._odom_msg, pose_odo, w, self._odom_pub),
                                          (self._truth_msg, plant.pose, plant.w,
@@ -352,7 +403,7 @@ class AsrcSimulator(Node):
         # Paths go out once a second, from this callback after the JointState: the next
         # period is not delayed (a 600-pose Path takes ~2.6 ms to publish), which a separate
         # timer landing on a due period would do.
-        if self._path_length and self._k % max(1, int(round(1.0 / self._period))) == 0:
+        if self._path_length and self._k % self._path_publish_every == 0:
             for path, pub in zip(self._paths, self._path_pubs):
                 if path.poses:
                     path.header.stamp = path.poses[-1].header.stamp
@@ -373,7 +424,9 @@ class AsrcSimulator(Node):
         pose = self._odo_des.update(qd[0] - self._qd_last[0], qd[1] - self._qd_last[1])
         self._qd_last = qd
         self._n_des += 1
-        if self._path_length and self._n_des % self._path_every == 0:
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if self._path_length and t >= self._t_des_path + 0.1 - 1e-6:    # a pose per 0.1 s
+            self._t_des_path = t
             p = PoseMsg()
             p.position.x, p.position.y = pose.x, pose.y
             _yaw_quaternion(p.orientation, pose.phi)

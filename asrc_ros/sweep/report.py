@@ -108,8 +108,10 @@ def markdown(summary: dict[str, Any], title: str = 'Sweep report') -> str:
     """Return the robustness report of a summary, as Markdown."""
     metric = summary['metric']
     unit = 'm' if metric.endswith('_m') else 'rad'
+    command = f"`{summary['command']}`\n\n" if summary.get('command') else ''
     lines = [f'# {title}', '',
-             f"{summary['done']} of {summary['planned']} runs done, {summary['failed']} failed, "
+             f"{command}{summary['done']} of {summary['planned']} runs done, "
+             f"{summary['failed']} failed, "
              f"{summary['unbounded']} not bounded; plant {summary['plant']}; "
              f"tracking metric `{metric}` [{unit}].", '',
              '## Percentiles per law (5 / 25 / 50 / 75 / 95)', '',
