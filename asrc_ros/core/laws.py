@@ -103,6 +103,32 @@ def _check_output(tau: list[float], e: list[float], e_dot: list[float]) -> None:
 # (asrc_ros.core.fastloop). Index loops in the order of the formulas, so both give the same
 # floats; outputs go to the caller's buffers, the state is never touched here.
 
+def _filtered_error(Omega, e, e_dot, e_f):
+    """Write ``e_f = e_dot + Omega e``, eq. (r); return ``||e_f||``."""
+    n = len(e)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Omega[i][j] * e[j]
+        e_f[i] = e_dot[i] + acc
+    ss = 0.0
+    for i in range(n):
+        ss += e_f[i] * e_f[i]
+    return math.sqrt(ss)
+
+
+def _error_norms(e, e_dot):
+    """Return ``(||e||, ||xi||)`` with ``xi = [e; e_dot]``."""
+    ss = 0.0
+    for i in range(len(e)):
+        ss += e[i] * e[i]
+    norm_e = math.sqrt(ss)
+    ss = 0.0
+    for i in range(len(e_dot)):
+        ss += e_dot[i] * e_dot[i]
+    return norm_e, math.sqrt(norm_e * norm_e + ss)
+
+
 def _asrc_update(e, e_dot, dt, theta_hat, gamma, G, Omega, varpi, alpha, alpha3, varsigma,
                  beta, theta_max, gamma_max, n_theta, xi_power, tau, e_f, theta_new):
     """
@@ -112,23 +138,8 @@ def _asrc_update(e, e_dot, dt, theta_hat, gamma, G, Omega, varpi, alpha, alpha3,
     trigger_theta, trigger_gamma, clipped)``.
     """
     n = len(e)
-    for i in range(n):                                               # eq. (r)
-        acc = 0.0
-        for j in range(n):
-            acc += Omega[i][j] * e[j]
-        e_f[i] = e_dot[i] + acc
-    ss = 0.0
-    for i in range(n):
-        ss += e_f[i] * e_f[i]
-    norm_e_f = math.sqrt(ss)
-    ss = 0.0
-    for i in range(n):
-        ss += e[i] * e[i]
-    norm_e = math.sqrt(ss)
-    ss = 0.0
-    for i in range(n):
-        ss += e_dot[i] * e_dot[i]
-    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    norm_e_f = _filtered_error(Omega, e, e_dot, e_f)                  # eq. (r)
+    norm_e, norm_xi = _error_norms(e, e_dot)
     # Y(xi) = [1, ||xi||(, ||xi||^2)]; rho_hat = Y^T theta_hat + gamma     eq. (rho1)/(rho)
     xi2 = norm_xi * norm_xi             # products, not **: they overflow to inf, not raise
     rho_hat = 0.0
@@ -202,15 +213,7 @@ def _asmc_update(e, e_dot, dt, K, Omega, K_bar, K_max, epsilon, beta, u, s):
     Returns ``(K_new, norm_s, norm_e, norm_xi, branch, clipped)``.
     """
     n = len(e)
-    for i in range(n):                                               # s = e_f, eq. (r)
-        acc = 0.0
-        for j in range(n):
-            acc += Omega[i][j] * e[j]
-        s[i] = e_dot[i] + acc
-    ss = 0.0
-    for i in range(n):
-        ss += s[i] * s[i]
-    norm_s = math.sqrt(ss)
+    norm_s = _filtered_error(Omega, e, e_dot, s)                      # s = e_f, eq. (r)
     scale = K / (norm_s if norm_s >= epsilon else epsilon)
     for i in range(n):
         u[i] = -scale * s[i]
@@ -226,14 +229,7 @@ def _asmc_update(e, e_dot, dt, K, Omega, K_bar, K_max, epsilon, beta, u, s):
         K_new = K + dt * beta
     if K_new > K_max:                                                # projection
         K_new, clipped = K_max, True
-    ss = 0.0
-    for i in range(n):
-        ss += e[i] * e[i]
-    norm_e = math.sqrt(ss)
-    ss = 0.0
-    for i in range(n):
-        ss += e_dot[i] * e_dot[i]
-    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    norm_e, norm_xi = _error_norms(e, e_dot)
     return K_new, norm_s, norm_e, norm_xi, branch, clipped
 
 
@@ -261,14 +257,7 @@ def _pid_update(e, e_dot, dt, integral, kp, ki, kd, i_clamp, torque_limit, tau, 
         integral_new[i] = acc
         tau[i] = u
         e_f[i] = e_dot[i] + e[i]
-    ss = 0.0
-    for i in range(n):
-        ss += e[i] * e[i]
-    norm_e = math.sqrt(ss)
-    ss = 0.0
-    for i in range(n):
-        ss += e_dot[i] * e_dot[i]
-    norm_xi = math.sqrt(norm_e * norm_e + ss)
+    norm_e, norm_xi = _error_norms(e, e_dot)
     return norm_e, norm_xi, saturated
 
 

@@ -202,22 +202,22 @@ def _friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
     return cv * w + coulomb * math.tanh(w * inv_ve)
 
 
+def _wheel_friction(w: float, cv: float, fc: float, fs: float, inv_vs: float, inv_ve: float,
+                    sat: float) -> float:
+    """Return :func:`_friction` bit for bit, by ``c_v w +- F_c`` beyond ``+-sat``."""
+    if w > sat:
+        return cv * w + fc
+    if w < -sat:
+        return cv * w - fc
+    return _friction(w, cv, fc, fs, inv_vs, inv_ve)
+
+
 def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, cv: float,
            fc: float, fs: float, inv_vs: float, inv_ve: float,
            sat: float) -> tuple[float, float]:
     """Return ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2); see :meth:`Pioneer3._accel`."""
-    if wr > sat:
-        fr = cv * wr + fc
-    elif wr < -sat:
-        fr = cv * wr - fc
-    else:
-        fr = _friction(wr, cv, fc, fs, inv_vs, inv_ve)
-    if wl > sat:
-        fl = cv * wl + fc
-    elif wl < -sat:
-        fl = cv * wl - fc
-    else:
-        fl = _friction(wl, cv, fc, fs, inv_vs, inv_ve)
+    fr = _wheel_friction(wr, cv, fc, fs, inv_vs, inv_ve, sat)
+    fl = _wheel_friction(wl, cv, fc, fs, inv_vs, inv_ve, sat)
     dr, dl = pr - fr, pl - fl
     return m11 * dr + m12 * dl, m12 * dr + m11 * dl
 
@@ -273,7 +273,8 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
 
 
 #: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
-INTEGRATE = Kernel(_integrate, helpers=(_friction, _accel), warm=(0, 0) + (1.0,) * 29)
+INTEGRATE = Kernel(_integrate, helpers=(_friction, _wheel_friction, _accel),
+                   warm=(0, 0) + (1.0,) * 29)
 
 
 class Pioneer3:
