@@ -115,7 +115,8 @@ def _asrc_run(capsys, files, sets, duration):
 @pytest.mark.parametrize('files, compare, grid, perturb', [
     (('pioneer3',), ('asrc1', 'asmc'), 'asrc.varpi=0.2,0.4',
      ('pioneer3.base_mass=20%', 'pioneer3.coulomb_friction=50%')),
-    (('arm2',), ('arm2', 'arm2_asmc'), 'asrc.alpha=3.0,6.0', ('arm2.payload_mass=0:1',)),
+    (('arm2',), ('arm2', 'arm2_asmc'), 'asrc.alpha=3.0,6.0',
+     ('arm2.link_masses=10%', 'arm2.coulomb_friction=30%')),
 ], ids=['pioneer3', 'arm2'])
 def test_every_sampled_row_equals_asrc_run_with_its_parameters(capsys, files, compare, grid,
                                                                perturb):
@@ -124,6 +125,8 @@ def test_every_sampled_row_equals_asrc_run_with_its_parameters(capsys, files, co
                      duration=1.5)
     specs = plan.runs()
     assert len(specs) == 8
+    # the draws act: two draws of one law and grid point track differently
+    assert run_one(plan, specs[0])[0]['rms_e_rad'] != run_one(plan, specs[1])[0]['rms_e_rad']
     for spec in (specs[1], specs[6]):                 # one lane of each law
         row, series = run_one(plan, spec)
         assert row['error'] == '' and row['bounded']
