@@ -84,14 +84,23 @@ class Ros2:
         return [self.exe, *args]
 
     def run(self, *args, timeout: float = 60.0, attempts: int = 5, check: bool = True,
-            cwd: Path | None = None) -> subprocess.CompletedProcess:
-        """``ros2 ARGS``, again (up to ``attempts``) while discovery has not caught up."""
-        for attempt in range(attempts):
+            cwd: Path | None = None, patience: float = 20.0) -> subprocess.CompletedProcess:
+        """``ros2 ARGS``, again while discovery has not caught up.
+
+        At least ``attempts`` tries, and for up to ``patience`` seconds: a verb's own node
+        discovers the services of the others in a second or two, but on a loaded 2-core
+        machine (the soak beside the suite) it took more than five once.
+        """
+        deadline = time.monotonic() + patience
+        attempt = 0
+        while True:
             proc = subprocess.run(self._argv(args), capture_output=True, text=True,
                                   timeout=timeout, env=self.env, stdin=subprocess.DEVNULL,
                                   cwd=cwd)
             out = proc.stdout + proc.stderr
-            if not any(s in out for s in NOT_YET) or attempt == attempts - 1:
+            attempt += 1
+            if not any(s in out for s in NOT_YET) or \
+                    (attempt >= attempts and time.monotonic() > deadline):
                 break
             time.sleep(1.0)
         if check:
