@@ -43,28 +43,21 @@ def test_grid_axes_parse_lists_and_ranges():
     assert {r.draw for r in runs} == {-1}
 
 
-@pytest.mark.parametrize('text, message', [
-    ('asrc.varpy=0.1', "did you mean 'asrc.varpi'"),
-    ('asrc.varpi', 'expected NAME=v1,v2'),
-    ('asrc.varpi=0.1,0.1', 'repeated'),
-    ('asrc.varpi=0.1:0.5:0', 'count N >= 1'),
-    ('asrc.varpi=0.1,.nan', 'not a finite number'),
-    ('asrc.varpi=0.1,big', 'asrc.varpi'),
+@pytest.mark.parametrize('parse, text, message', [
+    (Axis.parse, 'asrc.varpy=0.1', "did you mean 'asrc.varpi'"),
+    (Axis.parse, 'asrc.varpi', 'expected NAME=v1,v2'),
+    (Axis.parse, 'asrc.varpi=0.1,0.1', 'repeated'),
+    (Axis.parse, 'asrc.varpi=0.1:0.5:0', 'count N >= 1'),
+    (Axis.parse, 'asrc.varpi=0.1,.nan', 'not a finite number'),
+    (Axis.parse, 'asrc.varpi=0.1,big', 'asrc.varpi'),
+    (Perturbation.parse, 'pioneer3.base_mass=0%', r'in \(0, 100\]'),
+    (Perturbation.parse, 'pioneer3.base_mass=2:1', 'LO < HI'),
+    (Perturbation.parse, 'controller=10%', 'only numbers'),
+    (Perturbation.parse, 'pioneer3.base_mas=10%', "did you mean 'pioneer3.base_mass'"),
 ])
-def test_bad_grid_axes_are_refused_with_the_reason(text, message):
+def test_bad_grid_axes_and_perturbations_are_refused_with_the_reason(parse, text, message):
     with pytest.raises(ConfigError, match=message):
-        Axis.parse(text)
-
-
-@pytest.mark.parametrize('text, message', [
-    ('pioneer3.base_mass=0%', r'in \(0, 100\]'),
-    ('pioneer3.base_mass=2:1', 'LO < HI'),
-    ('controller=10%', 'only numbers'),
-    ('pioneer3.base_mas=10%', "did you mean 'pioneer3.base_mass'"),
-])
-def test_bad_perturbations_are_refused_with_the_reason(text, message):
-    with pytest.raises(ConfigError, match=message):
-        Perturbation.parse(text)
+        parse(text)
 
 
 def test_draws_are_common_random_numbers_and_do_not_move_when_more_are_added():
