@@ -411,3 +411,23 @@ def test_every_sampler_runs_its_trials_through_the_executor(tmp_path, sampler):
         assert {r['draw'] for r in mine} == {0, 1}
         assert t['values'][0] == pytest.approx(np.median([r['rms_ep_m'] for r in mine]))
         assert mine[0]['grid.asrc.varpi'] == t['params']['asrc.varpi']
+
+
+def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
+    """SIGINT to the whole process group (as a terminal's Ctrl-C): the workers ignore it."""
+    out = tmp_path / 'sweep'
+    cmd = [str(BIN / 'asrc_sweep'), '--params-file', 'asrc1', '--monte-carlo', '200',
+           '--perturb', 'pioneer3.base_mass=20%', '--duration', '300', '--workers', '2',
+           '--chunk', '2', '--out', str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=_env(), start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(list((out / 'parts').glob('*.parquet'))) < 5 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert err.count('\n') == 1 and 'the same command resumes' in err, err  # no traceback
+    done = _sweep(*cmd[1:], '--json', timeout=180)
+    assert done.returncode == 0, done.stderr
+    assert sorted(_table(out)) == list(range(200))

@@ -11,6 +11,8 @@ from __future__ import annotations
 import logging
 import math
 import os
+import signal
+import threading
 from typing import Callable, Sequence
 
 from ..core.errors import AsrcError
@@ -68,9 +70,17 @@ class Executor:
                 raise AsrcError(f'--scheduler {self.scheduler}: cannot reach the Dask '
                                 f'scheduler ({exc})') from None
         else:
-            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                        processes=True, dashboard_address=None,
-                                        silence_logs=logging.ERROR)
+            # Ctrl-C reaches the terminal's whole process group: the workers ignore it (they
+            # inherit that from here) and the driver alone stops, closing the cluster
+            main = threading.current_thread() is threading.main_thread()
+            old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            try:
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                            processes=True, dashboard_address=None,
+                                            silence_logs=logging.ERROR)
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, old)
             self.client = Client(self.cluster)
         return self
 
