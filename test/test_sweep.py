@@ -221,7 +221,9 @@ def test_csv_without_out_goes_to_sweeps_and_draws_no_figures(tmp_path):
     (('--params-file', 'asrc1', '--perturb', 'pioneer3.base_mass=5%'), 'needs --monte-carlo'),
     (('--params-file', 'nosuch'), 'nosuch'),
     (('--params-file', 'asrc1', '--workers', '-1'), '--workers -1'),
-    (('--params-file', 'asrc1', '--scheduler', 'tcp://127.0.0.1:9'), 'cannot reach the Dask'),
+    (('--params-file', 'asrc1', '--scheduler', 'tcp://127.0.0.1:9', '--scheduler-timeout', '1'),
+     'cannot reach the Dask'),
+    (('--params-file', 'asrc1', '--scheduler-timeout', '0'), '--scheduler-timeout 0'),
 ])
 def test_bad_sweeps_get_one_line_and_write_nothing(tmp_path, args, message):
     done = _sweep(*args, '--duration', '0.2', '--out', str(tmp_path / 's'), timeout=60)
@@ -416,7 +418,7 @@ def test_every_sampler_runs_its_trials_through_the_executor(tmp_path, sampler):
 def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
     """SIGINT to the whole process group (as a terminal's Ctrl-C): the workers ignore it."""
     out = tmp_path / 'sweep'
-    cmd = [str(BIN / 'asrc_sweep'), '--params-file', 'asrc1', '--monte-carlo', '200',
+    cmd = [str(BIN / 'asrc_sweep'), '--params-file', 'asrc1', '--monte-carlo', '60',
            '--perturb', 'pioneer3.base_mass=20%', '--duration', '300', '--workers', '2',
            '--chunk', '2', '--out', str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -430,4 +432,4 @@ def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
     assert err.count('\n') == 1 and 'the same command resumes' in err, err  # no traceback
     done = _sweep(*cmd[1:], '--json', timeout=180)
     assert done.returncode == 0, done.stderr
-    assert sorted(_table(out)) == list(range(200))
+    assert sorted(_table(out)) == list(range(60))

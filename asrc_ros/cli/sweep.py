@@ -82,6 +82,8 @@ def _parser() -> argparse.ArgumentParser:
                          f'{default_workers()} here); 0 runs in this process')
     ap.add_argument('--scheduler', metavar='ADDRESS',
                     help='run on this Dask scheduler (tcp://host:8786) instead')
+    ap.add_argument('--scheduler-timeout', type=float, default=10.0, metavar='S',
+                    help='seconds to wait for --scheduler to answer (default 10)')
     ap.add_argument('--chunk', type=int, default=None, metavar='N',
                     help='runs per task (default: about 8 tasks per worker, at most 50)')
     ap.add_argument('--bound', type=float, default=DEFAULT_BOUND_RAD, metavar='RAD',
@@ -191,6 +193,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail(PROG, 'give --params-file FILE and/or --compare FILE,... (e.g. asrc1)')
     if not args.bound > 0.0:
         return fail(PROG, f'--bound {args.bound:g}: must be > 0')
+    if not args.scheduler_timeout > 0.0:
+        return fail(PROG, f'--scheduler-timeout {args.scheduler_timeout:g}: must be > 0')
     try:
         plan = _plan(args)
         preflight(plan)
@@ -217,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     code, interrupted, tuning = 0, False, None
     try:
         with Executor(workers=workers, scheduler=args.scheduler, chunk=args.chunk,
-                      series=not args.no_series, bound=args.bound) as ex:
+                      series=not args.no_series, bound=args.bound,
+                      timeout=args.scheduler_timeout) as ex:
             if plan.trials:
                 from ..sweep.tune import tune
                 tuning = tune(plan, store, lambda s: ex.run(plan, s, on_done),

@@ -54,8 +54,9 @@ class Executor:
 
     def __init__(self, *, workers: int = 0, scheduler: str | None = None,
                  chunk: int | None = None, series: bool = True,
-                 bound: float = DEFAULT_BOUND_RAD) -> None:
+                 bound: float = DEFAULT_BOUND_RAD, timeout: float = 10.0) -> None:
         self.workers, self.scheduler, self.chunk = workers, scheduler, chunk
+        self.timeout = timeout
         self.series, self.bound = series, bound
         self.client = self.cluster = None
 
@@ -65,7 +66,7 @@ class Executor:
         from dask.distributed import Client, LocalCluster
         if self.scheduler:
             try:
-                self.client = Client(self.scheduler, timeout='5s')
+                self.client = Client(self.scheduler, timeout=f'{self.timeout}s')
             except (OSError, TimeoutError, ValueError) as exc:
                 raise AsrcError(f'--scheduler {self.scheduler}: cannot reach the Dask '
                                 f'scheduler ({exc})') from None
