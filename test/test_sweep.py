@@ -172,6 +172,25 @@ def _sweep(*args, **kw):
                           env=_env(), timeout=kw.get('timeout', 120), cwd=kw.get('cwd'))
 
 
+def _interrupt(cmd, out, parts, group=False):
+    """Start ``cmd``, send SIGINT once ``parts`` chunks are written; return its stderr.
+
+    ``group``: to the whole process group, as a terminal's Ctrl-C (the run in a session).
+    """
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=_env(), start_new_session=group)
+    deadline = time.monotonic() + 60
+    while len(list((out / 'parts').glob('*.parquet'))) < parts and time.monotonic() < deadline:
+        time.sleep(0.02)
+    if group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    return err
+
+
 def _table(out):
     return {r['run']: r for r in pq.read_table(out / 'runs.parquet').to_pylist()}
 
@@ -221,6 +240,8 @@ def test_csv_without_out_goes_to_sweeps_and_draws_no_figures(tmp_path):
     (('--params-file', 'asrc1', '--perturb', 'pioneer3.base_mass=5%'), 'needs --monte-carlo'),
     (('--params-file', 'nosuch'), 'nosuch'),
     (('--params-file', 'asrc1', '--workers', '-1'), '--workers -1'),
+    (('--params-file', 'asrc1', '--monte-carlo', '2', '--perturb', 'pioneer3.base_mass=5%',
+      '--seed', '-1'), '--seed -1: must be an integer >= 0'),
     (('--params-file', 'asrc1', '--scheduler', 'tcp://127.0.0.1:9', '--scheduler-timeout', '1'),
      'cannot reach the Dask'),
     (('--params-file', 'asrc1', '--scheduler-timeout', '0'), '--scheduler-timeout 0'),
@@ -243,15 +264,8 @@ def test_another_sweep_in_the_same_out_is_refused(reference, tmp_path):
 def test_ctrl_c_keeps_what_is_done_and_the_same_command_resumes(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / 'sweep'
-    cmd = [str(BIN / 'asrc_sweep'), *SWEEP, '--workers', '0', '--out', str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env())
-    deadline = time.monotonic() + 60
-    while len(list((out / 'parts').glob('*.parquet'))) < 3 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    err = _interrupt([str(BIN / 'asrc_sweep'), *SWEEP, '--workers', '0', '--out', str(out)],
+                     out, 3)
     first = _table(out)
     assert 3 <= len(first) < 12 and 'the same command resumes' in err
     stamps = {f.name: f.stat().st_mtime_ns for f in (out / 'parts').glob('*.parquet')}
@@ -345,15 +359,7 @@ TUNE = ('--params-file', 'asrc1', '--tune', '10', '--range', 'asrc.varpi=0.05:1.
 
 def test_tuning_finds_a_non_dominated_front_and_resumes_after_ctrl_c(tmp_path):
     out = tmp_path / 'tune'
-    proc = subprocess.Popen([str(BIN / 'asrc_sweep'), *TUNE, '--out', str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env())
-    deadline = time.monotonic() + 60
-    while len(list((out / 'parts').glob('*.parquet'))) < 3 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    _interrupt([str(BIN / 'asrc_sweep'), *TUNE, '--out', str(out)], out, 3)
     done = _sweep(*TUNE, '--out', str(out), '--json')
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
@@ -421,14 +427,7 @@ def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
     cmd = [str(BIN / 'asrc_sweep'), '--params-file', 'asrc1', '--monte-carlo', '60',
            '--perturb', 'pioneer3.base_mass=20%', '--duration', '300', '--workers', '2',
            '--chunk', '2', '--out', str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env(), start_new_session=True)
-    deadline = time.monotonic() + 60
-    while len(list((out / 'parts').glob('*.parquet'))) < 5 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130
+    err = _interrupt(cmd, out, 5, group=True)
     assert err.count('\n') == 1 and 'the same command resumes' in err, err  # no traceback
     done = _sweep(*cmd[1:], '--json', timeout=180)
     assert done.returncode == 0, done.stderr

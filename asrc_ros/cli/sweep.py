@@ -121,37 +121,34 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
     return plan
 
 
-def _check_objectives(plan: SweepPlan) -> None:
-    """Refuse an objective that is not a metric of the plan's runs."""
-    params = plan.base_params()
-    known = set(run(params['asrc_controller'], params['asrc_simulator'], 0.04).metrics)
+def preflight(plan: SweepPlan) -> None:
+    """Refuse a sweep whose runs cannot start, before any is run: one short run per law.
+
+    Every grid value and range end is validated with its node's parameters, and the
+    objectives of a tuning must be metrics of those runs.
+    """
+    from ..core.config import apply_override
+    from ..core.schema import validate
+    checked = [(a.name, v) for a in plan.axes for v in a.values] + \
+        [(r.name, v) for r in plan.ranges for v in (r.low, r.high)]
+    known: set[str] = set()
+    for config in plan.configs:
+        for name, value in checked:
+            params = plan.base_params(config)
+            node, _ = apply_override(params, f'{name}={json.dumps(value)}')
+            try:
+                validate(node, params[node])
+            except AsrcError as exc:
+                raise AsrcError(f'{name}={value}: {exc}') from None
+        spec = next(s for s in plan.runs() if s.config == config)
+        params, _ = plan.params_of(spec)
+        known |= set(run(params['asrc_controller'], params['asrc_simulator'],
+                         min(plan.duration, 0.1)).metrics)
     known -= {'controller', 'plant'}
     for name in plan.objectives:
         if name not in known:
             raise AsrcError(f'--objectives {name}: not a metric of these runs; one of '
                             f'{", ".join(sorted(known))}')
-
-
-def preflight(plan: SweepPlan) -> None:
-    """Refuse a sweep whose runs cannot start, before any is run: one short run per law."""
-    from ..core.config import apply_override
-    from ..core.schema import validate
-    for config in plan.configs:
-        checked = [(a.name, v) for a in plan.axes for v in a.values] + \
-            [(r.name, v) for r in plan.ranges for v in (r.low, r.high)]
-        if checked:
-            for name, value in checked:
-                params = plan.base_params(config)
-                node, _ = apply_override(params, f'{name}={json.dumps(value)}')
-                try:
-                    validate(node, params[node])
-                except AsrcError as exc:
-                    raise AsrcError(f'{name}={value}: {exc}') from None
-        spec = next(s for s in plan.runs() if s.config == config)
-        params, _ = plan.params_of(spec)
-        run(params['asrc_controller'], params['asrc_simulator'], min(plan.duration, 0.1))
-    if plan.objectives:
-        _check_objectives(plan)
 
 
 def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,

@@ -208,6 +208,8 @@ class SweepPlan:
     def __post_init__(self) -> None:
         if self.draws < 0:
             raise ConfigError(f'--monte-carlo {self.draws}: must be >= 0')
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f'--seed {self.seed}: must be an integer >= 0')
         if self.perturb and not self.draws:
             raise ConfigError('--perturb needs --monte-carlo N (the number of draws)')
         if self.draws and not self.perturb:
