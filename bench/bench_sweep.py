@@ -17,7 +17,7 @@ The speed targets of sweeps, side by side with their baselines, in one process; 
    ``L`` lanes (the wheel dynamics and friction's saturated branch only, no law, no payload,
    no ground truth: a lower bound of that design's cost), per lane, beside the compiled run.
 
-Run: ``.venv/bin/python bench/bench_sweep.py [--runs 200] [--repeat 5]``.
+Run: ``.venv/bin/python bench/bench_sweep.py [--runs 1000] [--repeat 5]``.
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ def numpy_lanes_plant_s(lanes: int, seconds: float = 60.0) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    ap.add_argument('--runs', type=int, default=200, help='runs of the Dask sweeps')
+    ap.add_argument('--runs', type=int, default=1000, help='runs of the Dask sweeps')
     ap.add_argument('--repeat', type=int, default=5, help='60 s runs timed (best of)')
     args = ap.parse_args()
 

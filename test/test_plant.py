@@ -279,3 +279,54 @@ def test_ground_truth_with_slip_is_the_circle_of_the_slipping_wheels(w):
     assert plant.phi == pytest.approx(r * 0.9 * (w[0] - w[1]) / b * 0.2, rel=1e-12)
     radius = b / 2 * (w[0] + w[1]) / (w[0] - w[1])
     assert math.hypot(plant.x, plant.y - radius) == pytest.approx(radius, rel=1e-12)
+
+
+def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
+    """_integrate's turned (sin, cos) of d_s and of the heading against math's, per substep.
+
+    The reference is the direct form: d_s = a sin(om t) and a cos(om t) at each substep's
+    midpoint and end, the arc's chord along cos/sin(phi + dphi / 2); over 2 s of 1 kHz
+    substeps with a turning robot both agree to 1e-12.
+    """
+    from asrc_ros.core.plant import _accel, _integrate
+    rng = np.random.default_rng(3)
+    args = dict(m11=4.0, m12=0.5, cv=0.06, fc=0.05, fs=0.02, inv_vs=10.0, inv_ve=100.0,
+                sat=0.6, gr=0.97, gl=0.99, r=0.0975, b=0.33)
+    om_r, om_l, a_r, a_l, h = 2 * math.pi * 0.5, 2 * math.pi * 0.3, 0.4, 0.3, 1e-3
+    state = [0.0] * 7                                   # wr, wl, qr, ql, x, y, phi
+    ref = [0.0] * 7
+    for k in range(100):                                # 100 periods of 20 substeps
+        t0, u_r, u_l = 0.02 * k, *(np.array([1.0, 0.1]) + rng.uniform(-0.3, 0.3, 2))
+        pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
+        state = list(_integrate(0, 20, t0, h, *state, pr1, pl1, u_r, u_l, a_r, a_l, om_r,
+                                om_l, *args.values()))[:7]
+        wr, wl, qr, ql, x, y, phi = ref
+        acc = [args[n] for n in ('m11', 'm12', 'cv', 'fc', 'fs', 'inv_vs', 'inv_ve', 'sat')]
+        for i in range(20):
+            t_mid, t_end = t0 + (i + 0.5) * h, t0 + (i + 1) * h
+            t_start = t0 + i * h
+            p1 = (u_r - a_r * math.sin(om_r * t_start), u_l - a_l * math.cos(om_l * t_start))
+            p2 = (u_r - a_r * math.sin(om_r * t_mid), u_l - a_l * math.cos(om_l * t_mid))
+            p4 = (u_r - a_r * math.sin(om_r * t_end), u_l - a_l * math.cos(om_l * t_end))
+            k1 = _accel(wr, wl, *p1, *acc)
+            w2 = (wr + h / 2 * k1[0], wl + h / 2 * k1[1])
+            k2 = _accel(*w2, *p2, *acc)
+            w3 = (wr + h / 2 * k2[0], wl + h / 2 * k2[1])
+            k3 = _accel(*w3, *p2, *acc)
+            w4 = (wr + h * k3[0], wl + h * k3[1])
+            k4 = _accel(*w4, *p4, *acc)
+            dqr = h / 6 * (wr + 2 * (w2[0] + w3[0]) + w4[0])
+            dql = h / 6 * (wl + 2 * (w2[1] + w3[1]) + w4[1])
+            wr += h / 6 * (k1[0] + 2 * (k2[0] + k3[0]) + k4[0])
+            wl += h / 6 * (k1[1] + 2 * (k2[1] + k3[1]) + k4[1])
+            qr, ql = qr + dqr, ql + dql
+            gqr, gql = args['gr'] * dqr, args['gl'] * dql
+            dphi = args['r'] * (gqr - gql) / args['b']
+            chord = 0.5 * args['r'] * (gqr + gql) * (math.sin(dphi / 2) / (dphi / 2)
+                                                     if dphi else 1.0)
+            x += chord * math.cos(phi + dphi / 2)
+            y += chord * math.sin(phi + dphi / 2)
+            phi += dphi
+        ref = [wr, wl, qr, ql, x, y, phi]
+        assert state == pytest.approx(ref, rel=1e-12, abs=1e-12), k
+    assert abs(state[6]) > 1.0 and abs(state[0] - state[1]) > 0.5   # it turned, unevenly

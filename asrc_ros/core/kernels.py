@@ -64,8 +64,12 @@ class Kernel:
 
     @property
     def key(self) -> str:
-        """The hash of the kernel's source and its helpers' (it names the cached code)."""
-        text = ''.join(inspect.getsource(f) for f in (self.py, *self.helpers))
+        """The hash of the sources and constants the kernel compiles (it names the cache)."""
+        fns = (self.py, *self.helpers)
+        text = ''.join(inspect.getsource(f) for f in fns)
+        # and the module constants they read (numba compiles their values in)
+        text += repr(sorted({(n, v) for f in fns for n in f.__code__.co_names
+                             if isinstance(v := f.__globals__.get(n), (int, float, bool))}))
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
     def _compile(self) -> Callable:
@@ -75,10 +79,14 @@ class Kernel:
         # change to any of them compiles anew (a stale kernel would differ from the Python)
         key = self.key
         jit = numba.njit(cache=True, nogil=True, error_model='numpy')
-        glob = dict(self.py.__globals__)
-        for helper in self.helpers:
-            glob[helper.__name__] = jit(_rebind(helper, glob, key))
-        return jit(_rebind(self.py, glob, key))
+        # each function sees its own module's globals (its constants), with every helper
+        # replaced by its compiled twin; numba reads them when it compiles, at the first call
+        fns = (*self.helpers, self.py)
+        globs = [dict(fn.__globals__) for fn in fns]
+        compiled = [jit(_rebind(fn, glob, key)) for fn, glob in zip(fns, globs)]
+        for glob in globs:
+            glob.update({fn.__name__: twin for fn, twin in zip(self.helpers, compiled)})
+        return compiled[-1]
 
     def __call__(self, *args):
         """Call the kernel."""

@@ -222,6 +222,11 @@ def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, c
     return m11 * dr + m12 * dl, m12 * dr + m11 * dl
 
 
+#: the Taylor coefficients of sin(x) / x and cos(x) in x^2 (multiplied: a division costs more)
+_S1, _S2, _S3 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0
+_C1, _C2, _C3 = 0.5, 1.0 / 24.0, 1.0 / 720.0
+
+
 def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
                ql: float, x: float, y: float, phi: float, pr1: float, pl1: float, u_r: float,
                u_l: float, a_r: float, a_l: float, om_r: float, om_l: float, m11: float,
@@ -236,11 +241,24 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
     The plant's hot loop: compiled by :data:`INTEGRATE` (one source, see ``kernels``).
     """
     h2, h6 = 0.5 * h, h / 6.0
+    # d_s at the substeps' midpoints and ends, a_r sin(om_r t) and a_l cos(om_l t): (sin, cos)
+    # of om t computed at the first substep's start and turned by om h / 2 for each half
+    # substep (the angle-sum identities; within a few ulp of math.sin over a control period)
+    t1 = t0 + i0 * h
+    s_r, c_r = math.sin(om_r * t1), math.cos(om_r * t1)
+    s_l, c_l = math.sin(om_l * t1), math.cos(om_l * t1)
+    ds_r, dc_r = math.sin(om_r * h2), math.cos(om_r * h2)
+    ds_l, dc_l = math.sin(om_l * h2), math.cos(om_l * h2)
+    # the heading's (cos, sin), turned with it along each arc
+    c_phi, s_phi = math.cos(phi), math.sin(phi)
+    r_b = r / b
     for i in range(i0, i1):
-        th = t0 + i * h + h2
-        pr2, pl2 = u_r - a_r * math.sin(om_r * th), u_l - a_l * math.cos(om_l * th)
-        te = t0 + (i + 1) * h
-        pr4, pl4 = u_r - a_r * math.sin(om_r * te), u_l - a_l * math.cos(om_l * te)
+        s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r        # t + h / 2
+        s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
+        pr2, pl2 = u_r - a_r * s_r, u_l - a_l * c_l
+        s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r        # t + h
+        s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
+        pr4, pl4 = u_r - a_r * s_r, u_l - a_l * c_l
         # classical RK4 on the wheel rates, eq. (sys w2)
         ar1, al1 = _accel(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
         wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
@@ -258,16 +276,23 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
         pr1, pl1 = pr4, pl4
         # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
         gqr, gql = gr * dqr, gl * dql
-        dphi = r * (gqr - gql) / b
+        dphi = r_b * (gqr - gql)
         half = 0.5 * dphi
-        if -0.02 < half < 0.02:     # sin(half)/half by its series, exact to 1e-15 here
+        if -0.02 < half < 0.02:     # cos, sin and sin(x)/x of half by their series (1e-18)
             hh = half * half
-            chord = 0.5 * r * (gqr + gql) * (1.0 - hh / 6.0 + hh * hh / 120.0)
+            sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
+            c_half = 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3))
+            s_half = half * sinc
         else:
-            chord = 0.5 * r * (gqr + gql) * math.sin(half) / half
-        mid = phi + half
-        x += chord * math.cos(mid)
-        y += chord * math.sin(mid)
+            c_half, s_half = math.cos(half), math.sin(half)
+            sinc = s_half / half
+        chord = 0.5 * r * (gqr + gql) * sinc
+        c_mid = c_phi * c_half - s_phi * s_half                 # cos(phi + half)
+        s_mid = s_phi * c_half + c_phi * s_half                 # sin(phi + half)
+        x += chord * c_mid
+        y += chord * s_mid
+        c_phi = c_mid * c_half - s_mid * s_half
+        s_phi = s_mid * c_half + c_mid * s_half
         phi += dphi
     return wr, wl, qr, ql, x, y, phi, pr1, pl1
 

@@ -23,7 +23,6 @@ Usage::
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 from dataclasses import asdict, dataclass, field
@@ -276,7 +275,10 @@ class SweepPlan:
 
     def base_params(self, config: str = '') -> dict[str, dict[str, Any]]:
         """Return the parameters of ``config`` before the grid and the draw."""
-        return copy.deepcopy(_base(self.params_files, config, self.overrides))
+        # a copy of the cached parameters: nodes of names of numbers, words and flat lists
+        # (a deep copy cost a tenth of a 60 s run)
+        return {node: {name: list(v) if isinstance(v, list) else v for name, v in ps.items()}
+                for node, ps in _base(self.params_files, config, self.overrides).items()}
 
     def draw_values(self, spec: RunSpec, params: dict) -> dict[str, Any]:
         """Return the drawn value of each perturbed parameter of ``spec`` (around ``params``)."""
