@@ -41,6 +41,7 @@ setup(
             'asrc_experiment = asrc_ros.cli.experiment:main',
             'asrc_controller = asrc_ros.nodes.controller:main',
             'asrc_simulator = asrc_ros.nodes.simulator:main',
+            'asrc_composed = asrc_ros.nodes.composed:main',
             'asrc_recorder = asrc_ros.nodes.recorder:main',
             'asrc_recover = asrc_ros.cli.recover:main',
             'asrc_analyze = asrc_ros.cli.analyze:main',

@@ -11,7 +11,8 @@ Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
 - ``lockstep``: wall time and real-time factor of the 60 s paper run through both nodes;
 - ``kilohertz``: both nodes free-running at ``--khz-rate`` (default 1000 Hz) for
   ``--khz-seconds`` (default 600): the share of the simulator's periods stepped without the
-  answer to its last JointState, from its /diagnostics (target < 0.1 %).
+  answer to its last JointState, from its /diagnostics (target < 0.1 %); ``--khz-composed``
+  runs both nodes in one process (``asrc_composed``).
 
 Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID are set here.
@@ -221,10 +222,19 @@ def kilohertz(args):
     ros_args = ['--ros-args', '-p', f'rate_hz:={float(args.khz_rate)}', '-p',
                 f'monitor_rate_hz:={float(args.khz_monitor)}']
     rt = ('chrt', '-f', str(args.khz_rt)) if args.khz_rt else ()
-    sim = spawn(['-m', 'asrc_ros.nodes.simulator', '--executor', args.khz_executor, *ros_args,
-                 '-p', f'path_length:={args.khz_path_length}'], rt)
-    ctrl = spawn(['-m', 'asrc_ros.nodes.controller', '--executor', args.khz_executor,
-                  *ros_args], rt)
+    if args.khz_composed:          # both nodes in one process (asrc_composed)
+        import tempfile
+        path = Path(tempfile.mkdtemp(prefix='asrc_bench_')) / 'khz_params.yaml'
+        path.write_text(f'asrc_simulator:\n  ros__parameters:\n    path_length: '
+                        f'{args.khz_path_length}\n')
+        sim = spawn(['-m', 'asrc_ros.nodes.composed', '--executor', args.khz_executor,
+                     *ros_args, '--params-file', str(path)], rt)
+        ctrl = None
+    else:
+        sim = spawn(['-m', 'asrc_ros.nodes.simulator', '--executor', args.khz_executor,
+                     *ros_args, '-p', f'path_length:={args.khz_path_length}'], rt)
+        ctrl = spawn(['-m', 'asrc_ros.nodes.controller', '--executor', args.khz_executor,
+                      *ros_args], rt)
     node = rclpy.create_node('asrc_bench_khz')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -246,7 +256,8 @@ def kilohertz(args):
             ex.spin_once(timeout_sec=0.1)
         final = dict(last)
     finally:
-        stop(ctrl)
+        if ctrl is not None:
+            stop(ctrl)
         stop(sim)
         ex.shutdown()
         node.destroy_node()
@@ -255,8 +266,10 @@ def kilohertz(args):
     answered = final['answered_periods'] - first['answered_periods']
     late = final['late_periods'] - first['late_periods']
     periods = final['periods'] - first['periods']
-    print(f'{args.khz_rate:g} Hz free-running, both nodes, {args.khz_seconds:g} s '
-          f'({args.khz_executor} executors, monitor_rate_hz {args.khz_monitor:g}, path_length '
+    print(f'{args.khz_rate:g} Hz free-running, both nodes '
+          f'{"in one process (asrc_composed)" if args.khz_composed else "as two processes"},'
+          f' {args.khz_seconds:g} s ({args.khz_executor} executor'
+          f'{"" if args.khz_composed else "s"}, monitor_rate_hz {args.khz_monitor:g}, path_length '
           f'{args.khz_path_length}'
           f'{f", SCHED_FIFO {args.khz_rt}" if args.khz_rt else ""}): {periods} periods stepped '
           f'({periods / args.khz_seconds:.1f} per s), {late} without the answer to the last '
@@ -289,6 +302,8 @@ def main():
                     help='run both nodes SCHED_FIFO at this priority (chrt -f; needs root)')
     ap.add_argument('--khz-path-length', type=int, default=600,
                     help="the simulator's path_length (600 poses take 2.6 ms to publish)")
+    ap.add_argument('--khz-composed', action='store_true',
+                    help='both nodes in one process on one executor (asrc_composed)')
     ap.add_argument('--khz-monitor', type=float, default=50.0,
                     help='monitor_rate_hz of both nodes (0: every period)')
     ap.add_argument('--samples', type=int, default=1000, help='latency samples per setup')

@@ -6,6 +6,7 @@ Launch a simulated plant and the controller, optionally recorded (``ros2 launch`
     ros2 launch asrc_ros asrc_sim.launch.py record:=true bag:=bags/my_run   # + asrc_recorder
     ros2 launch asrc_ros asrc_sim.launch.py namespace:=robot1     # one robot of several
     ros2 launch asrc_ros asrc_sim.launch.py config:=arm2           # the two-link arm, 1 kHz
+    ros2 launch asrc_ros asrc_sim.launch.py composed:=true         # both nodes in one process
 
 ``config`` names a parameter file in share/asrc_ros/config (asrc1, asrc2, asmc, pid, arm2,
 arm2_asmc) or is a path to one, loaded over the default plant profile pioneer3.yaml (a file
@@ -14,14 +15,20 @@ that sets ``plant: arm2`` simulates the arm instead), as ``asrc_run
 namespace). With ``record:=true`` an ``asrc_recorder`` in the same namespace writes the run's
 topics to ``bag`` (empty: ``bags/<namespace or run>-<time>``) and the simulator waits for it
 before its first step; Ctrl-C finalizes the bag. ``use_sim_time:=true`` makes the simulator
-publish /clock (one simulator per domain) and the controller follow it.
+publish /clock (one simulator per domain) and the controller follow it. ``composed:=true``
+runs the simulator and the controller in one process on one EventsExecutor
+(``asrc_composed``): the same nodes, topics and parameters, a shorter round trip (for loops
+of hundreds of Hz and more).
 
 Works with Jazzy's launch 3.4.3 (no nested substitution lists: the paths are resolved in an
 OpaqueFunction) and later releases.
 """
 
 import os
+import tempfile
 import time
+
+import yaml
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -40,6 +47,8 @@ ARGUMENTS = (
     ('use_sim_time', 'false', 'true: the simulator publishes /clock, the controller follows it'),
     ('record', 'false', 'true: record the run with asrc_recorder (an MCAP bag)'),
     ('bag', '', 'bag directory to create; empty: bags/<namespace or run>-<time>'),
+    ('composed', 'false', 'true: the simulator and the controller in one process '
+                          '(asrc_composed, one EventsExecutor)'),
 )
 
 
@@ -67,13 +76,23 @@ def _nodes(context):
         raise RuntimeError('duration: must be a number of seconds') from None
     sim = {'lockstep': _flag(context, 'lockstep'), 'publish_clock': sim_time,
            'duration': duration, 'wait_for_subscribers': 2 if record else 1}
-    nodes = [
-        Node(package='asrc_ros', executable='asrc_simulator', name='asrc_simulator',
-             namespace=namespace, parameters=[profile, config, sim], output='screen'),
-        Node(package='asrc_ros', executable='asrc_controller', name='asrc_controller',
-             namespace=namespace, parameters=[profile, config, {'use_sim_time': sim_time}],
-             output='screen'),
-    ]
+    ctrl = {'use_sim_time': sim_time}
+    if _flag(context, 'composed'):
+        # one process: each node's own values in its section of a parameter file
+        fd, own = tempfile.mkstemp(prefix='asrc_composed_', suffix='.yaml')
+        with os.fdopen(fd, 'w') as fh:
+            yaml.safe_dump({'/**/asrc_simulator': {'ros__parameters': sim},
+                            '/**/asrc_controller': {'ros__parameters': ctrl}}, fh)
+        nodes = [Node(package='asrc_ros', executable='asrc_composed', namespace=namespace,
+                      arguments=['--executor', 'events'], parameters=[profile, config, own],
+                      output='screen')]
+    else:
+        nodes = [
+            Node(package='asrc_ros', executable='asrc_simulator', name='asrc_simulator',
+                 namespace=namespace, parameters=[profile, config, sim], output='screen'),
+            Node(package='asrc_ros', executable='asrc_controller', name='asrc_controller',
+                 namespace=namespace, parameters=[profile, config, ctrl], output='screen'),
+        ]
     if record:
         bag = LaunchConfiguration('bag').perform(context) or \
             f'bags/{namespace.replace("/", "_") or "run"}-{time.strftime("%Y%m%d-%H%M%S")}'

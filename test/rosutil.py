@@ -183,10 +183,17 @@ class Loop:
         return self.ctrl
 
     def start(self, settle: float = 3.0) -> float:
-        """Both nodes, then ``settle`` seconds of tracking after the first state; the time."""
+        """
+        Both nodes, then ``settle`` seconds of tracking; the time.
+
+        The settling starts once every stream this monitor records has delivered: the
+        simulator starts on the controller's subscription, and this node's own subscriptions
+        may match it seconds later (discovery takes 2-2.5 s one time in ten).
+        """
         self.start_simulator()
         self.start_controller()
-        self.ros.spin_until(lambda: self.states, 15.0, 'the loop to run')
+        self.ros.spin_until(lambda: self.states and self.joints and self.torques, 15.0,
+                            'the loop to run (states, joint_states and torques here)')
         self.ros.spin_for(settle)
         return time.monotonic()
 

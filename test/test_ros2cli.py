@@ -28,8 +28,8 @@ from rosutil import RosSession
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
-               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif',
-               'asrc_sweep')
+               'asrc_composed', 'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player',
+               'asrc_whatif', 'asrc_sweep')
 DOMAINS: list[int] = []
 
 
@@ -123,7 +123,7 @@ def robot(ros2_exe, tmp_path_factory):
 def test_launch_show_args_documents_every_argument(ros2):
     out = ros2.run('launch', 'asrc_ros', 'asrc_sim.launch.py', '--show-args').stdout
     for arg in ('config', 'namespace', 'lockstep', 'duration', 'use_sim_time', 'record',
-                'bag'):
+                'bag', 'composed'):
         assert f"'{arg}':" in out, arg
     assert "(default: 'asrc1')" in out
 
@@ -266,19 +266,22 @@ def test_the_launch_stops_cleanly_on_sigint(robot):
 
 # ----------------------------------------------------------------------------- launches
 
-def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path):
+@pytest.mark.parametrize('composed', ['false', 'true'])
+def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
     bag = tmp_path / 'asmc_run'
     log = tmp_path / 'launch.log'
     launch = ros2.start('launch', 'asrc_ros', 'asrc_sim.launch.py', 'config:=asmc',
                         'lockstep:=true', 'duration:=3.0', 'record:=true', f'bag:={bag}',
-                        log=log)
+                        f'composed:={composed}', log=log)
     wait_for(lambda: 'duration reached' in log.read_text(), 60.0, 'the lockstep run', [log])
     assert ros2.run('param', 'get', '/asrc_controller', 'controller').stdout.strip() == \
         'String value is: asmc'
     time.sleep(0.5)
     assert Ros2.interrupt(launch, group=False) == 0
     text = log.read_text()
-    assert text.count('process has finished cleanly') == 3, text
+    # the recorder and the nodes: two processes, or one (asrc_composed)
+    assert text.count('process has finished cleanly') == (2 if composed == 'true' else 3), text
+    assert ('asrc_composed' in text) == (composed == 'true')
     assert 'Failed to publish log message' not in text
     from asrc_ros.analysis.bag import read_run
     from asrc_ros.core.config import load_params
@@ -369,8 +372,7 @@ def test_ros2_run_both_nodes_and_drive_the_lifecycle(ros2, tmp_path):
             'unconfigured')
         assert 'Transitioning successful' in ros2.run('lifecycle', 'set', '/asrc_controller',
                                                       'configure').stdout
-        assert ros2.run('lifecycle', 'get', '/asrc_controller').stdout.startswith('inactive')
-        session.spin_for(1.5)
+        session.spin_for(1.5)                    # inactive: zero torque, no state
         assert torques and all(t == [0.0, 0.0] for _, t in torques)   # inactive: zero
         assert not states
         assert 'Transitioning successful' in ros2.run('lifecycle', 'set', '/asrc_controller',
@@ -393,6 +395,41 @@ def test_ros2_run_both_nodes_and_drive_the_lifecycle(ros2, tmp_path):
         assert states[-1][1]['reanchors'] >= 1.0              # re-activation re-anchors
     finally:
         session.close()
+
+
+def test_ros2_run_asrc_composed_runs_both_nodes_in_one_process(ros2, tmp_path):
+    log = tmp_path / 'composed.log'
+    proc = ros2.start('run', 'asrc_ros', 'asrc_composed', '--executor', 'events', '--ros-args',
+                      '--params-file', CONFIG / 'pioneer3.yaml', '--params-file',
+                      CONFIG / 'asrc2.yaml', log=log)
+    session, states, truth, _ = _states(ros2)
+    try:
+        wait_nodes(ros2, ['/asrc_controller', '/asrc_simulator'], [log])
+        session.spin_until(lambda: len(states) > 50 and truth, 15.0, 'the composed loop')
+        # each node took its own section of the files (the controller asrc2.yaml's ASRC2:
+        # gamma0 10, ASRC1's is 20), and each takes its own sets
+        names = (('/asrc_controller', 'asrc.gamma0'), ('/asrc_simulator', 'pioneer3.payload_mass'))
+
+        def values():
+            outs = ros2.run_all([('param', 'get', node, name) for node, name in names])
+            return [float(out.stdout.split()[-1]) for out in outs]
+        assert values() == [10.0, 3.5]
+        sets = ros2.run_all([('param', 'set', node, name, '0.25') for node, name in names])
+        assert all('Set parameter successful' in out.stdout for out in sets), sets
+        assert values() == [0.25, 0.25]
+        n = len(states)
+        session.spin_until(lambda: len(states) > n + 25, 10.0, 'the loop after the sets')
+        assert all(math.isfinite(v) for v in states[-1][1].values())
+    finally:
+        session.close()
+    assert Ros2.interrupt(proc) == 0
+    text = log.read_text()
+    assert 'Traceback' not in text and 'ERROR' not in text, text
+    refused = subprocess.run([sys.executable, '-m', 'asrc_ros.nodes.composed', '--ros-args',
+                              '-r', '__node:=robot'], capture_output=True, text=True,
+                             timeout=60)
+    assert refused.returncode == 2 and refused.stderr.count('\n') == 1, refused.stderr
+    assert refused.stderr.startswith('asrc_composed: error: -r __node:=NAME'), refused.stderr
 
 
 def test_teleop_twist_drives_the_robot_and_a_stale_command_brings_it_to_rest(ros2, tmp_path):

@@ -475,7 +475,8 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     spec = importlib.util.spec_from_file_location('asrc_sim_launch', path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert len(module.generate_launch_description().entities) == 8
+    # an argument declared for each of ARGUMENTS, and the function that makes the nodes
+    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 9
 
 
 def test_simulator_parameters_live(ros):
@@ -611,3 +612,41 @@ def test_monitoring_topics_decimate_and_the_simulator_reports_its_timeliness(ros
     assert values['periods'] > 100
     assert values['answered_periods'] + values['late_periods'] > 100
     assert values['late_periods'] <= 0.05 * values['answered_periods']   # 50 Hz: in time
+
+
+# ------------------------------------------------------------------------- serialized paths
+
+@pytest.mark.parametrize('frame', ['', 'o', 'od', 'odo', 'odom', 'map1', 'world_frame'])
+def test_a_serialized_path_is_the_path_rclpy_would_serialize(frame):
+    """The joined bytes deserialize to the message built field by field, whatever aligns."""
+    from geometry_msgs.msg import Pose, PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import Header
+    from asrc_ros.nodes.paths import SerializedPath
+    path = SerializedPath(frame, 4)
+    assert len(path) == 0
+    empty = deserialize_message(path.serialized(), PathMsg)
+    assert empty.header.frame_id == frame and empty.poses == []
+    kept: list = []
+    for i in range(7):
+        header = Header(frame_id=frame[:i])
+        header.stamp.sec, header.stamp.nanosec = 100 + i, 1000 * i + 7
+        pose = Pose()
+        pose.position.x, pose.position.y = 0.5 * i, -1.25 * i
+        pose.orientation.z, pose.orientation.w = math.sin(0.1 * i), math.cos(0.1 * i)
+        path.append(header, pose)
+        header.stamp.sec = 0                   # the caller's header is copied, not kept
+        ps = PoseStamped(pose=pose)
+        ps.header.frame_id = frame[:i]
+        ps.header.stamp.sec, ps.header.stamp.nanosec = 100 + i, 1000 * i + 7
+        kept = (kept + [ps])[-4:]
+        want = PathMsg(poses=kept)
+        want.header.frame_id = frame
+        want.header.stamp = kept[-1].header.stamp
+        got = path.serialized()
+        assert deserialize_message(got, PathMsg) == want, (frame, i)
+        assert len(got) == len(serialize_message(want))
+    assert len(path) == 4
+    path.clear()
+    assert len(path) == 0 and deserialize_message(path.serialized(), PathMsg).poses == []

@@ -43,8 +43,10 @@ CONTROL_QOS = QOS['control']
 #: the controller's joint_states reader: keep only the newest sample
 INPUT_QOS = QOS['input']
 #: how long a node waits for its writers to match the readers the graph shows (a reader that
-#: never matches, e.g. one asking for an incompatible QoS, must not stop the run)
-MATCH_WAIT = 2.0
+#: never matches, e.g. one asking for an incompatible QoS, must not stop the run); discovery
+#: here takes 2-2.5 s one time in ten, more on a loaded machine (2 s lost a recorder's first
+#: samples once under the test suite)
+MATCH_WAIT = 5.0
 
 
 def unmatched(node: Node, publishers) -> list[str]:
@@ -237,6 +239,17 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
     parameter of the wrong type, out of range or breaking a precondition) is one line on
     stderr, ``NAME: error: ...``, and exit code 2.
     """
+    return spin_nodes(name, (factory,), args)
+
+
+def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
+               args: Sequence[str] | None = None) -> int:
+    """
+    :func:`spin_node` for several nodes in one process, on one executor (composition).
+
+    The nodes are made in order and destroyed in reverse; a bad start-up of any of them is
+    the one line of :func:`spin_node` and exit code 2, the ones made before destroyed.
+    """
     import argparse
 
     from rclpy.exceptions import ParameterException
@@ -254,7 +267,7 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
         rest = remove_ros_args(argv)[1:]
     except Exception as exc:  # noqa: BLE001 - rcl's RCLInvalidROSArgsError and the like
         return fail(f'invalid ROS arguments: {str(exc).splitlines()[0]}')
-    ap = argparse.ArgumentParser(prog=name, description=f'the {name} node of asrc_ros; ROS '
+    ap = argparse.ArgumentParser(prog=name, description=f'{name} of asrc_ros; ROS '
                                  'arguments go after --ros-args')
     ap.add_argument('--executor', choices=('single', 'events'), default='single')
     opts = ap.parse_args(rest)
@@ -270,10 +283,11 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
         stop.append(signum)
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, on_signal)
-    node = None
+    nodes: list[Node] = []
     try:
         try:
-            node = factory()
+            for factory in factories:
+                nodes.append(factory())
         except (AsrcError, ParameterException, ValueError, RuntimeError) as exc:
             # a bad parameter at start-up: one line, not a traceback
             return fail(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
@@ -283,7 +297,8 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
         else:
             from rclpy.executors import SingleThreadedExecutor
             executor = SingleThreadedExecutor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         while rclpy.ok() and not stop:
             try:
                 executor.spin_once(timeout_sec=0.1)
@@ -295,7 +310,7 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
                 break                       # the context went down under us: a normal stop
         return 0
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -52,7 +52,6 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose as PoseMsg
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -69,6 +68,7 @@ from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
 from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, reject,
                      schema_values, sec_to_stamp, spin_node, unmatched, validated)
+from .paths import SerializedPath
 
 __all__ = ['AsrcSimulator', 'main']
 
@@ -150,10 +150,11 @@ class AsrcSimulator(Node):
         for msg in (self._odom_msg, self._truth_msg):
             msg.header.frame_id = v['odom_frame']
             msg.child_frame_id = v['base_frame']
-        self._paths = (Path(), Path(), Path())
-        for path in self._paths:
-            path.header.frame_id = v['odom_frame']
         self._path_length = int(v['path_length']) if self._mobile else 0
+        # odometry, ground truth, desired: kept serialized (a Path of 600 poses took 2.6 ms
+        # to convert and publish; joined bytes take 0.04 ms)
+        self._paths = tuple(SerializedPath(v['odom_frame'], self._path_length)
+                            for _ in range(3))
         self._path_every = max(1, int(round(0.1 / self._period)))
         self._monitor_every = m = max(1, round(v['rate_hz'] / v['monitor_rate_hz'])) \
             if v['monitor_rate_hz'] > 0.0 else 1
@@ -196,7 +197,7 @@ class AsrcSimulator(Node):
         self._n_des = 0
         self._t_des_path = -math.inf              # stamp of the last desired path pose
         for path in getattr(self, '_paths', ()):
-            path.poses = []
+            path.clear()
 
     def _on_reset(self, request, response):
         """Return the robot back at rest at its start pose; time and payload schedule from 0."""
@@ -365,9 +366,8 @@ class AsrcSimulator(Node):
         else:
             self._js_label = stamp_label(stamp)
         self._js_pub.publish(js)
+        pose_odo = self._odo_step(q) if self._mobile else None     # every period, in order
         if self._k % self._monitor_every:
-            if self._mobile:
-                self._odo_step(q)
             return                               # monitoring decimated (monitor_rate_hz)
         pm = self._payload_msg
         pm.header.stamp = stamp
@@ -375,7 +375,7 @@ class AsrcSimulator(Node):
         pm.position = [float(on), mass, where]
         self._payload_pub.publish(pm)
         if self._mobile:
-            self._publish_base(stamp, q, w)
+            self._publish_base(stamp, w, pose_odo)
 
     def _odo_step(self, q):
         """Advance the wheel odometry to the encoder angles ``q`` (every period)."""
@@ -383,10 +383,9 @@ class AsrcSimulator(Node):
         self._q_last = q
         return pose
 
-    def _publish_base(self, stamp, q, w) -> None:
+    def _publish_base(self, stamp, w, pose_odo) -> None:
         """Publish the mobile base's odometry, ground truth and paths."""
         plant = self._plant
-        pose_odo = self._odo_step(q)
         r, b = plant.params.wheel_radius, plant.params.track_width
         for msg, pose, (wr, wl), pub in ((self._odom_msg, pose_odo, w, self._odom_pub),
                                          (self._truth_msg, plant.pose, plant.w,
@@ -399,23 +398,13 @@ class AsrcSimulator(Node):
             pub.publish(msg)
         if self._path_length and self._k % self._path_every == 0:
             for path, msg in zip(self._paths, (self._odom_msg, self._truth_msg)):
-                self._append(path, msg.header, msg.pose.pose)
-        # Paths go out once a second, from this callback after the JointState: the next
-        # period is not delayed (a 600-pose Path takes ~2.6 ms to publish), which a separate
-        # timer landing on a due period would do.
+                path.append(msg.header, msg.pose.pose)
+        # Paths go out once a second, from this callback after the JointState (a separate
+        # timer could land on a due period); serialized, a 600-pose Path takes 0.04 ms.
         if self._path_length and self._k % self._path_publish_every == 0:
             for path, pub in zip(self._paths, self._path_pubs):
-                if path.poses:
-                    path.header.stamp = path.poses[-1].header.stamp
-                    pub.publish(path)
-
-    def _append(self, path: Path, header, pose) -> None:
-        ps = PoseStamped()
-        ps.header = header
-        ps.pose = pose
-        path.poses.append(ps)
-        if len(path.poses) > self._path_length:
-            del path.poses[:len(path.poses) - self._path_length]
+                if len(path):
+                    pub.publish(path.serialized())      # stamped with its last pose's stamp
 
     def _on_desired(self, msg: JointState) -> None:
         if len(msg.position) != 2 or not all(math.isfinite(x) for x in msg.position):
@@ -430,7 +419,7 @@ class AsrcSimulator(Node):
             p = PoseMsg()
             p.position.x, p.position.y = pose.x, pose.y
             _yaw_quaternion(p.orientation, pose.phi)
-            self._append(self._paths[2], msg.header, p)
+            self._paths[2].append(msg.header, p)
 
 
 def main(args=None) -> int:
