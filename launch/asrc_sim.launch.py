@@ -24,6 +24,7 @@ Works with Jazzy's launch 3.4.3 (no nested substitution lists: the paths are res
 OpaqueFunction) and later releases.
 """
 
+import atexit
 import os
 import tempfile
 import time
@@ -83,6 +84,7 @@ def _nodes(context):
         with os.fdopen(fd, 'w') as fh:
             yaml.safe_dump({'/**/asrc_simulator': {'ros__parameters': sim},
                             '/**/asrc_controller': {'ros__parameters': ctrl}}, fh)
+        atexit.register(lambda: os.path.exists(own) and os.unlink(own))   # when launch ends
         nodes = [Node(package='asrc_ros', executable='asrc_composed', namespace=namespace,
                       arguments=['--executor', 'events'], parameters=[profile, config, own],
                       output='screen')]
