@@ -21,9 +21,10 @@ from ..core.errors import AsrcError
 from ..core.schema import ParamSpec, validate
 
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
+           'spin_nodes',
            'reject', 'accept', 'merge_parameters', 'parameter_value', 'descriptor',
            'validated', 'HISTORY_QOS', 'CONTROL_QOS', 'INPUT_QOS', 'QOS', 'msg_class',
-           'unmatched', 'MATCH_WAIT']
+           'unmatched', 'monitor_every', 'MATCH_WAIT']
 
 
 def _profile(spec: QosSpec) -> QoSProfile:
@@ -47,6 +48,11 @@ INPUT_QOS = QOS['input']
 #: here takes 2-2.5 s one time in ten, more on a loaded machine (2 s lost a recorder's first
 #: samples once under the test suite)
 MATCH_WAIT = 5.0
+
+
+def monitor_every(rate_hz: float, monitor_rate_hz: float) -> int:
+    """Return every how many periods the monitoring topics go out (``monitor_rate_hz``; 0: 1)."""
+    return max(1, round(rate_hz / monitor_rate_hz)) if monitor_rate_hz > 0.0 else 1
 
 
 def unmatched(node: Node, publishers) -> list[str]:

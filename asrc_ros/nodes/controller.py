@@ -56,8 +56,8 @@ from ..contract import stamp_label, stamp_ns
 from ..core.errors import AsrcError
 from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
-from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, reject,
-                     schema_values, spin_node, unmatched, validated)
+from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, monitor_every,
+                     reject, schema_values, spin_node, unmatched, validated)
 
 __all__ = ['AsrcController', 'main']
 
@@ -133,9 +133,8 @@ class AsrcController(LifecycleNode):
         self._state_msg = JointState(name=list(session.signal_names))
         self._desired_msg = JointState(name=list(joints))
         period = session.period
-        monitor = session.config.session.monitor_rate_hz
-        self._monitor_every = max(1, round(session.config.session.rate_hz / monitor)) \
-            if monitor > 0.0 else 1
+        self._monitor_every = monitor_every(session.config.session.rate_hz,
+                                            session.config.session.monitor_rate_hz)
         self._timer_mode = session.config.session.publish_on == 'timer'
         if self._timer_mode:
             self._entities.append(self.create_timer(period, self._on_timer))

@@ -66,8 +66,8 @@ from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import PlantFault, PlantParams
 from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
-from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, reject,
-                     schema_values, sec_to_stamp, spin_node, unmatched, validated)
+from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, monitor_every,
+                     reject, schema_values, sec_to_stamp, spin_node, unmatched, validated)
 from .paths import SerializedPath
 
 __all__ = ['AsrcSimulator', 'main']
@@ -156,8 +156,7 @@ class AsrcSimulator(Node):
         self._paths = tuple(SerializedPath(v['odom_frame'], self._path_length)
                             for _ in range(3))
         self._path_every = max(1, int(round(0.1 / self._period)))
-        self._monitor_every = m = max(1, round(v['rate_hz'] / v['monitor_rate_hz'])) \
-            if v['monitor_rate_hz'] > 0.0 else 1
+        self._monitor_every = m = monitor_every(v['rate_hz'], v['monitor_rate_hz'])
         # the paths' poses (0.1 s apart) and their publishing (1 s) on monitored periods
         self._path_every = m * max(1, round(self._path_every / m))
         self._path_publish_every = m * max(1, round(max(1, round(1.0 / self._period)) / m))
