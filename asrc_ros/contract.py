@@ -34,12 +34,15 @@ class QosSpec(NamedTuple):
     """A QoS profile as data.
 
     The nodes make rclpy profiles of it, the bag writers rosbags records: keep-last ``depth``,
-    reliable, transient-local or volatile, a lifespan [s] (0: none).
+    reliable, transient-local or volatile, a lifespan [s] (0: none). ``writer_depth`` (0: the
+    same) is the publishers' history: a reliable keep-last writer drops what a slow reader
+    has not acknowledged once that many newer samples are written.
     """
 
     depth: int
     transient_local: bool = False
     lifespan: float = 0.0
+    writer_depth: int = 0
 
 
 #: the recorded, non-control topics' samples live this long in the writer's history [s]: a
@@ -48,11 +51,13 @@ class QosSpec(NamedTuple):
 #: --once``) only samples younger than this, never old data
 LIFESPAN = 1.0
 
-#: the QoS of the contract's topics by name: 'control' (reliable, volatile, depth 10),
-#: 'input' (reliable, keep the newest only: after a pause the controller acts on the current
-#: state, never on a backlog), 'history' (reliable, transient-local, 1000 samples of
-#: :data:`LIFESPAN`)
-QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10), 'input': QosSpec(1),
+#: the QoS of the contract's topics by name: 'control' (reliable, volatile, readers depth 10,
+#: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
+#: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:
+#: after a pause the controller acts on the current state, never on a backlog), 'history'
+#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`)
+QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10, writer_depth=1000),
+                                    'input': QosSpec(1),
                                     'history': QosSpec(1000, True, LIFESPAN)}
 
 

@@ -650,3 +650,15 @@ def test_a_serialized_path_is_the_path_rclpy_would_serialize(frame):
     assert len(path) == 4
     path.clear()
     assert len(path) == 0 and deserialize_message(path.serialized(), PathMsg).poses == []
+
+
+def test_control_writers_keep_the_history_a_slow_recorder_needs_and_readers_do_not():
+    """Writers of joint_states / wheel_torques keep 1000 (a loaded recorder lagged 58 behind a
+    lockstep 1 kHz run and lost them from a writer keeping 10); their readers keep 10, the
+    controller's input only the newest."""
+    from asrc_ros import contract as c
+    from asrc_ros.nodes.common import QOS, WRITER_QOS
+    assert c.JOINT_STATES.qos == c.WHEEL_TORQUES.qos == 'control'
+    assert WRITER_QOS['control'].depth == 1000 and QOS['control'].depth == 10
+    assert QOS['input'].depth == WRITER_QOS['input'].depth == 1
+    assert WRITER_QOS['history'] == QOS['history']

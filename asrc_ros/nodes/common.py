@@ -23,24 +23,28 @@ from ..core.schema import ParamSpec, validate
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
            'spin_nodes',
            'reject', 'accept', 'merge_parameters', 'parameter_value', 'descriptor',
-           'validated', 'HISTORY_QOS', 'CONTROL_QOS', 'INPUT_QOS', 'QOS', 'msg_class',
+           'validated', 'HISTORY_QOS', 'CONTROL_QOS', 'INPUT_QOS', 'QOS', 'WRITER_QOS',
+           'msg_class',
            'unmatched', 'monitor_every', 'MATCH_WAIT']
 
 
-def _profile(spec: QosSpec) -> QoSProfile:
-    return QoSProfile(depth=spec.depth, reliability=ReliabilityPolicy.RELIABLE,
+def _profile(spec: QosSpec, writer: bool = False) -> QoSProfile:
+    depth = spec.writer_depth if writer and spec.writer_depth else spec.depth
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                       else DurabilityPolicy.VOLATILE,
                       **({'lifespan': Duration(nanoseconds=int(spec.lifespan * 1e9))}
                          if spec.lifespan else {}))
 
 
-#: the contract's QoS profiles (asrc_ros.contract.QOS_PROFILES) as rclpy profiles
+#: the contract's QoS profiles (asrc_ros.contract.QOS_PROFILES) as rclpy profiles: readers'
 QOS = {name: _profile(spec) for name, spec in QOS_PROFILES.items()}
+#: and writers' (their own history depth)
+WRITER_QOS = {name: _profile(spec, writer=True) for name, spec in QOS_PROFILES.items()}
 #: the recorded, non-control topics (controller state, desired, odometry; see the contract)
 HISTORY_QOS = QOS['history']
-#: the control pair's writers: reliable, volatile, depth 10
-CONTROL_QOS = QOS['control']
+#: the control pair's writers: reliable, volatile, depth 1000
+CONTROL_QOS = WRITER_QOS['control']
 #: the controller's joint_states reader: keep only the newest sample
 INPUT_QOS = QOS['input']
 #: how long a node waits for its writers to match the readers the graph shows (a reader that

@@ -56,8 +56,8 @@ from ..contract import stamp_label, stamp_ns
 from ..core.errors import AsrcError
 from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
-from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, monitor_every,
-                     reject, schema_values, spin_node, unmatched, validated)
+from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
+                     monitor_every, reject, schema_values, spin_node, unmatched, validated)
 
 __all__ = ['AsrcController', 'main']
 
@@ -108,7 +108,7 @@ class AsrcController(LifecycleNode):
         self._cmd_vel = (0.0, 0.0)
 
         def pub(msg_type, topic):
-            p = self.create_publisher(msg_type, topic.name, QOS[topic.qos])
+            p = self.create_publisher(msg_type, topic.name, WRITER_QOS[topic.qos])
             self._entities.append(p)
             return p
         self._torque_pub = pub(Float64MultiArray, c.WHEEL_TORQUES)

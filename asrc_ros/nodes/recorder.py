@@ -37,7 +37,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from .. import contract as c
 from ..contract import DIAGNOSTICS, JOINT_STATES, PARAMETERS_KEY, RUN_TOPICS
 from ..core.errors import ParameterError
-from .common import QOS, msg_class, spin_node
+from .common import QOS, WRITER_QOS, msg_class, spin_node
 
 __all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos']
 
@@ -140,7 +140,7 @@ class AsrcRecorder(Node):
             if conn is None:
                 infos = self.get_publishers_info_by_topic(topic)
                 offered = [to_rosbags_qos(i.qos_profile) for i in infos] or \
-                    [to_rosbags_qos(QOS['control'])]
+                    [to_rosbags_qos(WRITER_QOS['control'])]
                 conn = self._writer.add_connection(topic, msgtype, typestore=self._typestore,
                                                    offered_qos_profiles=offered)
             self._writer.write(conn, time.time_ns(), data)

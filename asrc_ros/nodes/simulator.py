@@ -66,8 +66,9 @@ from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import PlantFault, PlantParams
 from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
-from .common import (MATCH_WAIT, QOS, accept, declare_schema, merge_parameters, monitor_every,
-                     reject, schema_values, sec_to_stamp, spin_node, unmatched, validated)
+from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
+                     monitor_every, reject, schema_values, sec_to_stamp, spin_node, unmatched,
+                     validated)
 from .paths import SerializedPath
 
 __all__ = ['AsrcSimulator', 'main']
@@ -123,7 +124,7 @@ class AsrcSimulator(Node):
         self._gate_since = 0.0                # when the start conditions first held
 
         def pub(msg_type, topic):
-            return self.create_publisher(msg_type, topic.name, QOS[topic.qos])
+            return self.create_publisher(msg_type, topic.name, WRITER_QOS[topic.qos])
         self._js_pub = pub(JointState, c.JOINT_STATES)
         self._payload_pub = pub(JointState, c.PAYLOAD)
         self._recorded = [self._js_pub, self._payload_pub]
