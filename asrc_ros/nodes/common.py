@@ -49,8 +49,7 @@ CONTROL_QOS = WRITER_QOS['control']
 INPUT_QOS = QOS['input']
 #: how long a node waits for its writers to match the readers the graph shows (a reader that
 #: never matches, e.g. one asking for an incompatible QoS, must not stop the run); discovery
-#: here takes 2-2.5 s one time in ten, more on a loaded machine (2 s lost a recorder's first
-#: samples once under the test suite)
+#: here takes 2-2.5 s one time in ten, more on a loaded machine, so 2 s was too short
 MATCH_WAIT = 5.0
 
 
