@@ -661,4 +661,31 @@ def test_control_writers_keep_the_history_a_slow_recorder_needs_and_readers_do_n
     assert c.JOINT_STATES.qos == c.WHEEL_TORQUES.qos == 'control'
     assert WRITER_QOS['control'].depth == 1000 and QOS['control'].depth == 10
     assert QOS['input'].depth == WRITER_QOS['input'].depth == 1
-    assert WRITER_QOS['history'] == QOS['history']
+    assert WRITER_QOS['history'].depth == QOS['history'].depth == 1000
+
+
+def test_a_history_reader_a_few_seconds_behind_still_gets_every_sample(ros):
+    """The 'history' writers' lifespan (1 s) is theirs alone: a reader of the same profile
+    that takes its samples 1.5 s late gets every one (with the lifespan on the reader too,
+    Fast DDS expired all 40 in its cache, measured; a loaded asrc_experiment lost 45 states).
+    A reader joining late is still handed only what is younger than the lifespan."""
+    from asrc_ros.contract import LIFESPAN
+    from asrc_ros.nodes.common import HISTORY_QOS, WRITER_QOS
+    assert WRITER_QOS['history'].lifespan.nanoseconds == int(LIFESPAN * 1e9)
+    pub = ros.node.create_publisher(JointState, 'history_probe', WRITER_QOS['history'])
+    got = []
+    ros.node.create_subscription(JointState, 'history_probe',
+                                 lambda m: got.append(m.position[0]), HISTORY_QOS)
+    ros.spin_until(lambda: pub.get_subscription_count() > 0, 10.0, 'the reader')
+    for i in range(40):                          # not spun: the samples wait in the reader
+        pub.publish(JointState(position=[float(i)]))
+        time.sleep(0.01)
+    time.sleep(LIFESPAN + 0.5)
+    ros.spin_until(lambda: len(got) >= 40, 5.0, 'the 40 samples')
+    assert got == [float(i) for i in range(40)]
+    late = []                                    # a late joiner: the history has expired
+    ros.node.create_subscription(JointState, 'history_probe',
+                                 lambda m: late.append(m.position[0]), HISTORY_QOS)
+    ros.spin_until(lambda: pub.get_subscription_count() > 1, 10.0, 'the late reader')
+    ros.spin_for(0.3)
+    assert late == []

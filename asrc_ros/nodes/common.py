@@ -30,18 +30,24 @@ __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 's
 
 def _profile(spec: QosSpec, writer: bool = False) -> QoSProfile:
     depth = spec.writer_depth if writer and spec.writer_depth else spec.depth
+    # the lifespan is the writer's: its history hands a late reader only recent samples. A
+    # reader's own lifespan would expire, in Fast DDS, the samples it has not taken yet: a
+    # reader more than a second behind (a loaded machine) lost them (asrc_experiment's
+    # driver once lost 45 states and reported a stall)
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                       else DurabilityPolicy.VOLATILE,
                       **({'lifespan': Duration(nanoseconds=int(spec.lifespan * 1e9))}
-                         if spec.lifespan else {}))
+                         if spec.lifespan and writer else {}))
 
 
 #: the contract's QoS profiles (asrc_ros.contract.QOS_PROFILES) as rclpy profiles: readers'
+#: (no lifespan)
 QOS = {name: _profile(spec) for name, spec in QOS_PROFILES.items()}
-#: and writers' (their own history depth)
+#: and writers' (their own history depth, the lifespan)
 WRITER_QOS = {name: _profile(spec, writer=True) for name, spec in QOS_PROFILES.items()}
-#: the recorded, non-control topics (controller state, desired, odometry; see the contract)
+#: the recorded, non-control topics' readers (controller state, desired, odometry; see the
+#: contract)
 HISTORY_QOS = QOS['history']
 #: the control pair's writers: reliable, volatile, depth 1000
 CONTROL_QOS = WRITER_QOS['control']
