@@ -6,6 +6,7 @@ beginning of the session so that it runs beside the other tests.
 """
 
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -14,6 +15,11 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# a suite started in the background of a non-interactive shell (``./scripts/test &``) inherits
+# SIGINT ignored, and so does every process it starts: ``ros2 launch`` then never stops on the
+# Ctrl-C the tests send (four launch tests failed so). Take it back, for us and our children
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 #: seconds the soak runs (the issue asks for at least 5 minutes)
 SOAK_SECONDS = float(os.environ.get('ASRC_SOAK_SECONDS', '300'))
