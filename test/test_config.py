@@ -220,3 +220,30 @@ def test_an_override_in_exponent_notation_is_a_number():
     assert params['asrc_controller']['asrc.varpi'] == 0.5
     with pytest.raises(Exception, match='must be a double'):
         apply_override(params, 'asrc.varpi=half')
+
+
+def test_a_group_built_again_from_the_same_values_is_the_checked_one_and_types_still_count():
+    """from_values keeps what it built (a sweep checks the same groups run after run): the
+    same inputs give the same checked instance; an input equal in value but not in type
+    (True == 1 == 1.0) is checked anew, so a bool is refused after 1.0 was accepted."""
+    from asrc_ros.core.laws import LAW_PARAMS
+    cls = LAW_PARAMS['asrc']
+    one = checks.from_values(cls, {'asrc.varpi': 1.0, 'asrc.alpha3': 10.0}, 'asrc', n=2)
+    again = checks.from_values(cls, {'asrc.alpha3': 10.0, 'asrc.varpi': 1.0, 'rate_hz': 5.0},
+                               'asrc', n=2)
+    assert again is one
+    assert checks.from_values(cls, {'asrc.varpi': 1}, 'asrc', n=2).varpi.__class__ is float
+    for _ in range(2):
+        with pytest.raises(ParameterError, match=r'asrc\.varpi = True: must be a number'):
+            checks.from_values(cls, {'asrc.varpi': True}, 'asrc', n=2)
+    with pytest.raises(ParameterError, match=r'asrc\.varpi'):
+        checks.from_values(cls, {'asrc.varpi': -1.0}, 'asrc', n=2)
+    other = checks.from_values(cls, {'asrc.varpi': 1.0, 'asrc.alpha3': 10.0}, 'asrc', n=3)
+    assert other is not one and other.n == 3                    # the fixed fields count too
+    matrix = schema.validate('asrc_controller', {'asrc.Omega': [[2.0, 0.0], [0.0, 2.0]]})
+    assert [list(row) for row in matrix.laws['asrc'].Omega] == [[2.0, 0.0], [0.0, 2.0]]
+    assert schema.validate('asrc_controller', {'asrc.Omega': [[2.0, 0.0], [0.0, 2.0]]}) \
+        .laws['asrc'] is matrix.laws['asrc']                 # lists of rows are keys too
+    for i in range(checks._BUILT_MAX + 10):
+        checks.from_values(cls, {'asrc.varpi': 1.0 + i / 1000}, 'asrc', n=2)
+    assert len(checks._BUILT) == checks._BUILT_MAX

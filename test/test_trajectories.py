@@ -63,7 +63,9 @@ def test_bad_trajectory_parameters():
         Circle(rates=(1.0, 2.0, 3.0))
 
 
-def test_online_and_vectorized_odometry_agree():
+def test_online_and_batch_odometry_are_one_update_compiled_or_not():
+    """integrate() is Odometry.update sample after sample: equal to the bit, compiled or as
+    Python, and row 0 takes the move from q_start when one is given."""
     rng = np.random.default_rng(1)
     q = np.cumsum(rng.normal(0.05, 0.02, size=(500, 2)), axis=0)
     poses = odometry.integrate(q[:, 0], q[:, 1], 0.097, 0.381, 0.02)
@@ -71,7 +73,17 @@ def test_online_and_vectorized_odometry_agree():
     online = [odo.pose]
     for k in range(1, len(q)):
         online.append(odo.update(q[k, 0] - q[k - 1, 0], q[k, 1] - q[k - 1, 1]))
-    np.testing.assert_allclose(poses, np.array(online), atol=1e-12)
+    np.testing.assert_array_equal(poses, np.array(online))
+    as_python = np.empty_like(poses)
+    odometry.POSES.py(q[:, 0], q[:, 1], q[0, 0], q[0, 1], 0.097, 0.381, 0.02, 0.0, 0.0, 0.0,
+                      as_python)
+    np.testing.assert_array_equal(poses, as_python)
+    moved = odometry.integrate(q[:, 0], q[:, 1], 0.097, 0.381, 0.02, q_start=(0.0, 0.0))
+    first = odometry.Odometry(0.097, 0.381, 0.02).update(q[0, 0], q[0, 1])
+    np.testing.assert_array_equal(moved[0], first)
+    assert odometry.integrate([], [], 0.097, 0.381, 0.02).shape == (0, 3)
+    with pytest.raises(ValueError, match='1-D of one length'):
+        odometry.integrate(q[:, 0], q[:-1, 1], 0.097, 0.381, 0.02)
 
 
 def test_odometry_follows_S_q_for_fine_steps():

@@ -12,8 +12,8 @@ the axle midpoint and of the heading ``phi``::
 
 The ``d`` terms integrate in closed form (``-d phi_dot sin phi = d/dt (d cos phi)``), so the
 point is the axle midpoint plus ``d (cos phi, sin phi)``; the midpoint moves on an arc for each
-wheel increment. Both the online (:class:`Odometry`) and the vectorized (:func:`integrate`)
-forms use that exact-arc update, so they agree to rounding.
+wheel increment. The online (:class:`Odometry`) and the batch (:func:`integrate`) forms are
+one exact-arc update, ``_arc_step``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+
+from .kernels import Kernel
 
 __all__ = ['Pose', 'Odometry', 'integrate', 's_matrix', 'arc_factor', 'yaw_from_quaternion']
 
@@ -79,13 +81,8 @@ class Odometry:
 
     def update(self, dq_r: float, dq_l: float) -> Pose:
         """Advance by wheel increments ``dq_r``, ``dq_l`` [rad]; return the new pose."""
-        ds = 0.5 * self.r * (dq_r + dq_l)
-        dphi = self.r * (dq_r - dq_l) / self.b
-        chord = ds * arc_factor(0.5 * dphi)
-        mid = self.phi + 0.5 * dphi
-        self.x += chord * math.cos(mid)
-        self.y += chord * math.sin(mid)
-        self.phi += dphi
+        self.x, self.y, self.phi = _arc_step(self.x, self.y, self.phi, dq_r, dq_l, self.r,
+                                             self.b)
         return self.pose
 
     @property
@@ -95,11 +92,42 @@ class Odometry:
                     self.phi)
 
 
+def _arc_step(x: float, y: float, phi: float, dq_r: float, dq_l: float, r: float,
+              b: float) -> tuple[float, float, float]:
+    """Return the axle midpoint's pose after wheel increments ``dq_r, dq_l``: an exact arc."""
+    ds = 0.5 * r * (dq_r + dq_l)
+    dphi = r * (dq_r - dq_l) / b                              # eq. (S): phi_dot
+    chord = ds * arc_factor(0.5 * dphi)
+    mid = phi + 0.5 * dphi
+    return x + chord * math.cos(mid), y + chord * math.sin(mid), phi + dphi
+
+
+def _poses(q_r, q_l, start_r: float, start_l: float, r: float, b: float, d: float, x: float,
+           y: float, phi: float, out) -> None:
+    """Write into ``out`` the reference point's pose after each sample (:func:`integrate`)."""
+    prev_r, prev_l = start_r, start_l
+    for k in range(len(q_r)):
+        x, y, phi = _arc_step(x, y, phi, q_r[k] - prev_r, q_l[k] - prev_l, r, b)
+        prev_r, prev_l = q_r[k], q_l[k]
+        out[k, 0] = x + d * math.cos(phi)
+        out[k, 1] = y + d * math.sin(phi)
+        out[k, 2] = phi
+
+
+#: the poses along a run, compiled with numba when it is there (the metrics integrate three
+#: series of every run: 0.9 ms a 60 s run as numpy, a sweep's largest cost after the loop)
+POSES = Kernel(_poses, helpers=(arc_factor, _arc_step),
+               warm=(np.zeros(1), np.zeros(1)) + (0.0,) * 8 + (np.zeros((1, 3)),))
+
+
 def integrate(q_r: np.ndarray, q_l: np.ndarray, r: float, b: float, d: float,
               pose0: Pose = Pose(0.0, 0.0, 0.0),
               q_start: tuple[float, float] | None = None) -> np.ndarray:
     """
-    Poses along a series of wheel angles, vectorized; row ``k`` is the pose after sample ``k``.
+    Poses along a series of wheel angles; row ``k`` is the pose after sample ``k``.
+
+    The online update of :class:`Odometry`, sample after sample (compiled when numba is
+    there).
 
     Parameters
     ----------
@@ -119,16 +147,15 @@ def integrate(q_r: np.ndarray, q_l: np.ndarray, r: float, b: float, d: float,
         ``x_c, y_c, phi`` of the reference point.
 
     """
-    q_r = np.asarray(q_r, dtype=float)
-    q_l = np.asarray(q_l, dtype=float)
+    q_r = np.ascontiguousarray(q_r, dtype=float)
+    q_l = np.ascontiguousarray(q_l, dtype=float)
+    if q_r.shape != q_l.shape or q_r.ndim != 1:
+        raise ValueError(f'q_r and q_l must be 1-D of one length, not {q_r.shape} and '
+                         f'{q_l.shape}')
+    out = np.empty((len(q_r), 3))
+    if not len(q_r):
+        return out
     start_r, start_l = (q_r[0], q_l[0]) if q_start is None else q_start
-    dq_r = np.diff(q_r, prepend=start_r)
-    dq_l = np.diff(q_l, prepend=start_l)
-    ds = 0.5 * r * (dq_r + dq_l)
-    dphi = r * (dq_r - dq_l) / b
-    phi = pose0.phi + np.cumsum(dphi)
-    mid = phi - 0.5 * dphi
-    chord = ds * np.sinc(dphi / (2.0 * np.pi))        # sin(dphi/2) / (dphi/2)
-    x = pose0.x + np.cumsum(chord * np.cos(mid))
-    y = pose0.y + np.cumsum(chord * np.sin(mid))
-    return np.column_stack([x + d * np.cos(phi), y + d * np.sin(phi), phi])
+    POSES(q_r, q_l, float(start_r), float(start_l), float(r), float(b), float(d),
+          float(pose0.x), float(pose0.y), float(pose0.phi), out)
+    return out
