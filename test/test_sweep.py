@@ -432,3 +432,29 @@ def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
     done = _sweep(*cmd[1:], '--json', timeout=180)
     assert done.returncode == 0, done.stderr
     assert sorted(_table(out)) == list(range(60))
+
+
+def _faults_of_tables(n: int = 20) -> tuple[str | None, int]:
+    """In a worker: allocate and drop n run tables (3000 x 60 floats); the page faults."""
+    import os
+    import resource
+    import numpy as np
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(n):
+        np.ones((3000, 60)).sum()
+    return os.environ.get('MALLOC_MMAP_THRESHOLD_'), \
+        resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+
+def test_local_workers_keep_a_runs_table_on_the_heap():
+    """Dask's nanny sets MALLOC_TRIM_THRESHOLD_=64 KiB, so glibc mapped every run's table anew
+    (20 tables: 7041 page faults, measured); our local workers reuse the heap (about one
+    table's faults for 20), and the driver's own environment is left as it was."""
+    import os
+    from asrc_ros.sweep.execute import Executor
+    environ = dict(os.environ)
+    with Executor(workers=1) as ex:
+        (threshold, faults), = ex.client.run(_faults_of_tables).values()
+        assert dict(os.environ) == environ
+    assert threshold == str(32 << 20)
+    assert faults < 1000, faults

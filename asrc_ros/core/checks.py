@@ -317,7 +317,7 @@ def from_values(cls, values: dict, prefix: str = '', **fixed):
 #: and checked once; the inputs' types are part of the key (``1``, ``1.0`` and ``True``
 #: are checked differently)
 _BUILT: OrderedDict = OrderedDict()
-_BUILT_MAX = 256
+_BUILT_MAX = 64
 
 
 def _frozen(value):

@@ -19,9 +19,17 @@ from ..core.errors import AsrcError
 from .plan import RunSpec, SweepPlan
 from .runner import DEFAULT_BOUND_RAD, run_chunk
 
-__all__ = ['default_workers', 'chunk_size', 'chunks', 'Executor', 'execute']
+__all__ = ['default_workers', 'chunk_size', 'chunks', 'Executor', 'execute', 'WORKER_MALLOC']
 
 OnDone = Callable[[list], None]
+
+
+#: glibc's heap for our local workers. Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_`` to 64 KiB,
+#: which also fixes the mmap threshold at 128 KiB: every run's 1.4 MB table was then mapped
+#: anew and faulted in (318 page faults a run; 7.2-7.5 against 6.7 ms a run on one worker,
+#: side by side). At 32 MiB both, the table comes from the heap and stays there
+WORKER_MALLOC = {f'distributed.nanny.pre-spawn-environ.{name}': 32 << 20
+                 for name in ('MALLOC_TRIM_THRESHOLD_', 'MALLOC_MMAP_THRESHOLD_')}
 
 
 def default_workers() -> int:
@@ -76,16 +84,20 @@ class Executor:
             # inherit that from here) and the driver alone stops, closing the cluster
             main = threading.current_thread() is threading.main_thread()
             old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            environ = dict(os.environ)   # the nanny leaves its workers' variables in ours
             try:
                 # the workers' statistical profiler samples every stack each 10 ms; side by
                 # side, two workers ran 1.54x one with it, 1.81x without (runs of 7 ms)
-                with dask.config.set({'distributed.worker.profile.enabled': False}):
+                with dask.config.set({'distributed.worker.profile.enabled': False,
+                                      **WORKER_MALLOC}):
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                 processes=True, dashboard_address=None,
                                                 silence_logs=logging.ERROR)
             finally:
                 if main:
                     signal.signal(signal.SIGINT, old)
+                os.environ.clear()
+                os.environ.update(environ)
             self.client = Client(self.cluster)
         return self
 
