@@ -238,6 +238,9 @@ def test_a_group_built_again_from_the_same_values_is_the_checked_one_and_types_s
             checks.from_values(cls, {'asrc.varpi': True}, 'asrc', n=2)
     with pytest.raises(ParameterError, match=r'asrc\.varpi'):
         checks.from_values(cls, {'asrc.varpi': -1.0}, 'asrc', n=2)
+    zero = checks.from_values(PlantParams, {'pioneer3.cm_offset': 0.0}, 'pioneer3')
+    minus = checks.from_values(PlantParams, {'pioneer3.cm_offset': -0.0}, 'pioneer3')
+    assert math.copysign(1.0, minus.cm_offset) == -1.0 and minus is not zero
     other = checks.from_values(cls, {'asrc.varpi': 1.0, 'asrc.alpha3': 10.0}, 'asrc', n=3)
     assert other is not one and other.n == 3                    # the fixed fields count too
     matrix = schema.validate('asrc_controller', {'asrc.Omega': [[2.0, 0.0], [0.0, 2.0]]})

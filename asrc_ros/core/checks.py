@@ -323,6 +323,8 @@ _BUILT_MAX = 64
 def _frozen(value):
     if isinstance(value, (list, tuple)):
         return type(value), tuple(_frozen(v) for v in value)
+    if isinstance(value, float):
+        return type(value), float.hex(value)     # -0.0 and 0.0 are equal, not the same
     return type(value), value
 
 

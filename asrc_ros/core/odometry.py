@@ -117,7 +117,7 @@ def _poses(q_r, q_l, start_r: float, start_l: float, r: float, b: float, d: floa
 #: the poses along a run, compiled with numba when it is there (the metrics integrate three
 #: series of every run: 0.9 ms a 60 s run as numpy, a sweep's largest cost after the loop)
 POSES = Kernel(_poses, helpers=(arc_factor, _arc_step),
-               warm=(np.zeros(1), np.zeros(1)) + (0.0,) * 8 + (np.zeros((1, 3)),))
+               warm=(np.zeros(1), np.zeros(1)) + (1.0,) * 8 + (np.zeros((1, 3)),))
 
 
 def integrate(q_r: np.ndarray, q_l: np.ndarray, r: float, b: float, d: float,

@@ -96,7 +96,8 @@ class Executor:
             finally:
                 if main:
                     signal.signal(signal.SIGINT, old)
-                os.environ.clear()
+                for name in set(os.environ) - set(environ):
+                    del os.environ[name]
                 os.environ.update(environ)
             self.client = Client(self.cluster)
         return self
