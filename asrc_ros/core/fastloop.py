@@ -282,11 +282,9 @@ def run_fast(session, plant, n: int) -> np.ndarray | None:
     p = plant.params
     period = session.period
     # the session's sample times: each the last plus the stamp gap, as on_sample adds them
-    t_seq = np.empty(n)
-    t, step = 0.0, session.period_ns / 1e9
-    for k in range(n):
-        t_seq[k] = t
-        t = t + step
+    # (np.add.accumulate adds in order, so the same floats as that loop)
+    t_seq = np.zeros(n)
+    np.add.accumulate(np.full(n - 1, session.period_ns / 1e9), out=t_seq[1:])
     qd, qd_dot = _reference(session.controller.reference.trajectory, t_seq)
     sw_t, (m11, m12, fc, sat, mass, on, px) = _payload_schedule(p, n * period)
     n_sub = max(1, math.ceil(period / (1.0 / p.integration_rate_hz) - 1e-9))
