@@ -82,8 +82,3 @@ class SerializedPath:
         if not self._alone:
             return data
         return b''.join((data[:-4], count, self._first[0], *islice(self._alone, 1, None)))
-
-    def message(self) -> Path:
-        """Return the Path deserialized (for tests and tools; slow, as rclpy's conversion)."""
-        from rclpy.serialization import deserialize_message
-        return deserialize_message(self.serialized(), Path)
