@@ -99,6 +99,24 @@ def test_a_change_to_any_helper_renames_the_cached_kernel():
         return x + 2.0
     assert Kernel(f, helpers=(g,)).key == Kernel(f, helpers=(g,)).key
     assert Kernel(f, helpers=(g,)).key != Kernel(f, helpers=(g2,)).key
+    # and how it compiles: code built with g inlined is never loaded for g outlined
+    assert Kernel(f, helpers=(g,), outline=(g,)).key != Kernel(f, helpers=(g,)).key
+
+
+def _twice(x):
+    return 2.0 * x
+
+
+def _twice_plus_one(x):
+    return _twice(x) + 1.0
+
+
+@pytest.mark.parametrize('outline', [(), (_twice,)], ids=['inlined', 'outlined'])
+def test_a_kernel_compiles_with_its_helpers_inlined_or_not(outline):
+    kernel = Kernel(_twice_plus_one, helpers=(_twice,), outline=outline)
+    assert kernel.compiled
+    assert kernel(1.25) == _twice_plus_one(1.25) == 3.5
+    assert _twice(1.25) == 2.5                  # the helper stays plain Python for the rest
 
 
 def test_without_numba_the_same_run_gives_the_same_metrics():

@@ -212,7 +212,8 @@ def _loop(n, law, T, period_s, gap, jump, t_seq, qd, qd_dot, kappa, lim_cmd,
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
 LOOP = Kernel(_loop, helpers=(_friction, _wheel_friction, _accel, _integrate, _encoder_read,
                               _filtered_error, _error_norms, _asrc_update, _asmc_update,
-                              _pid_update))
+                              _pid_update),
+              outline=(_integrate,))        # 31 arguments: numba cannot inline the call
 
 
 def eligible(session, plant) -> bool:

@@ -5,15 +5,20 @@ A plant's hot loop is written once, as plain Python on floats (it runs as it is,
 read it as the equations). :class:`Kernel` compiles that same function with numba
 (``njit``, cached on disk next to the source, so a later process loads it in milliseconds)
 the first time it is needed, together with the helpers it calls, which stay plain Python
-functions for everyone else. Without numba, or with ``ASRC_JIT=0`` in the environment, the
-Python function runs: slower, the same numbers (the tests compare both).
+functions for everyone else. The helpers are inlined into their callers (numba's
+``inline='always'``, at its IR level: the same operations in the same order, so the same
+floats, without a call's cost: a numba call passes every array as its seven fields and counts
+its references). A helper listed in ``outline`` is compiled as a function of its own: a call
+of more than 30 arguments, which CPython passes as one tuple, numba cannot inline. Without
+numba, or with ``ASRC_JIT=0`` in the environment, the Python function runs: slower, the same
+numbers (the tests compare both).
 
 Usage::
 
     def _friction(w, ...): ...              # plain Python, called by methods and tests
     def _integrate(...): ... _friction(...) # the hot loop, plain Python
     INTEGRATE = Kernel(_integrate, helpers=(_friction,))
-    INTEGRATE(...)                          # compiled when numba is there
+    INTEGRATE(...)                          # compiled when numba is there, _friction inlined
 """
 
 from __future__ import annotations
@@ -42,9 +47,10 @@ class Kernel:
     """A plain Python function, and its compiled twin once :meth:`ready` is called."""
 
     def __init__(self, fn: Callable, helpers: Sequence[Callable] = (),
-                 warm: tuple | None = None) -> None:
+                 warm: tuple | None = None, outline: Sequence[Callable] = ()) -> None:
         self.py = fn
         self.helpers = tuple(helpers)
+        self.outline = tuple(outline)   #: helpers compiled as functions, not inlined
         self.warm = warm            #: arguments of a call that compiles it (types as in use)
         self._fn: Callable | None = None
 
@@ -70,6 +76,7 @@ class Kernel:
         # and the module constants they read (numba compiles their values in)
         text += repr(sorted({(n, v) for f in fns for n in f.__code__.co_names
                              if isinstance(v := f.__globals__.get(n), (int, float, bool))}))
+        text += 'inlined except ' + repr([f.__name__ for f in self.outline])   # how it compiles
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
     def _compile(self) -> Callable:
@@ -78,12 +85,14 @@ class Kernel:
         # files: the cached code is named after the hash of every source it compiles, so a
         # change to any of them compiles anew (a stale kernel would differ from the Python)
         key = self.key
-        jit = numba.njit(cache=True, nogil=True, error_model='numpy')
+        options = dict(cache=True, nogil=True, error_model='numpy')
+        jit, inline = numba.njit(**options), numba.njit(inline='always', **options)
         # each function sees its own module's globals (its constants), with every helper
         # replaced by its compiled twin; numba reads them when it compiles, at the first call
         fns = (*self.helpers, self.py)
         globs = [dict(fn.__globals__) for fn in fns]
-        compiled = [jit(_rebind(fn, glob, key)) for fn, glob in zip(fns, globs)]
+        compiled = [(jit if fn is self.py or fn in self.outline else inline)(
+            _rebind(fn, glob, key)) for fn, glob in zip(fns, globs)]
         for glob in globs:
             glob.update({fn.__name__: twin for fn, twin in zip(self.helpers, compiled)})
         return compiled[-1]
