@@ -23,20 +23,24 @@ from __future__ import annotations
 import math
 import os
 import sys
+import tempfile
 import time
 
-import numba
-import numpy as np
+# compiled afresh (not from numba's cache), so that the vector code can be inspected
+os.environ['NUMBA_CACHE_DIR'] = tempfile.mkdtemp(prefix='asrc_bench_lanes_')
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
 from asrc_ros.core import plant as plant_module  # noqa: E402
-from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
+from asrc_ros.core.kernels import Kernel  # noqa: E402
+from asrc_ros.core.plant import (Pioneer3, PlantParams, _accel, _friction,  # noqa: E402
+                                 _half_turn, _half_turn_series, _saturated_friction, _substep,
+                                 _wheel_friction)
 
 LANES = 8            #: lanes per vector loop: a constant, so that LLVM vectorizes it
 PERIODS, N_SUB, H = 3000, 20, 1e-3
-_S1, _S2, _S3 = plant_module._S1, plant_module._S2, plant_module._S3
-_C1, _C2, _C3 = plant_module._C1, plant_module._C2, plant_module._C3
 INTEGRATE = plant_module.INTEGRATE.ready()
 jit = numba.njit(nogil=True, error_model='numpy')
 
@@ -64,11 +68,10 @@ def scalar(u0, m11, m12, c, out):
         out[ln, 4], out[ln, 5], out[ln, 6] = x, y, phi
 
 
-@jit
-def lanes(u0, m11, m12, c, out, off_path):
-    """``LANES`` lanes at once, the substep's loop over the lanes vectorized."""
+def _lanes(u0, m11, m12, c, out, off_path):
+    """``LANES`` lanes at once: the package's ``_substep``, its loop over the lanes vectorized."""
     cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, b, a_r, a_l, om_r, om_l = c
-    h2, h6, r_b = 0.5 * H, H / 6.0, r / b
+    h2, r_b = 0.5 * H, r / b
     ds_r, dc_r = math.sin(om_r * h2), math.cos(om_r * h2)
     ds_l, dc_l = math.sin(om_l * h2), math.cos(om_l * h2)
     for g in range(0, len(u0), LANES):
@@ -92,61 +95,19 @@ def lanes(u0, m11, m12, c, out, off_path):
                 for v in range(9):
                     start[v, ln] = s[v, ln]
             for _ in range(N_SUB):
-                for ln in range(LANES):      # vectorized: straight-line code and selects
-                    m1, m2 = s[17, ln], s[18, ln]
-                    u_r, u_l = s[15, ln], s[16, ln]
-                    sr = s[9, ln] * dc_r + s[10, ln] * ds_r
-                    cr = s[10, ln] * dc_r - s[9, ln] * ds_r
-                    sl = s[11, ln] * dc_l + s[12, ln] * ds_l
-                    cl = s[12, ln] * dc_l - s[11, ln] * ds_l
-                    pr2, pl2 = u_r - a_r * sr, u_l - a_l * cl
-                    sr, cr = sr * dc_r + cr * ds_r, cr * dc_r - sr * ds_r
-                    sl, cl = sl * dc_l + cl * ds_l, cl * dc_l - sl * ds_l
-                    s[9, ln], s[10, ln], s[11, ln], s[12, ln] = sr, cr, sl, cl
-                    pr4, pl4 = u_r - a_r * sr, u_l - a_l * cl
-                    wr, wl = s[0, ln], s[1, ln]
-                    dr = s[7, ln] - (cv * wr + (fc if wr > 0.0 else -fc))
-                    dl = s[8, ln] - (cv * wl + (fc if wl > 0.0 else -fc))
-                    ar1, al1 = m1 * dr + m2 * dl, m2 * dr + m1 * dl
-                    wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-                    dr = pr2 - (cv * wr2 + (fc if wr2 > 0.0 else -fc))
-                    dl = pl2 - (cv * wl2 + (fc if wl2 > 0.0 else -fc))
-                    ar2, al2 = m1 * dr + m2 * dl, m2 * dr + m1 * dl
-                    wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-                    dr = pr2 - (cv * wr3 + (fc if wr3 > 0.0 else -fc))
-                    dl = pl2 - (cv * wl3 + (fc if wl3 > 0.0 else -fc))
-                    ar3, al3 = m1 * dr + m2 * dl, m2 * dr + m1 * dl
-                    wr4, wl4 = wr + H * ar3, wl + H * al3
-                    dr = pr4 - (cv * wr4 + (fc if wr4 > 0.0 else -fc))
-                    dl = pl4 - (cv * wl4 + (fc if wl4 > 0.0 else -fc))
-                    ar4, al4 = m1 * dr + m2 * dl, m2 * dr + m1 * dl
-                    dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
-                    dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
-                    s[0, ln] = wr + h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
-                    s[1, ln] = wl + h6 * (al1 + 2.0 * (al2 + al3) + al4)
-                    s[2, ln] += dqr
-                    s[3, ln] += dql
-                    s[7, ln], s[8, ln] = pr4, pl4
-                    gqr, gql = gr * dqr, gl * dql
-                    dphi = r_b * (gqr - gql)
-                    half = 0.5 * dphi
-                    hh = half * half
-                    sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
-                    c_half = 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3))
-                    s_half = half * sinc
-                    chord = 0.5 * r * (gqr + gql) * sinc
-                    cp, sp = s[13, ln], s[14, ln]
-                    c_mid = cp * c_half - sp * s_half
-                    s_mid = sp * c_half + cp * s_half
-                    s[4, ln] += chord * c_mid
-                    s[5, ln] += chord * s_mid
-                    s[13, ln] = c_mid * c_half - s_mid * s_half
-                    s[14, ln] = s_mid * c_half + c_mid * s_half
-                    s[6, ln] += dphi
-                    lo = min(min(min(abs(wr), abs(wl)), min(abs(wr2), abs(wl2))),
-                             min(min(abs(wr3), abs(wl3)), min(abs(wr4), abs(wl4))))
-                    s[19, ln] = min(s[19, ln], lo)
-                    s[20, ln] = max(s[20, ln], abs(half))
+                for ln in range(LANES):      # vectorized: the package's substep, fast forms
+                    st = (s[0, ln], s[1, ln], s[2, ln], s[3, ln], s[4, ln], s[5, ln], s[6, ln],
+                          s[7, ln], s[8, ln], s[9, ln], s[10, ln], s[11, ln], s[12, ln],
+                          s[13, ln], s[14, ln])
+                    prm = (H, s[15, ln], s[16, ln], a_r, a_l, ds_r, dc_r, ds_l, dc_l,
+                           s[17, ln], s[18, ln], cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, r_b)
+                    st, slowest, half = _substep(st, prm, _saturated_friction,
+                                                 _half_turn_series)
+                    (s[0, ln], s[1, ln], s[2, ln], s[3, ln], s[4, ln], s[5, ln], s[6, ln],
+                     s[7, ln], s[8, ln], s[9, ln], s[10, ln], s[11, ln], s[12, ln], s[13, ln],
+                     s[14, ln]) = st
+                    s[19, ln] = min(s[19, ln], slowest)
+                    s[20, ln] = max(s[20, ln], half)
             for ln in range(LANES):    # a lane off the fast path: the period again, as scalar
                 if s[19, ln] <= sat or s[20, ln] >= 0.02:
                     bad[ln] += 1
@@ -160,6 +121,11 @@ def lanes(u0, m11, m12, c, out, off_path):
             for v in range(7):
                 out[g + ln, v] = s[v, ln]
             off_path[g + ln] = bad[ln]
+
+
+#: compiled as the package's kernels are, the package's substep and its helpers inlined
+LANES_LOOP = Kernel(_lanes, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
+                                     _half_turn_series, _half_turn, _substep))
 
 
 def best(fn, *args, repeat=5):
@@ -191,6 +157,7 @@ def main() -> None:
     a, b = np.zeros((n, 7)), np.zeros((n, 7))
     off = np.zeros(n, dtype=np.int64)
     scalar(u0[:LANES], m11[:LANES], m12[:LANES], consts, a[:LANES])          # compile
+    lanes = LANES_LOOP.ready()
     lanes(u0[:LANES], m11[:LANES], m12[:LANES], consts, b[:LANES], off[:LANES])
     t_scalar = best(scalar, u0, m11, m12, consts, a) / n
     t_lanes = best(lanes, u0, m11, m12, consts, b, off) / n

@@ -288,7 +288,7 @@ def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
     midpoint and end, the arc's chord along cos/sin(phi + dphi / 2); over 2 s of 1 kHz
     substeps with a turning robot both agree to 1e-12.
     """
-    from asrc_ros.core.plant import _accel, _integrate
+    from asrc_ros.core.plant import _accel, _integrate, _wheel_friction
     rng = np.random.default_rng(3)
     args = dict(m11=4.0, m12=0.5, cv=0.06, fc=0.05, fs=0.02, inv_vs=10.0, inv_ve=100.0,
                 sat=0.6, gr=0.97, gl=0.99, r=0.0975, b=0.33)
@@ -302,6 +302,7 @@ def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
                                 om_l, *args.values()))[:7]
         wr, wl, qr, ql, x, y, phi = ref
         acc = [args[n] for n in ('m11', 'm12', 'cv', 'fc', 'fs', 'inv_vs', 'inv_ve', 'sat')]
+        acc.append(_wheel_friction)
         for i in range(20):
             t_mid, t_end = t0 + (i + 0.5) * h, t0 + (i + 1) * h
             t_start = t0 + i * h
@@ -330,3 +331,18 @@ def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
         ref = [wr, wl, qr, ql, x, y, phi]
         assert state == pytest.approx(ref, rel=1e-12, abs=1e-12), k
     assert abs(state[6]) > 1.0 and abs(state[0] - state[1]) > 0.5   # it turned, unevenly
+
+
+def test_the_substeps_fast_forms_give_the_same_floats_where_they_hold():
+    """_saturated_friction beyond +-sat and _half_turn_series within 0.02, bit for bit."""
+    from asrc_ros.core.plant import (_SERIES_HALF, _half_turn, _half_turn_series,
+                                     _saturated_friction, _wheel_friction)
+    robot = Pioneer3()
+    c = (robot._cv, robot._coulomb, robot._fs, robot._inv_vs, robot._inv_ve, robot._w_sat)
+    sat = robot._w_sat
+    rng = np.random.default_rng(5)
+    for w in np.append(sat + rng.exponential(2.0, 500), np.nextafter(sat, np.inf)):
+        for v in (float(w), -float(w)):
+            assert _saturated_friction(v, *c) == _wheel_friction(v, *c), v
+    for half in np.concatenate([rng.uniform(-_SERIES_HALF, _SERIES_HALF, 500), [0.0]]):
+        assert _half_turn_series(float(half)) == _half_turn(float(half)), half

@@ -27,7 +27,8 @@ import numpy as np
 from .encoders import _encoder_read
 from .kernels import Kernel
 from .laws import _asmc_update, _asrc_update, _error_norms, _filtered_error, _pid_update
-from .plant import Pioneer3, _accel, _friction, _integrate, _wheel_friction
+from .plant import (Pioneer3, _accel, _friction, _half_turn, _half_turn_series, _integrate,
+                    _saturated_friction, _substep, _wheel_friction)
 
 __all__ = ['run_fast', 'eligible', 'LOOP']
 
@@ -210,7 +211,8 @@ def _loop(n, law, T, period_s, gap, jump, t_seq, qd, qd_dot, kappa, lim_cmd,
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
-LOOP = Kernel(_loop, helpers=(_friction, _wheel_friction, _accel, _integrate, _encoder_read,
+LOOP = Kernel(_loop, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
+                              _half_turn_series, _half_turn, _substep, _integrate, _encoder_read,
                               _filtered_error, _error_norms, _asrc_update, _asmc_update,
                               _pid_update),
               outline=(_integrate,))        # 31 arguments: numba cannot inline the call

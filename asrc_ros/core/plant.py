@@ -202,22 +202,30 @@ def _friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
     return cv * w + coulomb * math.tanh(w * inv_ve)
 
 
+def _saturated_friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
+                        inv_ve: float, sat: float) -> float:
+    """Return ``c_v w +- F_c``: :func:`_wheel_friction` wherever ``|w| > sat``, by a select."""
+    return cv * w + (fc if w > 0.0 else -fc)
+
+
 def _wheel_friction(w: float, cv: float, fc: float, fs: float, inv_vs: float, inv_ve: float,
                     sat: float) -> float:
-    """Return :func:`_friction` bit for bit, by ``c_v w +- F_c`` beyond ``+-sat``."""
-    if w > sat:
-        return cv * w + fc
-    if w < -sat:
-        return cv * w - fc
+    """Return :func:`_friction` bit for bit, by :func:`_saturated_friction` beyond ``+-sat``."""
+    if w > sat or w < -sat:
+        return _saturated_friction(w, cv, fc, fs, inv_vs, inv_ve, sat)
     return _friction(w, cv, fc, fs, inv_vs, inv_ve)
 
 
 def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, cv: float,
-           fc: float, fs: float, inv_vs: float, inv_ve: float,
-           sat: float) -> tuple[float, float]:
-    """Return ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2); see :meth:`Pioneer3._accel`."""
-    fr = _wheel_friction(wr, cv, fc, fs, inv_vs, inv_ve, sat)
-    fl = _wheel_friction(wl, cv, fc, fs, inv_vs, inv_ve, sat)
+           fc: float, fs: float, inv_vs: float, inv_ve: float, sat: float,
+           friction) -> tuple[float, float]:
+    """
+    Return ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2); see :meth:`Pioneer3._accel`.
+
+    ``friction`` is :func:`_wheel_friction`, or :func:`_saturated_friction` where that holds.
+    """
+    fr = friction(wr, cv, fc, fs, inv_vs, inv_ve, sat)
+    fl = friction(wl, cv, fc, fs, inv_vs, inv_ve, sat)
     dr, dl = pr - fr, pl - fl
     return m11 * dr + m12 * dl, m12 * dr + m11 * dl
 
@@ -225,6 +233,78 @@ def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, c
 #: the Taylor coefficients of sin(x) / x and cos(x) in x^2 (multiplied: a division costs more)
 _S1, _S2, _S3 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0
 _C1, _C2, _C3 = 0.5, 1.0 / 24.0, 1.0 / 720.0
+#: the half-turns within which the series hold (to 1e-18)
+_SERIES_HALF = 0.02
+
+
+def _half_turn_series(half: float) -> tuple[float, float, float]:
+    """Return ``(cos, sin, sin(x) / x)`` of ``half`` by their series (1e-18 within 0.02)."""
+    hh = half * half
+    sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
+    return 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3)), half * sinc, sinc
+
+
+def _half_turn(half: float) -> tuple[float, float, float]:
+    """Return ``(cos, sin, sin(x) / x)`` of ``half``: the series within 0.02, libm's beyond."""
+    if -_SERIES_HALF < half < _SERIES_HALF:
+        return _half_turn_series(half)
+    c_half, s_half = math.cos(half), math.sin(half)
+    return c_half, s_half, s_half / half
+
+
+def _substep(st, prm, friction, half_turn):
+    """
+    One substep of :func:`_integrate`: RK4 on the wheel rates, the ground truth's arc.
+
+    ``st`` is ``(w_r, w_l, q_r, q_l, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi,
+    s_phi)``: the state, ``u - d_s`` at the substep's start, the disturbance's ``(sin, cos)``
+    and the heading's ``(cos, sin)``; ``prm`` is ``(h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l,
+    dc_l, m11, m12, c_v, F_c, F_s, 1 / v_s, 1 / v_eps, sat, 1 - slip_r, 1 - slip_l, r,
+    r / b)``. ``friction`` and ``half_turn`` are :func:`_wheel_friction` and
+    :func:`_half_turn`, or their fast forms :func:`_saturated_friction` and
+    :func:`_half_turn_series`, which give the same floats wherever the stages' smallest
+    ``|w|`` is above ``sat`` and ``|half|`` below ``_SERIES_HALF``: it returns the new ``st``
+    and those two.
+    """
+    wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi = st
+    h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l, dc_l, m11, m12, cv, fc, fs, inv_vs, inv_ve, \
+        sat, gr, gl, r, r_b = prm
+    h2, h6 = 0.5 * h, h / 6.0
+    # d_s at the substep's midpoint and end: (sin, cos) turned by om h / 2 twice
+    s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r            # t + h / 2
+    s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
+    pr2, pl2 = u_r - a_r * s_r, u_l - a_l * c_l
+    s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r            # t + h
+    s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
+    pr4, pl4 = u_r - a_r * s_r, u_l - a_l * c_l
+    # classical RK4 on the wheel rates, eq. (sys w2)
+    ar1, al1 = _accel(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
+    wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
+    ar2, al2 = _accel(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
+    wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
+    ar3, al3 = _accel(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
+    wr4, wl4 = wr + h * ar3, wl + h * al3
+    ar4, al4 = _accel(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
+    dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
+    dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
+    slowest = min(min(min(abs(wr), abs(wl)), min(abs(wr2), abs(wl2))),
+                  min(min(abs(wr3), abs(wl3)), min(abs(wr4), abs(wl4))))
+    wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
+    wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
+    # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
+    gqr, gql = gr * dqr, gl * dql
+    dphi = r_b * (gqr - gql)
+    half = 0.5 * dphi
+    c_half, s_half, sinc = half_turn(half)
+    chord = 0.5 * r * (gqr + gql) * sinc
+    c_mid = c_phi * c_half - s_phi * s_half                 # cos(phi + half)
+    s_mid = s_phi * c_half + c_phi * s_half                 # sin(phi + half)
+    x += chord * c_mid
+    y += chord * s_mid
+    c_phi = c_mid * c_half - s_mid * s_half
+    s_phi = s_mid * c_half + c_mid * s_half
+    return (wr, wl, qr + dqr, ql + dql, x, y, phi + dphi, pr4, pl4, s_r, c_r, s_l, c_l, c_phi,
+            s_phi), slowest, abs(half)
 
 
 def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
@@ -236,14 +316,15 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
     Integrate substeps ``i0 .. i1 - 1`` of a step (``t = t0 + i h``), the mass unchanged.
 
     Classical RK4 on the wheel rates, eq. (sys w2), ``d_s`` at the stage times; the ground
-    truth on exact arcs, the contact moving ``(1 - slip)`` of the wheel's turn. ``pr1, pl1``
-    is ``u - d_s`` at the first substep's start; returns the state and it at the end.
-    The plant's hot loop: compiled by :data:`INTEGRATE` (one source, see ``kernels``).
+    truth on exact arcs, the contact moving ``(1 - slip)`` of the wheel's turn
+    (:func:`_substep`). ``pr1, pl1`` is ``u - d_s`` at the first substep's start; returns the
+    state and it at the end. The plant's hot loop: compiled by :data:`INTEGRATE` (one
+    source, see ``kernels``).
     """
-    h2, h6 = 0.5 * h, h / 6.0
     # d_s at the substeps' midpoints and ends, a_r sin(om_r t) and a_l cos(om_l t): (sin, cos)
     # of om t computed at the first substep's start and turned by om h / 2 for each half
     # substep (the angle-sum identities; within a few ulp of math.sin over a control period)
+    h2 = 0.5 * h
     t1 = t0 + i0 * h
     s_r, c_r = math.sin(om_r * t1), math.cos(om_r * t1)
     s_l, c_l = math.sin(om_l * t1), math.cos(om_l * t1)
@@ -251,54 +332,18 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
     ds_l, dc_l = math.sin(om_l * h2), math.cos(om_l * h2)
     # the heading's (cos, sin), turned with it along each arc
     c_phi, s_phi = math.cos(phi), math.sin(phi)
-    r_b = r / b
-    for i in range(i0, i1):
-        s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r        # t + h / 2
-        s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
-        pr2, pl2 = u_r - a_r * s_r, u_l - a_l * c_l
-        s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r        # t + h
-        s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
-        pr4, pl4 = u_r - a_r * s_r, u_l - a_l * c_l
-        # classical RK4 on the wheel rates, eq. (sys w2)
-        ar1, al1 = _accel(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
-        wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-        ar2, al2 = _accel(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
-        wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-        ar3, al3 = _accel(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
-        wr4, wl4 = wr + h * ar3, wl + h * al3
-        ar4, al4 = _accel(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat)
-        dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
-        dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
-        wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
-        wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
-        qr += dqr
-        ql += dql
-        pr1, pl1 = pr4, pl4
-        # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
-        gqr, gql = gr * dqr, gl * dql
-        dphi = r_b * (gqr - gql)
-        half = 0.5 * dphi
-        if -0.02 < half < 0.02:     # cos, sin and sin(x)/x of half by their series (1e-18)
-            hh = half * half
-            sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
-            c_half = 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3))
-            s_half = half * sinc
-        else:
-            c_half, s_half = math.cos(half), math.sin(half)
-            sinc = s_half / half
-        chord = 0.5 * r * (gqr + gql) * sinc
-        c_mid = c_phi * c_half - s_phi * s_half                 # cos(phi + half)
-        s_mid = s_phi * c_half + c_phi * s_half                 # sin(phi + half)
-        x += chord * c_mid
-        y += chord * s_mid
-        c_phi = c_mid * c_half - s_mid * s_half
-        s_phi = s_mid * c_half + c_mid * s_half
-        phi += dphi
+    prm = (h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l, dc_l, m11, m12, cv, fc, fs, inv_vs, inv_ve,
+           sat, gr, gl, r, r / b)
+    for _ in range(i0, i1):
+        (wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi), _, _ = \
+            _substep((wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi),
+                     prm, _wheel_friction, _half_turn)
     return wr, wl, qr, ql, x, y, phi, pr1, pl1
 
 
 #: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
-INTEGRATE = Kernel(_integrate, helpers=(_friction, _wheel_friction, _accel),
+INTEGRATE = Kernel(_integrate, helpers=(_friction, _saturated_friction, _wheel_friction,
+                                        _accel, _half_turn_series, _half_turn, _substep),
                    warm=(0, 0) + (1.0,) * 29)
 
 
@@ -472,7 +517,7 @@ class Pioneer3:
         exponential and the tanh are skipped there (the plant's hot path: 80 calls a period).
         """
         return _accel(wr, wl, pr, pl, *self._minv, self._cv, self._coulomb, self._fs,
-                      self._inv_vs, self._inv_ve, self._w_sat)
+                      self._inv_vs, self._inv_ve, self._w_sat, _wheel_friction)
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
