@@ -27,195 +27,321 @@ import numpy as np
 from .encoders import _encoder_read
 from .kernels import Kernel
 from .laws import _asmc_update, _asrc_update, _error_norms, _filtered_error, _pid_update
-from .plant import (Pioneer3, _accel, _friction, _half_turn, _half_turn_series, _integrate,
-                    _saturated_friction, _substep, _wheel_friction)
+from .plant import (_SERIES_HALF, Pioneer3, _accel, _friction, _half_turn, _half_turn_series,
+                    _integrate, _saturated_friction, _substep, _wheel_friction)
 
-__all__ = ['run_fast', 'eligible', 'LOOP']
+__all__ = ['run_fast', 'run_fast_many', 'eligible', 'LOOP', 'LANES']
 
 _LAW_CODE = {'asrc': 0, 'asmc': 1, 'pid': 2}
 
 
-def _loop(n, law, T, period_s, gap, jump, t_seq, qd, qd_dot, kappa, lim_cmd,
-          # the law's constants (those of the other laws unused)
-          G, Omega, varpi, alpha, alpha3, varsigma, beta, theta_max, gamma_max, n_theta,
-          xi_power, theta0, gamma0, K_bar, K_max, epsilon, K0, kp, ki, kd, i_clamp,
-          pid_limit,
-          # the plant
-          per_rad, window, hist_len, n_sub, h, lim_nm, slip_ratio, slip_per_nm, slip_max,
-          a_r, a_l, om_r, om_l, cv, fs, inv_vs, inv_ve, r, b, d, sw_t, st_m11, st_m12, st_fc,
-          st_sat, st_mass, st_on, st_px, n_law, table):
+#: runs at once through the plant's vector path (a compile-time constant, so that LLVM can
+#: prove the lanes' rows apart and vectorize the substeps over them; AVX2 takes 4 a step)
+LANES = 8
+#: the rows of the vector path's lane state: the substep's state (_substep's st), its
+#: per-lane parameters (prm without h), the period's slowest stage and largest half-turn
+_ST, _PRM, _SLOW, _HALF, _ROWS = 0, 15, 35, 36, 37
+
+
+def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, jump, qd,
+          qd_dot, kappa, lim_cmd, G, Omega, varpi, alpha, alpha3, varsigma, beta, theta_max,
+          gamma_max, n_theta, xi_power, theta0, gamma0, K_bar, K_max, epsilon, K0, kp, ki, kd,
+          i_clamp, pid_limit, per_rad, window, lim_nm, slip_ratio, slip_per_nm, slip_max, a_r,
+          a_l, om_r, om_l, cv, fs, inv_vs, inv_ve, r, b, d, sw_t, st_m11, st_m12, st_fc,
+          st_sat, st_mass, st_on, st_px, n_law, tables, status):
     """
-    Run ``n`` samples into ``table``; return -1, or the sample where the regular path ends.
+    Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
+
+    Every argument after ``law`` has one entry per lane (a run's own parameters, its
+    reference, its payload schedule; ``tables[lane]`` its record); the sample times, the
+    period and the plant's substeps are the lanes' common ones. Each lane is the loop of one
+    run, in the order it would run alone: its encoders, its session's regular path, its law,
+    its record, then the plant's step. ``vector`` runs the plant's substeps of up to
+    :data:`LANES` lanes at once in the fast forms of :func:`~asrc_ros.core.plant._substep`;
+    a lane where they do not hold in a period (a wheel rate near zero, a sharp turn) or
+    whose payload changes within it steps that period by ``_integrate``, as alone. Writes
+    ``status[lane]``: -1, or the sample where that lane's regular path ends (it stops there).
 
     The columns: the controller's base signals (21), the law's (``n_law``), the session's (6),
     the plant's (12), as :class:`~asrc_ros.core.session.ControlSession` and
     :class:`~asrc_ros.core.plant.Pioneer3` name them.
     """
-    hist_t = np.zeros(hist_len)
-    hist_c = np.zeros((hist_len, 2), dtype=np.int64)
-    start, count = 0, 0
-    rates = np.zeros(2)
-    q_meas = np.zeros(2)
-    q_prev = np.zeros(2)
-    qdot_prev = np.zeros(2)
-    q_true = np.zeros(2)
-    e = np.zeros(2)
-    e_dot = np.zeros(2)
-    tau = np.zeros(2)
-    e_f = np.zeros(2)
+    L = n_lanes
+    hist_t = np.zeros((L, hist_len))
+    hist_c = np.zeros((L, hist_len, 2), dtype=np.int64)
+    start = np.zeros(L, dtype=np.int64)
+    count = np.zeros(L, dtype=np.int64)
+    rates = np.zeros((L, 2))
+    q_meas = np.zeros((L, 2))
+    q_prev = np.zeros((L, 2))
+    qdot_prev = np.zeros((L, 2))
+    q_true = np.zeros((L, 2))
+    e = np.zeros((L, 2))
+    e_dot = np.zeros((L, 2))
+    tau = np.zeros((L, 2))
+    e_f = np.zeros((L, 2))
     theta = theta0.copy()
-    theta_new = np.zeros(n_theta)
-    integral = np.zeros(2)
-    integral_new = np.zeros(2)
-    gamma, K = gamma0, K0
-    wr, wl, x, y, phi, tp = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    slip_r, slip_l = 0.0, 0.0
-    j = 0                                     # the payload state
+    theta_new = np.zeros(theta0.shape)
+    integral = np.zeros((L, 2))
+    integral_new = np.zeros((L, 2))
+    gamma, K = gamma0.copy(), K0.copy()
+    wr, wl, x, y, phi, tp = (np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
+                             np.zeros(L))
+    slip_r, slip_l = np.zeros(L), np.zeros(L)
+    u_r, u_l, gr, gl = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
+    j = np.zeros(L, dtype=np.int64)          # each lane's payload state
+    live = np.ones(L, dtype=np.bool_)
+    # the substep's constant turns of the disturbance's phase, as _integrate computes them
+    h2 = 0.5 * h
+    ds_r, dc_r, ds_l, dc_l = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
+    for ln in range(L):
+        ds_r[ln], dc_r[ln] = math.sin(om_r[ln] * h2), math.cos(om_r[ln] * h2)
+        ds_l[ln], dc_l[ln] = math.sin(om_l[ln] * h2), math.cos(om_l[ln] * h2)
+    lanes = np.zeros(_ROWS * LANES)
     c_law = 21
-    c_sess = c_law + n_law
-    c_plant = c_sess + 6
+    for ln in range(L):
+        status[ln] = -1
     for k in range(n):
-        # -- the plant's encoders, then its signals (before the step)
-        start, count, full = _encoder_read(tp, q_true, per_rad, window, hist_t, hist_c, start,
-                                           count, rates, q_meas)
-        if full:
-            return k
-        row = table[k]
-        row[c_plant + 0] = q_true[0]
-        row[c_plant + 1] = q_true[1]
-        row[c_plant + 2] = wr
-        row[c_plant + 3] = wl
-        row[c_plant + 4] = x + d * math.cos(phi)
-        row[c_plant + 5] = y + d * math.sin(phi)
-        row[c_plant + 6] = phi
-        row[c_plant + 7] = st_on[j]
-        row[c_plant + 8] = st_px[j]
-        row[c_plant + 9] = st_mass[j]
-        row[c_plant + 10] = slip_r
-        row[c_plant + 11] = slip_l
-        # -- the session's regular path: a joint jump re-anchors (not here)
-        if k > 0:
-            hh = 0.5e-9 * gap
-            moved = 0.0
+        for ln in range(L):
+            if not live[ln]:
+                continue
+            c_sess = c_law + n_law[ln]
+            c_plant = c_sess + 6
+            # -- the plant's encoders, then its signals (before the step)
+            start[ln], count[ln], full = _encoder_read(
+                tp[ln], q_true[ln], per_rad[ln], window[ln], hist_t[ln], hist_c[ln], start[ln],
+                count[ln], rates[ln], q_meas[ln])
+            if full:
+                status[ln], live[ln] = k, False
+                continue
+            row = tables[ln, k]
+            row[c_plant + 0] = q_true[ln, 0]
+            row[c_plant + 1] = q_true[ln, 1]
+            row[c_plant + 2] = wr[ln]
+            row[c_plant + 3] = wl[ln]
+            row[c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
+            row[c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
+            row[c_plant + 6] = phi[ln]
+            row[c_plant + 7] = st_on[ln, j[ln]]
+            row[c_plant + 8] = st_px[ln, j[ln]]
+            row[c_plant + 9] = st_mass[ln, j[ln]]
+            row[c_plant + 10] = slip_r[ln]
+            row[c_plant + 11] = slip_l[ln]
+            # -- the session's regular path: a joint jump re-anchors (not here)
+            if k > 0:
+                hh = 0.5e-9 * gap
+                moved = 0.0
+                for i in range(2):
+                    m = abs(q_meas[ln, i] - q_prev[ln, i]
+                            - hh * (rates[ln, i] + qdot_prev[ln, i]))
+                    if m > moved:
+                        moved = m
+                if moved > jump[ln]:
+                    status[ln], live[ln] = k, False
+                    continue
             for i in range(2):
-                m = abs(q_meas[i] - q_prev[i] - hh * (rates[i] + qdot_prev[i]))
-                if m > moved:
-                    moved = m
-            if moved > jump:
-                return k
-        for i in range(2):
-            q_prev[i] = q_meas[i]
-            qdot_prev[i] = rates[i]
-            e[i] = q_meas[i] - qd[k, i]
-            e_dot[i] = rates[i] - qd_dot[k, i]
-        if law == 0:
-            gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_th, t_g, \
-                clipped = _asrc_update(e, e_dot, T, theta, gamma, G, Omega, varpi, alpha,
-                                       alpha3, varsigma, beta, theta_max, gamma_max, n_theta,
-                                       xi_power, tau, e_f, theta_new)
-        elif law == 1:
-            K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
-                e, e_dot, T, K, Omega, K_bar, K_max, epsilon, beta, tau, e_f)
+                q_prev[ln, i] = q_meas[ln, i]
+                qdot_prev[ln, i] = rates[ln, i]
+                e[ln, i] = q_meas[ln, i] - qd[ln, k, i]
+                e_dot[ln, i] = rates[ln, i] - qd_dot[ln, k, i]
+            if law[ln] == 0:
+                gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_th, \
+                    t_g, clipped = _asrc_update(
+                        e[ln], e_dot[ln], T, theta[ln], gamma[ln], G[ln], Omega[ln], varpi[ln],
+                        alpha[ln], alpha3[ln], varsigma[ln], beta[ln], theta_max[ln],
+                        gamma_max[ln], n_theta[ln], xi_power[ln], tau[ln], e_f[ln],
+                        theta_new[ln])
+            elif law[ln] == 1:
+                K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
+                    e[ln], e_dot[ln], T, K[ln], Omega[ln], K_bar[ln], K_max[ln], epsilon[ln],
+                    beta[ln], tau[ln], e_f[ln])
+            else:
+                norm_e, norm_xi, clipped = _pid_update(
+                    e[ln], e_dot[ln], T, integral[ln], kp[ln], ki[ln], kd[ln], i_clamp[ln],
+                    pid_limit[ln], tau[ln], integral_new[ln], e_f[ln])
+                branch = 3
+            if not (math.isfinite(tau[ln, 0]) and math.isfinite(tau[ln, 1])):
+                status[ln], live[ln] = k, False
+                continue
+            saturated = False
+            for i in range(2):
+                if abs(tau[ln, i]) > lim_cmd[ln, i]:
+                    saturated = True
+            if saturated:
+                for i in range(2):
+                    tau[ln, i] = min(max(tau[ln, i], -lim_cmd[ln, i]), lim_cmd[ln, i])
+            # -- the record, in the session's order
+            row[0] = t_seq[k]
+            for i in range(2):
+                row[1 + i] = qd[ln, k, i]
+                row[3 + i] = qd_dot[ln, k, i]
+                row[5 + i] = q_meas[ln, i]
+                row[7 + i] = rates[ln, i]
+                row[9 + i] = e[ln, i]
+                row[11 + i] = e_dot[ln, i]
+                row[13 + i] = e_f[ln, i]
+                row[18 + i] = tau[ln, i]
+            row[15] = norm_e
+            row[16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
+            row[17] = norm_xi
+            row[20] = math.hypot(tau[ln, 0], tau[ln, 1])
+            if law[ln] == 0:
+                nt = n_theta[ln]
+                for i in range(nt):
+                    row[c_law + i] = theta[ln, i]
+                    theta[ln, i] = theta_new[ln, i]
+                row[c_law + nt] = gamma[ln]
+                row[c_law + nt + 1] = rho_hat
+                row[c_law + nt + 2] = branch
+                row[c_law + nt + 3] = t_e
+                row[c_law + nt + 4] = t_th
+                row[c_law + nt + 5] = t_g
+                row[c_law + nt + 6] = clipped
+                gamma[ln] = gamma_new
+            elif law[ln] == 1:
+                row[c_law] = K[ln]
+                row[c_law + 1] = branch
+                row[c_law + 2] = clipped
+                K[ln] = K_new
+            else:
+                for i in range(2):
+                    integral[ln, i] = integral_new[ln, i]
+                    row[c_law + i] = integral[ln, i]
+                row[c_law + 2] = branch
+                row[c_law + 3] = clipped
+            row[c_sess] = 1.0                       # enabled
+            row[c_sess + 1] = 0.0                   # rejected samples
+            row[c_sess + 2] = 0.0                   # stale
+            row[c_sess + 3] = saturated
+            row[c_sess + 4] = 0.0                   # skipped samples
+            row[c_sess + 5] = 0.0                   # re-anchors
+            # -- the plant's step (Pioneer3.step), the command held for one period
+            ur, ul = tau[ln, 0] / kappa[ln], tau[ln, 1] / kappa[ln]     # N m on the wire
+            lim = lim_nm[ln]
+            if abs(ur) > lim or abs(ul) > lim:                           # the motors saturate
+                ur, ul = min(max(ur, -lim), lim), min(max(ul, -lim), lim)
+            slip_r[ln] = min(slip_ratio[ln] + slip_per_nm[ln] * abs(ur), slip_max[ln])
+            slip_l[ln] = min(slip_ratio[ln] + slip_per_nm[ln] * abs(ul), slip_max[ln])
+            u_r[ln], u_l[ln] = ur, ul
+            gr[ln], gl[ln] = 1.0 - slip_r[ln], 1.0 - slip_l[ln]
+        if vector:
+            _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y, phi,
+                           a_r, a_l, om_r, om_l, ds_r, dc_r, ds_l, dc_l, cv, fs, inv_vs,
+                           inv_ve, r, b, j, st_m11, st_m12, st_fc, st_sat, lanes)
+        rows = lanes.reshape((_ROWS, LANES))
+        for ln in range(L):
+            if not live[ln]:
+                continue
+            t0 = tp[ln]
+            jj = j[ln]
+            if vector and ln < LANES and rows[_SLOW, ln] > st_sat[ln, jj] \
+                    and rows[_HALF, ln] < _SERIES_HALF \
+                    and t0 + (n_sub - 1) * h < sw_t[ln, jj] - 1e-9:
+                wr[ln], wl[ln] = rows[_ST + 0, ln], rows[_ST + 1, ln]
+                qr, ql = rows[_ST + 2, ln], rows[_ST + 3, ln]
+                x[ln], y[ln], phi[ln] = rows[_ST + 4, ln], rows[_ST + 5, ln], \
+                    rows[_ST + 6, ln]
+            else:
+                ur, ul = u_r[ln], u_l[ln]
+                pr1 = ur - a_r[ln] * math.sin(om_r[ln] * t0)
+                pl1 = ul - a_l[ln] * math.cos(om_l[ln] * t0)
+                qr, ql = q_true[ln, 0], q_true[ln, 1]
+                i = 0
+                while i < n_sub:
+                    kk = n_sub
+                    if t0 + (n_sub - 1) * h >= sw_t[ln, jj] - 1e-9:
+                        kk = i
+                        while t0 + kk * h < sw_t[ln, jj] - 1e-9:
+                            kk += 1
+                    if kk > i:
+                        wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], pr1, pl1 = _integrate(
+                            i, kk, t0, h, wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], pr1,
+                            pl1, ur, ul, a_r[ln], a_l[ln], om_r[ln], om_l[ln],
+                            st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln],
+                            inv_vs[ln], inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln],
+                            b[ln])
+                    if kk < n_sub:
+                        while t0 + kk * h >= sw_t[ln, jj] - 1e-9:
+                            jj += 1
+                    i = kk
+            tp[ln] = t0 + period_s
+            while tp[ln] >= sw_t[ln, jj] - 1e-9:
+                jj += 1
+            j[ln] = jj
+            if not (math.isfinite(qr) and math.isfinite(ql) and math.isfinite(wr[ln]) and
+                    math.isfinite(wl[ln]) and math.isfinite(x[ln]) and
+                    math.isfinite(y[ln]) and math.isfinite(phi[ln])):
+                status[ln], live[ln] = k, False
+                continue
+            q_true[ln, 0], q_true[ln, 1] = qr, ql
+
+
+def _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y, phi, a_r,
+                   a_l, om_r, om_l, ds_r, dc_r, ds_l, dc_l, cv, fs, inv_vs, inv_ve, r, b, j,
+                   st_m11, st_m12, st_fc, st_sat, lanes):
+    """
+    One period of the plant's substeps for up to :data:`LANES` lanes at once, into ``lanes``.
+
+    Each lane starts as :func:`~asrc_ros.core.plant._integrate` does (the disturbance's
+    phase and the heading from the C library, ``u - d_s`` at the period's start) and runs
+    :func:`~asrc_ros.core.plant._substep` in its fast forms; the caller takes a lane's result
+    only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
+    ``lanes[_HALF]`` below ``_SERIES_HALF``). Lanes beyond ``L`` or no longer live run on
+    zeros, and nobody takes them. The substeps run on an array made here: the compiler then
+    knows every row's place (of an array passed in, it does not, and does not vectorize).
+    """
+    lv = np.empty((_ROWS, LANES))          # here: its shape is a constant the compiler sees
+    for ln in range(LANES):
+        if ln < L and live[ln]:
+            t0 = tp[ln]
+            t1 = t0 + 0 * h
+            jj = j[ln]
+            lv[_ST + 0, ln], lv[_ST + 1, ln] = wr[ln], wl[ln]
+            lv[_ST + 2, ln], lv[_ST + 3, ln] = q_true[ln, 0], q_true[ln, 1]
+            lv[_ST + 4, ln], lv[_ST + 5, ln], lv[_ST + 6, ln] = x[ln], y[ln], phi[ln]
+            lv[_ST + 7, ln] = u_r[ln] - a_r[ln] * math.sin(om_r[ln] * t0)
+            lv[_ST + 8, ln] = u_l[ln] - a_l[ln] * math.cos(om_l[ln] * t0)
+            lv[_ST + 9, ln] = math.sin(om_r[ln] * t1)
+            lv[_ST + 10, ln] = math.cos(om_r[ln] * t1)
+            lv[_ST + 11, ln] = math.sin(om_l[ln] * t1)
+            lv[_ST + 12, ln] = math.cos(om_l[ln] * t1)
+            lv[_ST + 13, ln], lv[_ST + 14, ln] = math.cos(phi[ln]), math.sin(phi[ln])
+            prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln], dc_l[ln],
+                   st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln], inv_vs[ln],
+                   inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln], r[ln] / b[ln])
+            for v in range(20):
+                lv[_PRM + v, ln] = prm[v]
         else:
-            norm_e, norm_xi, clipped = _pid_update(e, e_dot, T, integral, kp, ki, kd, i_clamp,
-                                                   pid_limit, tau, integral_new, e_f)
-            branch = 3
-        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
-            return k
-        saturated = False
-        for i in range(2):
-            if abs(tau[i]) > lim_cmd[i]:
-                saturated = True
-        if saturated:
-            for i in range(2):
-                tau[i] = min(max(tau[i], -lim_cmd[i]), lim_cmd[i])
-        # -- the record, in the session's order
-        row[0] = t_seq[k]
-        for i in range(2):
-            row[1 + i] = qd[k, i]
-            row[3 + i] = qd_dot[k, i]
-            row[5 + i] = q_meas[i]
-            row[7 + i] = rates[i]
-            row[9 + i] = e[i]
-            row[11 + i] = e_dot[i]
-            row[13 + i] = e_f[i]
-            row[18 + i] = tau[i]
-        row[15] = norm_e
-        row[16] = math.hypot(e_f[0], e_f[1])
-        row[17] = norm_xi
-        row[20] = math.hypot(tau[0], tau[1])
-        if law == 0:
-            for i in range(n_theta):
-                row[c_law + i] = theta[i]
-                theta[i] = theta_new[i]
-            row[c_law + n_theta] = gamma
-            row[c_law + n_theta + 1] = rho_hat
-            row[c_law + n_theta + 2] = branch
-            row[c_law + n_theta + 3] = t_e
-            row[c_law + n_theta + 4] = t_th
-            row[c_law + n_theta + 5] = t_g
-            row[c_law + n_theta + 6] = clipped
-            gamma = gamma_new
-        elif law == 1:
-            row[c_law] = K
-            row[c_law + 1] = branch
-            row[c_law + 2] = clipped
-            K = K_new
-        else:
-            for i in range(2):
-                integral[i] = integral_new[i]
-                row[c_law + i] = integral[i]
-            row[c_law + 2] = branch
-            row[c_law + 3] = clipped
-        row[c_sess] = 1.0                       # enabled
-        row[c_sess + 1] = 0.0                   # rejected samples
-        row[c_sess + 2] = 0.0                   # stale
-        row[c_sess + 3] = saturated
-        row[c_sess + 4] = 0.0                   # skipped samples
-        row[c_sess + 5] = 0.0                   # re-anchors
-        # -- the plant's step (Pioneer3.step), the command held for one period
-        u_r, u_l = tau[0] / kappa, tau[1] / kappa           # N m on the wire
-        if abs(u_r) > lim_nm or abs(u_l) > lim_nm:           # the motors saturate
-            u_r, u_l = min(max(u_r, -lim_nm), lim_nm), min(max(u_l, -lim_nm), lim_nm)
-        slip_r = min(slip_ratio + slip_per_nm * abs(u_r), slip_max)
-        slip_l = min(slip_ratio + slip_per_nm * abs(u_l), slip_max)
-        gr, gl = 1.0 - slip_r, 1.0 - slip_l
-        t0 = tp
-        pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
-        qr, ql = q_true[0], q_true[1]
-        i = 0
-        while i < n_sub:
-            kk = n_sub
-            if t0 + (n_sub - 1) * h >= sw_t[j] - 1e-9:
-                kk = i
-                while t0 + kk * h < sw_t[j] - 1e-9:
-                    kk += 1
-            if kk > i:
-                wr, wl, qr, ql, x, y, phi, pr1, pl1 = _integrate(
-                    i, kk, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l,
-                    om_r, om_l, st_m11[j], st_m12[j], cv, st_fc[j], fs, inv_vs, inv_ve,
-                    st_sat[j], gr, gl, r, b)
-            if kk < n_sub:
-                while t0 + kk * h >= sw_t[j] - 1e-9:
-                    j += 1
-            i = kk
-        tp = t0 + period_s
-        while tp >= sw_t[j] - 1e-9:
-            j += 1
-        if not (math.isfinite(qr) and math.isfinite(ql) and math.isfinite(wr) and
-                math.isfinite(wl) and math.isfinite(x) and math.isfinite(y) and
-                math.isfinite(phi)):
-            return k
-        q_true[0], q_true[1] = qr, ql
-    return -1
+            for v in range(_ROWS):
+                lv[v, ln] = 0.0
+        lv[_SLOW, ln], lv[_HALF, ln] = math.inf, 0.0
+    for _ in range(n_sub):
+        for ln in range(LANES):              # vectorized: straight-line code and selects
+            st = (lv[0, ln], lv[1, ln], lv[2, ln], lv[3, ln], lv[4, ln],
+                  lv[5, ln], lv[6, ln], lv[7, ln], lv[8, ln], lv[9, ln],
+                  lv[10, ln], lv[11, ln], lv[12, ln], lv[13, ln], lv[14, ln])
+            prm = (h, lv[15, ln], lv[16, ln], lv[17, ln], lv[18, ln], lv[19, ln],
+                   lv[20, ln], lv[21, ln], lv[22, ln], lv[23, ln], lv[24, ln],
+                   lv[25, ln], lv[26, ln], lv[27, ln], lv[28, ln], lv[29, ln],
+                   lv[30, ln], lv[31, ln], lv[32, ln], lv[33, ln], lv[34, ln])
+            st, slowest, half = _substep(st, prm, _saturated_friction, _half_turn_series)
+            (lv[0, ln], lv[1, ln], lv[2, ln], lv[3, ln], lv[4, ln], lv[5, ln],
+             lv[6, ln], lv[7, ln], lv[8, ln], lv[9, ln], lv[10, ln],
+             lv[11, ln], lv[12, ln], lv[13, ln], lv[14, ln]) = st
+            lv[_SLOW, ln] = min(lv[_SLOW, ln], slowest)
+            lv[_HALF, ln] = max(lv[_HALF, ln], half)
+    out = lanes.reshape((_ROWS, LANES))
+    for v in range(_ROWS):
+        for ln in range(LANES):
+            out[v, ln] = lv[v, ln]
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
 LOOP = Kernel(_loop, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
                               _half_turn_series, _half_turn, _substep, _integrate, _encoder_read,
                               _filtered_error, _error_norms, _asrc_update, _asmc_update,
-                              _pid_update),
-              outline=(_integrate,))        # 31 arguments: numba cannot inline the call
+                              _pid_update, _vector_period),
+              outline=(_integrate, _vector_period))     # 31 / 35 arguments: not inlined
 
 
 def eligible(session, plant) -> bool:
@@ -270,18 +396,39 @@ def _matrix(m) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(m, dtype=float).reshape(2, 2))
 
 
-def run_fast(session, plant, n: int) -> np.ndarray | None:
+#: the longest law state a lane holds (ASRC's theta_hat: 1, ||xi||, ||xi||^2)
+_N_THETA = 3
+#: a lane's inputs in the order of :func:`_loop`'s arguments after ``law``, and their kinds:
+#: 'i' an integer, 'f' a float, 'a' an array, 's' a payload schedule (padded per lane)
+_LANE = (('law', 'i'), ('jump', 'f'), ('qd', 'a'), ('qd_dot', 'a'), ('kappa', 'f'),
+         ('lim_cmd', 'a'), ('G', 'a'), ('Omega', 'a'), ('varpi', 'f'), ('alpha', 'a'),
+         ('alpha3', 'f'), ('varsigma', 'f'), ('beta', 'f'), ('theta_max', 'a'),
+         ('gamma_max', 'f'), ('n_theta', 'i'), ('xi_power', 'i'), ('theta0', 'a'),
+         ('gamma0', 'f'), ('K_bar', 'f'), ('K_max', 'f'), ('epsilon', 'f'), ('K0', 'f'),
+         ('kp', 'a'), ('ki', 'a'), ('kd', 'a'), ('i_clamp', 'a'), ('pid_limit', 'f'),
+         ('per_rad', 'f'), ('window', 'f'), ('lim_nm', 'f'), ('slip_ratio', 'f'),
+         ('slip_per_nm', 'f'), ('slip_max', 'f'), ('a_r', 'f'), ('a_l', 'f'), ('om_r', 'f'),
+         ('om_l', 'f'), ('cv', 'f'), ('fs', 'f'), ('inv_vs', 'f'), ('inv_ve', 'f'), ('r', 'f'),
+         ('b', 'f'), ('d', 'f'), ('sw_t', 's'), ('st_m11', 's'), ('st_m12', 's'),
+         ('st_fc', 's'), ('st_sat', 's'), ('st_mass', 's'), ('st_on', 's'), ('st_px', 's'),
+         ('n_law', 'i'))
+
+
+def _padded(values, size: int) -> np.ndarray:
+    out = np.zeros(size)
+    out[:len(values)] = values
+    return out
+
+
+def _lane(session, plant, n: int) -> tuple[dict, tuple]:
     """
-    Return the table of ``n`` samples of the regular loop, or None where it does not apply.
+    Return one run's inputs to :func:`_loop` (a lane) and what the lanes of a call share.
 
     ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
-    them); the table's columns are ``session.signal_names + plant.SIGNALS``.
+    them); the lane's table has the columns ``session.signal_names + plant.SIGNALS``.
     """
-    if not eligible(session, plant):
-        return None
     cfg = session.config
-    laws = cfg.laws
-    a, m, pd = laws['asrc'], laws['asmc'], laws['pid']
+    a, m, pd = cfg.laws['asrc'], cfg.laws['asmc'], cfg.laws['pid']
     p = plant.params
     period = session.period
     # the session's sample times: each the last plus the stamp gap, as on_sample adds them
@@ -291,32 +438,90 @@ def run_fast(session, plant, n: int) -> np.ndarray | None:
     qd, qd_dot = _reference(session.controller.reference.trajectory, t_seq)
     sw_t, (m11, m12, fc, sat, mass, on, px) = _payload_schedule(p, n * period)
     n_sub = max(1, math.ceil(period / (1.0 / p.integration_rate_hz) - 1e-9))
-    n_law = len(session.law.signal_names())
-    table = np.empty((n, len(session.signal_names) + len(plant.SIGNALS)))
-    kappa = session.controller.units_per_nm
-    f = 2.0 * math.pi
-    hist_len = int(math.ceil(p.velocity_window / period)) + 4
     law = session.law
-    theta0 = np.array(law.state.theta_hat if law.kind == 'asrc' else a.theta_hat0, dtype=float)
-    status = LOOP(
-        n, _LAW_CODE[law.kind], period, period, session.period_ns,
-        cfg.session.max_joint_jump, t_seq, np.ascontiguousarray(qd),
-        np.ascontiguousarray(qd_dot), kappa,
-        np.array(session.controller.limits, dtype=float),
-        _matrix(a.G), _matrix(a.Omega if law.kind == 'asrc' else m.Omega), a.varpi,
-        np.array(a.alpha, dtype=float), a.alpha3, a.varsigma,
-        a.beta if law.kind == 'asrc' else m.beta, np.array(a.theta_hat_max, dtype=float),
-        a.gamma_max, a.n_theta, a.xi_power, theta0, a.gamma0, m.K_bar, m.K_max, m.epsilon,
-        m.K0, np.array(pd.kp, dtype=float), np.array(pd.ki, dtype=float),
-        np.array(pd.kd, dtype=float), np.array(pd.i_clamp, dtype=float), pd.torque_limit,
-        p.counts_per_rev / (2.0 * math.pi), p.velocity_window, hist_len, n_sub,
-        period / n_sub, p.torque_limit_nm, p.slip_ratio, p.slip_per_nm, p.slip_max,
-        p.disturbance_amplitude[0], p.disturbance_amplitude[1],
-        f * p.disturbance_frequency[0], f * p.disturbance_frequency[1],
-        p.viscous_friction, p.stribeck_friction, 1.0 / p.stribeck_velocity,
-        1.0 / p.friction_smoothing_velocity, p.wheel_radius, p.track_width, p.cm_offset,
-        sw_t, m11, m12, fc, sat, mass, on, px, n_law, table)
-    return table if status < 0 else None
+    asrc = law.kind == 'asrc'
+    f = 2.0 * math.pi
+    lane = dict(
+        law=_LAW_CODE[law.kind], jump=cfg.session.max_joint_jump, qd=qd, qd_dot=qd_dot,
+        kappa=session.controller.units_per_nm, lim_cmd=np.array(session.controller.limits,
+                                                                dtype=float),
+        G=_matrix(a.G), Omega=_matrix(a.Omega if asrc else m.Omega), varpi=a.varpi,
+        alpha=_padded(a.alpha, _N_THETA), alpha3=a.alpha3, varsigma=a.varsigma,
+        beta=a.beta if asrc else m.beta, theta_max=_padded(a.theta_hat_max, _N_THETA),
+        gamma_max=a.gamma_max, n_theta=a.n_theta, xi_power=a.xi_power,
+        theta0=_padded(law.state.theta_hat if asrc else a.theta_hat0, _N_THETA),
+        gamma0=a.gamma0, K_bar=m.K_bar, K_max=m.K_max, epsilon=m.epsilon, K0=m.K0,
+        kp=np.array(pd.kp, dtype=float), ki=np.array(pd.ki, dtype=float),
+        kd=np.array(pd.kd, dtype=float), i_clamp=np.array(pd.i_clamp, dtype=float),
+        pid_limit=pd.torque_limit, per_rad=p.counts_per_rev / (2.0 * math.pi),
+        window=p.velocity_window, lim_nm=p.torque_limit_nm, slip_ratio=p.slip_ratio,
+        slip_per_nm=p.slip_per_nm, slip_max=p.slip_max, a_r=p.disturbance_amplitude[0],
+        a_l=p.disturbance_amplitude[1], om_r=f * p.disturbance_frequency[0],
+        om_l=f * p.disturbance_frequency[1], cv=p.viscous_friction, fs=p.stribeck_friction,
+        inv_vs=1.0 / p.stribeck_velocity, inv_ve=1.0 / p.friction_smoothing_velocity,
+        r=p.wheel_radius, b=p.track_width, d=p.cm_offset, sw_t=sw_t, st_m11=m11,
+        st_m12=m12, st_fc=fc, st_sat=sat, st_mass=mass, st_on=on, st_px=px,
+        n_law=len(law.signal_names()),
+        width=len(session.signal_names) + len(plant.SIGNALS),
+        hist_len=int(math.ceil(p.velocity_window / period)) + 4, t_seq=t_seq)
+    return lane, (n, period, session.period_ns, n_sub, period / n_sub)
+
+
+def _run(lanes: list[dict], shared: tuple, vector: bool) -> tuple[list, np.ndarray]:
+    """Run ``lanes`` (sharing ``shared``) in one call; return their tables and statuses."""
+    n, period, period_ns, n_sub, h = shared
+    args = []
+    for name, kind in _LANE:
+        values = [lane[name] for lane in lanes]
+        if kind == 's':                  # pad each schedule with its last entry
+            size = max(len(v) for v in values)
+            values = [np.concatenate([v, np.full(size - len(v), v[-1])]) for v in values]
+        arr = np.array(values, dtype=np.int64 if kind == 'i' else float)
+        args.append(np.ascontiguousarray(arr))
+    width = max(lane['width'] for lane in lanes)
+    tables = np.empty((len(lanes), n, width))
+    status = np.empty(len(lanes), dtype=np.int64)
+    LOOP(n, len(lanes), vector, period, period, period_ns, lanes[0]['t_seq'], n_sub, h,
+         max(lane['hist_len'] for lane in lanes), *args, tables, status)
+    return [tables[i, :, :lane['width']] for i, lane in enumerate(lanes)], status
+
+
+def run_fast(session, plant, n: int) -> np.ndarray | None:
+    """
+    Return the table of ``n`` samples of the regular loop, or None where it does not apply.
+
+    ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
+    them); the table's columns are ``session.signal_names + plant.SIGNALS``.
+    """
+    if not eligible(session, plant):
+        return None
+    lane, shared = _lane(session, plant, n)
+    (table,), status = _run([lane], shared, vector=False)
+    return table if status[0] < 0 else None
+
+
+def run_fast_many(runs, n: int) -> list[np.ndarray | None]:
+    """
+    Return the tables of :func:`run_fast` for many ``(session, plant)`` runs of ``n`` samples.
+
+    The runs that share their sample times and the plant's substeps run side by side,
+    :data:`LANES` at a time, the plant's substeps vectorized over them; each table is the
+    one :func:`run_fast` returns for that run alone (the same floats: a test compares), or
+    None where the regular loop does not apply or ends.
+    """
+    out: list[np.ndarray | None] = [None] * len(runs)
+    groups: dict[tuple, list] = {}
+    for i, (session, plant) in enumerate(runs):
+        if eligible(session, plant):
+            lane, shared = _lane(session, plant, n)
+            groups.setdefault(shared, []).append((i, lane))
+    for shared, members in groups.items():
+        for at in range(0, len(members), LANES):
+            part = members[at:at + LANES]
+            tables, status = _run([lane for _, lane in part], shared, vector=len(part) > 2)
+            for (i, _), table, st in zip(part, tables, status):
+                out[i] = table if st < 0 else None
+    return out
 
 
 def warm() -> bool:
