@@ -11,8 +11,10 @@ import pytest
 
 from asrc_ros.core import experiment, fastloop
 from asrc_ros.core.config import apply_override, load_params
+from asrc_ros.core.errors import AsrcError
 from asrc_ros.core.kernels import Kernel
 from asrc_ros.core.plants import make_plant
+from asrc_ros.core.schema import validate
 from asrc_ros.core.session import ControlSession
 
 pytestmark = pytest.mark.skipif(not fastloop.LOOP.compiled, reason='numba not installed')
@@ -59,6 +61,53 @@ def test_the_compiled_loop_records_what_the_python_loop_records(files, sets):
             assert a.metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
         else:
             assert a.metrics[key] == value, key
+
+
+#: profiles side by side in one call: the parametrized ones above, a run the kernel leaves
+#: (a re-anchor), a heavier robot, and one of another period (a group of its own)
+SIDE_BY_SIDE = [
+    (('pioneer3', 'asrc1'), ()), (('pioneer3', 'asrc1'), ('asrc.varpi=0.1',)),
+    (('pioneer3', 'asrc2'), ()), (('pioneer3', 'asmc'), ()), (('pioneer3', 'pid'), ()),
+    (('pioneer3', 'asrc1'), ('pioneer3.payload_mass=7.0', 'pioneer3.coulomb_friction=0.3',
+                             'pioneer3.stribeck_friction=0.05', 'command_units_per_nm=150.0',
+                             'pioneer3.velocity_window=0.05')),
+    (('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3', 'pioneer3.slip_per_nm=0.1',
+                            'trajectory.kind=straight')),
+    (('pioneer3', 'pid'), ('trajectory.kind=lawnmower',)),
+    (('pioneer3', 'asrc1'), ('max_joint_jump=0.001', 'pioneer3.velocity_window=1.0')),
+    (('pioneer3', 'asrc1'), ('pioneer3.base_mass=11.0', 'pioneer3.wheel_inertia=0.02')),
+    (('pioneer3', 'asmc'), ('asrc_controller.rate_hz=25.0', 'asrc_simulator.rate_hz=25.0')),
+]
+
+
+def _fresh(files, sets):
+    params = _params(files, sets)
+    sim = validate('asrc_simulator', params['asrc_simulator'])
+    return ControlSession(params['asrc_controller']), make_plant(sim.plant)
+
+
+def test_runs_side_by_side_record_what_each_records_alone():
+    # 11 runs: a group of 10 (8 with the plant's substeps vectorized, then 2) and one alone
+    alone = [fastloop.run_fast(*_fresh(*case), 1000) for case in SIDE_BY_SIDE]
+    together = fastloop.run_fast_many([_fresh(*case) for case in SIDE_BY_SIDE], 1000)
+    assert alone[8] is None and together[8] is None          # the re-anchor: Python's
+    for case, a, b in zip(SIDE_BY_SIDE, alone, together):
+        if a is not None:
+            np.testing.assert_array_equal(b, a, err_msg=str(case))     # NaN equal to NaN
+    assert fastloop.LANES < 10 and sum(a is not None for a in alone) == 10
+
+
+def test_run_many_gives_each_runs_result_and_its_error_in_its_place():
+    cases = [_params(*case) for case in SIDE_BY_SIDE[:4]]
+    bad = _params(('pioneer3', 'asrc1'))
+    bad['asrc_controller']['asrc.varpi'] = -1.0
+    runs = [(p['asrc_controller'], p['asrc_simulator']) for p in cases]
+    out = experiment.run_many(runs[:2] + [(bad['asrc_controller'], bad['asrc_simulator'])]
+                              + runs[2:], 10.0)
+    assert isinstance(out[2], AsrcError) and 'asrc.varpi' in str(out[2])
+    for (c, s), result in zip(runs, out[:2] + out[3:]):
+        alone = experiment.run(c, s, 10.0)
+        assert result.metrics.as_dict() == alone.metrics.as_dict()
 
 
 def test_the_saturating_case_does_saturate():

@@ -32,8 +32,8 @@ from .plants import make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
 
 __all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
-           'run', 'metrics_of', 'result_from_arrays', 'settling_band', 'settling_time',
-           'max_samples', 'joint_labels']
+           'run', 'run_many', 'metrics_of', 'result_from_arrays', 'settling_band',
+           'settling_time', 'max_samples', 'joint_labels']
 
 #: bytes of memory one sample of a headless run needs: its row of signals, the metrics'
 #: arrays (poses, E_p ...) and the CSV writer's buffer, measured with margin
@@ -314,34 +314,89 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float,
         same equations and the same record) where it applies; False: always the Python loop.
 
     """
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) \
-            or not math.isfinite(duration) or duration <= 0.0:
-        raise ParameterError('duration', duration, 'must be a finite number of seconds > 0')
-    from .schema import validate
-    sim = validate('asrc_simulator', simulator)
-    session = ControlSession(controller)
-    plant = make_plant(sim.plant)
-    if tuple(session.config.session.joints) != tuple(plant.joints):
-        raise ParameterError('joints', list(session.config.session.joints),
-                             f"must be the {sim.kind} plant's joints {list(plant.joints)}")
-    period, period_ns = session.period, session.period_ns
-    n = max(1, int(round(duration / period)))
-    limit = max_samples()
-    if n > limit:
-        raise ParameterError('duration', duration, f'needs {n:,} samples, '
-                             f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
-                             f'{limit * period:.6g} s fit in the memory available')
-    names = session.signal_names + plant.SIGNALS
+    job = _Job(controller, simulator, duration)
     table = None
     if compiled:
         from .fastloop import run_fast
-        table = run_fast(session, plant, n)
-    if table is None:
-        table = _python_loop(session, plant, n, period, period_ns, len(names))
-    signals = {name: table[:, i] for i, name in enumerate(names)}
-    metrics, derived = metrics_of(signals, sim.plant, settling_band(controller),
-                                  session.law.kind)
-    return ExperimentResult(signals, metrics, derived, session.signal_names)
+        table = run_fast(job.session, job.plant, job.n)
+    return job.result(table)
+
+
+def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
+             duration: float) -> list[ExperimentResult | AsrcError]:
+    """
+    Run many experiments of ``duration`` seconds: each what :func:`run` returns for it.
+
+    ``runs`` holds each run's ``(controller, simulator)`` parameters. The compiled loops of
+    the runs that share their sampling run side by side (:func:`~asrc_ros.core.fastloop.
+    run_fast_many`: the same floats as one by one, in less time); a run with a parameter
+    error gives its :class:`AsrcError` in its place instead of a result.
+    """
+    from .fastloop import run_fast_many
+    jobs: list[_Job | AsrcError] = []
+    for controller, simulator in runs:
+        try:
+            jobs.append(_Job(controller, simulator, duration))
+        except AsrcError as exc:
+            jobs.append(exc)
+    live = [job for job in jobs if isinstance(job, _Job)]
+    tables: list = [None] * len(live)
+    for n in {job.n for job in live}:          # the runs of one length side by side
+        at = [i for i, job in enumerate(live) if job.n == n]
+        try:
+            for i, table in zip(at, run_fast_many([(live[i].session, live[i].plant)
+                                                   for i in at], n)):
+                tables[i] = table
+        except AsrcError:                       # one run's fault: the Python loop finds it
+            pass
+    out: list[ExperimentResult | AsrcError] = []
+    results = iter(zip(live, tables))
+    for job in jobs:
+        if isinstance(job, AsrcError):
+            out.append(job)
+            continue
+        live_job, table = next(results)
+        try:
+            out.append(live_job.result(table))
+        except AsrcError as exc:
+            out.append(exc)
+    return out
+
+
+class _Job:
+    """One run's validated parameters, fresh session and plant, and its sample count."""
+
+    def __init__(self, controller: dict[str, Any], simulator: dict[str, Any],
+                 duration: float) -> None:
+        if isinstance(duration, bool) or not isinstance(duration, (int, float)) \
+                or not math.isfinite(duration) or duration <= 0.0:
+            raise ParameterError('duration', duration, 'must be a finite number of seconds > 0')
+        from .schema import validate
+        self.controller = controller
+        self.sim = sim = validate('asrc_simulator', simulator)
+        self.session = session = ControlSession(controller)
+        self.plant = plant = make_plant(sim.plant)
+        if tuple(session.config.session.joints) != tuple(plant.joints):
+            raise ParameterError('joints', list(session.config.session.joints),
+                                 f"must be the {sim.kind} plant's joints {list(plant.joints)}")
+        self.n = n = max(1, int(round(duration / session.period)))
+        limit = max_samples()
+        if n > limit:
+            raise ParameterError('duration', duration, f'needs {n:,} samples, '
+                                 f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
+                                 f'{limit * session.period:.6g} s fit in the memory available')
+
+    def result(self, table: np.ndarray | None) -> ExperimentResult:
+        """Return the run's result from the compiled loop's ``table`` (None: the Python loop)."""
+        session, plant = self.session, self.plant
+        names = session.signal_names + plant.SIGNALS
+        if table is None:
+            table = _python_loop(session, plant, self.n, session.period, session.period_ns,
+                                 len(names))
+        signals = {name: table[:, i] for i, name in enumerate(names)}
+        metrics, derived = metrics_of(signals, self.sim.plant, settling_band(self.controller),
+                                      session.law.kind)
+        return ExperimentResult(signals, metrics, derived, session.signal_names)
 
 
 def _python_loop(session: ControlSession, plant, n: int, period: float, period_ns: int,

@@ -17,11 +17,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..core import experiment
 from ..core.errors import AsrcError
-from ..core.experiment import run
 from .plan import RunSpec, SweepPlan
 
-__all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_chunk', 'primary_metric']
+__all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_many', 'run_chunk',
+           'primary_metric']
 
 #: samples of each run's series kept for the percentile bands
 SERIES_POINTS = 300
@@ -45,14 +46,38 @@ def run_one(plan: SweepPlan, spec: RunSpec, series: bool = True,
     A run that fails (a parameter its draw or grid point makes invalid, a plant fault) gives a
     row with ``error`` set and ``bounded`` false; it never raises for that.
     """
+    return run_many(plan, [spec], series, bound)[0]
+
+
+def run_many(plan: SweepPlan, specs: Sequence[RunSpec], series: bool = True,
+             bound: float = DEFAULT_BOUND_RAD) -> list[tuple[dict[str, Any], dict | None]]:
+    """
+    Return :func:`run_one`'s row and series of each of ``specs``, the runs side by side.
+
+    Their compiled loops run :data:`~asrc_ros.core.fastloop.LANES` at a time
+    (:func:`asrc_ros.core.experiment.run_many`: the same floats as one by one); ``wall_s``
+    is then each run's share of the chunk's time.
+    """
     t0 = time.perf_counter()
-    row: dict[str, Any] = {'run': spec.run, 'config': spec.config, 'draw': spec.draw}
-    row.update({f'grid.{name}': value for name, value in spec.point})
-    out = None
-    try:
-        params, drawn = plan.params_of(spec)
-        row.update({f'draw.{name}': _scalar(v) for name, v in drawn.items()})
-        result = run(params['asrc_controller'], params['asrc_simulator'], plan.duration)
+    rows: list[dict[str, Any]] = []
+    todo: list[tuple[int, dict, dict]] = []
+    for spec in specs:
+        row: dict[str, Any] = {'run': spec.run, 'config': spec.config, 'draw': spec.draw}
+        row.update({f'grid.{name}': value for name, value in spec.point})
+        try:
+            params, drawn = plan.params_of(spec)
+            row.update({f'draw.{name}': _scalar(v) for name, v in drawn.items()})
+            todo.append((len(rows), params['asrc_controller'], params['asrc_simulator']))
+        except AsrcError as exc:
+            row.update(bounded=False, error=str(exc))
+        rows.append(row)
+    out: list[tuple[dict[str, Any], dict | None]] = [(row, None) for row in rows]
+    results = experiment.run_many([(c, s) for _, c, s in todo], plan.duration)
+    for (i, _, _), result in zip(todo, results):
+        row = rows[i]
+        if isinstance(result, AsrcError):
+            row.update(bounded=False, error=str(result))
+            continue
         metrics = result.metrics.as_dict()
         row.update(metrics)
         finite = all(math.isfinite(v) for v in metrics.values()
@@ -64,13 +89,13 @@ def run_one(plan: SweepPlan, spec: RunSpec, series: bool = True,
             err = der['E_p'] if 'E_p' in der else sig['norm_e']
             at = np.unique(np.linspace(0, len(err) - 1, min(len(err), SERIES_POINTS))
                            .round().astype(int))      # evenly over the run, both ends in
-            out = {'t': sig['t'][at].astype(np.float32),
-                   'error': err[at].astype(np.float32),
-                   'norm_tau': sig['norm_tau'][at].astype(np.float32)}
-    except AsrcError as exc:
-        row.update(bounded=False, error=str(exc))
-    row['wall_s'] = time.perf_counter() - t0
-    return row, out
+            out[i] = (row, {'t': sig['t'][at].astype(np.float32),
+                            'error': err[at].astype(np.float32),
+                            'norm_tau': sig['norm_tau'][at].astype(np.float32)})
+    share = (time.perf_counter() - t0) / max(1, len(rows))
+    for row in rows:
+        row['wall_s'] = share
+    return out
 
 
 def _scalar(value: Any) -> Any:
@@ -84,8 +109,9 @@ def run_chunk(plan: dict, specs: Sequence[tuple], series: bool = True,
     Run a chunk of a sweep: what one Dask task (or the local loop) executes.
 
     ``plan`` is :meth:`SweepPlan.to_dict`'s data and ``specs`` the runs as tuples (``run,
-    config, point, draw``), so the task pickles small.
+    config, point, draw``), so the task pickles small. The chunk's runs go side by side
+    (:func:`run_many`).
     """
     sweep = SweepPlan.from_dict(plan)
-    return [run_one(sweep, RunSpec(r, c, tuple(tuple(p) for p in point), d), series, bound)
-            for r, c, point, d in specs]
+    return run_many(sweep, [RunSpec(r, c, tuple(tuple(p) for p in point), d)
+                            for r, c, point, d in specs], series, bound)
