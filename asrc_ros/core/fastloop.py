@@ -299,12 +299,13 @@ def _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y
             lv[_ST + 0, ln], lv[_ST + 1, ln] = wr[ln], wl[ln]
             lv[_ST + 2, ln], lv[_ST + 3, ln] = q_true[ln, 0], q_true[ln, 1]
             lv[_ST + 4, ln], lv[_ST + 5, ln], lv[_ST + 6, ln] = x[ln], y[ln], phi[ln]
-            lv[_ST + 7, ln] = u_r[ln] - a_r[ln] * math.sin(om_r[ln] * t0)
-            lv[_ST + 8, ln] = u_l[ln] - a_l[ln] * math.cos(om_l[ln] * t0)
-            lv[_ST + 9, ln] = math.sin(om_r[ln] * t1)
-            lv[_ST + 10, ln] = math.cos(om_r[ln] * t1)
-            lv[_ST + 11, ln] = math.sin(om_l[ln] * t1)
-            lv[_ST + 12, ln] = math.cos(om_l[ln] * t1)
+            # t1 is t0 (t0 >= 0): u - d_s at the start from the same (sin, cos) as the phase
+            s_r, c_r = math.sin(om_r[ln] * t1), math.cos(om_r[ln] * t1)
+            s_l, c_l = math.sin(om_l[ln] * t1), math.cos(om_l[ln] * t1)
+            lv[_ST + 7, ln] = u_r[ln] - a_r[ln] * s_r
+            lv[_ST + 8, ln] = u_l[ln] - a_l[ln] * c_l
+            lv[_ST + 9, ln], lv[_ST + 10, ln] = s_r, c_r
+            lv[_ST + 11, ln], lv[_ST + 12, ln] = s_l, c_l
             lv[_ST + 13, ln], lv[_ST + 14, ln] = math.cos(phi[ln]), math.sin(phi[ln])
             prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln], dc_l[ln],
                    st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln], inv_vs[ln],
@@ -331,9 +332,10 @@ def _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y
             lv[_SLOW, ln] = min(lv[_SLOW, ln], slowest)
             lv[_HALF, ln] = max(lv[_HALF, ln], half)
     out = lanes.reshape((_ROWS, LANES))
-    for v in range(_ROWS):
-        for ln in range(LANES):
-            out[v, ln] = lv[v, ln]
+    for ln in range(LANES):                 # what the caller takes: the pose, the rates
+        for v in range(7):
+            out[_ST + v, ln] = lv[_ST + v, ln]
+        out[_SLOW, ln], out[_HALF, ln] = lv[_SLOW, ln], lv[_HALF, ln]
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
@@ -516,8 +518,9 @@ def run_fast_many(runs, n: int) -> list[np.ndarray | None]:
             lane, shared = _lane(session, plant, n)
             groups.setdefault(shared, []).append((i, lane))
     for shared, members in groups.items():
-        for at in range(0, len(members), LANES):
-            part = members[at:at + LANES]
+        calls = -(-len(members) // LANES)          # as few calls as can hold them, as even
+        for c in range(calls):
+            part = members[c * len(members) // calls:(c + 1) * len(members) // calls]
             tables, status = _run([lane for _, lane in part], shared, vector=len(part) > 2)
             for (i, _), table, st in zip(part, tables, status):
                 out[i] = table if st < 0 else None
