@@ -16,6 +16,15 @@ It covers the regular run only. Whenever the session would do anything else (re-
 joint jump, refuse a sample, a non-finite torque or plant state, encoder history beyond its
 buffer), the kernel stops and :func:`run_fast` returns None: the caller runs the Python path,
 which handles every case. A test compares both paths on both laws and several profiles.
+
+The loop is lane-shaped: one call runs several runs side by side (:func:`run_fast_many`, what
+a sweep's chunks use), each in its own lane with its own parameters, and ``asrc_run`` is one
+lane. Side by side, the plant's substeps of :data:`LANES` lanes run at once in the fast
+forms of :func:`~asrc_ros.core.plant._substep` (the friction's saturated branch as a select,
+the heading's half-turn by its series), which the compiler vectorizes; a lane where those do
+not hold in a period, or whose payload changes within it, steps that period through
+``_integrate`` as it would alone. Every lane's record is the one it records alone, bit for
+bit (a test runs eleven profiles both ways).
 """
 
 from __future__ import annotations
@@ -287,55 +296,62 @@ def _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y
     :func:`~asrc_ros.core.plant._substep` in its fast forms; the caller takes a lane's result
     only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
     ``lanes[_HALF]`` below ``_SERIES_HALF``). Lanes beyond ``L`` or no longer live run on
-    zeros, and nobody takes them. The substeps run on an array made here: the compiler then
-    knows every row's place (of an array passed in, it does not, and does not vectorize).
+    zeros, and nobody takes them. ``lanes`` is flat, row ``v`` of lane ``ln`` at ``v * LANES
+    + ln``: offsets the compiler knows, so that it vectorizes over the lanes (with a 2-D
+    array passed in, whose row length it does not know, it does not).
     """
-    lv = np.empty((_ROWS, LANES))          # here: its shape is a constant the compiler sees
     for ln in range(LANES):
         if ln < L and live[ln]:
             t0 = tp[ln]
             t1 = t0 + 0 * h
             jj = j[ln]
-            lv[_ST + 0, ln], lv[_ST + 1, ln] = wr[ln], wl[ln]
-            lv[_ST + 2, ln], lv[_ST + 3, ln] = q_true[ln, 0], q_true[ln, 1]
-            lv[_ST + 4, ln], lv[_ST + 5, ln], lv[_ST + 6, ln] = x[ln], y[ln], phi[ln]
+            lanes[(_ST + 0) * LANES + ln] = wr[ln]
+            lanes[(_ST + 1) * LANES + ln] = wl[ln]
+            lanes[(_ST + 2) * LANES + ln] = q_true[ln, 0]
+            lanes[(_ST + 3) * LANES + ln] = q_true[ln, 1]
+            lanes[(_ST + 4) * LANES + ln] = x[ln]
+            lanes[(_ST + 5) * LANES + ln] = y[ln]
+            lanes[(_ST + 6) * LANES + ln] = phi[ln]
             # t1 is t0 (t0 >= 0): u - d_s at the start from the same (sin, cos) as the phase
             s_r, c_r = math.sin(om_r[ln] * t1), math.cos(om_r[ln] * t1)
             s_l, c_l = math.sin(om_l[ln] * t1), math.cos(om_l[ln] * t1)
-            lv[_ST + 7, ln] = u_r[ln] - a_r[ln] * s_r
-            lv[_ST + 8, ln] = u_l[ln] - a_l[ln] * c_l
-            lv[_ST + 9, ln], lv[_ST + 10, ln] = s_r, c_r
-            lv[_ST + 11, ln], lv[_ST + 12, ln] = s_l, c_l
-            lv[_ST + 13, ln], lv[_ST + 14, ln] = math.cos(phi[ln]), math.sin(phi[ln])
+            lanes[(_ST + 7) * LANES + ln] = u_r[ln] - a_r[ln] * s_r
+            lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l[ln] * c_l
+            lanes[(_ST + 9) * LANES + ln], lanes[(_ST + 10) * LANES + ln] = s_r, c_r
+            lanes[(_ST + 11) * LANES + ln], lanes[(_ST + 12) * LANES + ln] = s_l, c_l
+            lanes[(_ST + 13) * LANES + ln] = math.cos(phi[ln])
+            lanes[(_ST + 14) * LANES + ln] = math.sin(phi[ln])
             prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln], dc_l[ln],
                    st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln], inv_vs[ln],
                    inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln], r[ln] / b[ln])
             for v in range(20):
-                lv[_PRM + v, ln] = prm[v]
+                lanes[(_PRM + v) * LANES + ln] = prm[v]
         else:
             for v in range(_ROWS):
-                lv[v, ln] = 0.0
-        lv[_SLOW, ln], lv[_HALF, ln] = math.inf, 0.0
+                lanes[v * LANES + ln] = 0.0
+        lanes[_SLOW * LANES + ln], lanes[_HALF * LANES + ln] = math.inf, 0.0
     for _ in range(n_sub):
         for ln in range(LANES):              # vectorized: straight-line code and selects
-            st = (lv[0, ln], lv[1, ln], lv[2, ln], lv[3, ln], lv[4, ln],
-                  lv[5, ln], lv[6, ln], lv[7, ln], lv[8, ln], lv[9, ln],
-                  lv[10, ln], lv[11, ln], lv[12, ln], lv[13, ln], lv[14, ln])
-            prm = (h, lv[15, ln], lv[16, ln], lv[17, ln], lv[18, ln], lv[19, ln],
-                   lv[20, ln], lv[21, ln], lv[22, ln], lv[23, ln], lv[24, ln],
-                   lv[25, ln], lv[26, ln], lv[27, ln], lv[28, ln], lv[29, ln],
-                   lv[30, ln], lv[31, ln], lv[32, ln], lv[33, ln], lv[34, ln])
+            st = (lanes[0 * LANES + ln], lanes[1 * LANES + ln], lanes[2 * LANES + ln],
+                  lanes[3 * LANES + ln], lanes[4 * LANES + ln], lanes[5 * LANES + ln],
+                  lanes[6 * LANES + ln], lanes[7 * LANES + ln], lanes[8 * LANES + ln],
+                  lanes[9 * LANES + ln], lanes[10 * LANES + ln], lanes[11 * LANES + ln],
+                  lanes[12 * LANES + ln], lanes[13 * LANES + ln], lanes[14 * LANES + ln])
+            prm = (h, lanes[15 * LANES + ln], lanes[16 * LANES + ln], lanes[17 * LANES + ln],
+                   lanes[18 * LANES + ln], lanes[19 * LANES + ln], lanes[20 * LANES + ln],
+                   lanes[21 * LANES + ln], lanes[22 * LANES + ln], lanes[23 * LANES + ln],
+                   lanes[24 * LANES + ln], lanes[25 * LANES + ln], lanes[26 * LANES + ln],
+                   lanes[27 * LANES + ln], lanes[28 * LANES + ln], lanes[29 * LANES + ln],
+                   lanes[30 * LANES + ln], lanes[31 * LANES + ln], lanes[32 * LANES + ln],
+                   lanes[33 * LANES + ln], lanes[34 * LANES + ln])
             st, slowest, half = _substep(st, prm, _saturated_friction, _half_turn_series)
-            (lv[0, ln], lv[1, ln], lv[2, ln], lv[3, ln], lv[4, ln], lv[5, ln],
-             lv[6, ln], lv[7, ln], lv[8, ln], lv[9, ln], lv[10, ln],
-             lv[11, ln], lv[12, ln], lv[13, ln], lv[14, ln]) = st
-            lv[_SLOW, ln] = min(lv[_SLOW, ln], slowest)
-            lv[_HALF, ln] = max(lv[_HALF, ln], half)
-    out = lanes.reshape((_ROWS, LANES))
-    for ln in range(LANES):                 # what the caller takes: the pose, the rates
-        for v in range(7):
-            out[_ST + v, ln] = lv[_ST + v, ln]
-        out[_SLOW, ln], out[_HALF, ln] = lv[_SLOW, ln], lv[_HALF, ln]
+            (lanes[0 * LANES + ln], lanes[1 * LANES + ln], lanes[2 * LANES + ln],
+             lanes[3 * LANES + ln], lanes[4 * LANES + ln], lanes[5 * LANES + ln],
+             lanes[6 * LANES + ln], lanes[7 * LANES + ln], lanes[8 * LANES + ln],
+             lanes[9 * LANES + ln], lanes[10 * LANES + ln], lanes[11 * LANES + ln],
+             lanes[12 * LANES + ln], lanes[13 * LANES + ln], lanes[14 * LANES + ln]) = st
+            lanes[_SLOW * LANES + ln] = min(lanes[_SLOW * LANES + ln], slowest)
+            lanes[_HALF * LANES + ln] = max(lanes[_HALF * LANES + ln], half)
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
