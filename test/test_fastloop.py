@@ -31,7 +31,8 @@ def _params(files, sets=()):
     return params
 
 
-@pytest.mark.parametrize('files, sets', [
+#: the profiles both loops run: all three laws, saturation, other trajectories, a slow encoder
+PROFILES = [
     (('pioneer3', 'asrc1'), ()),
     (('pioneer3', 'asrc1'), ('asrc.varpi=0.1',)),
     (('pioneer3', 'asrc2'), ()),
@@ -43,8 +44,12 @@ def _params(files, sets=()):
     (('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3', 'pioneer3.slip_per_nm=0.1',
                             'trajectory.kind=straight')),
     (('pioneer3', 'pid'), ('trajectory.kind=lawnmower',)),
-], ids=['asrc1', 'varpi0.1', 'asrc2', 'asmc', 'pid', 'heavy-slow-encoder', 'saturating',
-        'lawnmower'])
+]
+
+
+@pytest.mark.parametrize('files, sets', PROFILES, ids=[
+    'asrc1', 'varpi0.1', 'asrc2', 'asmc', 'pid', 'heavy-slow-encoder', 'saturating',
+    'lawnmower'])
 def test_the_compiled_loop_records_what_the_python_loop_records(files, sets):
     params = _params(files, sets)
     a = experiment.run(params['asrc_controller'], params['asrc_simulator'], 30.0)
@@ -63,17 +68,9 @@ def test_the_compiled_loop_records_what_the_python_loop_records(files, sets):
             assert a.metrics[key] == value, key
 
 
-#: profiles side by side in one call: the parametrized ones above, a run the kernel leaves
-#: (a re-anchor), a heavier robot, and one of another period (a group of its own)
-SIDE_BY_SIDE = [
-    (('pioneer3', 'asrc1'), ()), (('pioneer3', 'asrc1'), ('asrc.varpi=0.1',)),
-    (('pioneer3', 'asrc2'), ()), (('pioneer3', 'asmc'), ()), (('pioneer3', 'pid'), ()),
-    (('pioneer3', 'asrc1'), ('pioneer3.payload_mass=7.0', 'pioneer3.coulomb_friction=0.3',
-                             'pioneer3.stribeck_friction=0.05', 'command_units_per_nm=150.0',
-                             'pioneer3.velocity_window=0.05')),
-    (('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3', 'pioneer3.slip_per_nm=0.1',
-                            'trajectory.kind=straight')),
-    (('pioneer3', 'pid'), ('trajectory.kind=lawnmower',)),
+#: profiles side by side in one call: those above, a run the kernel leaves (a re-anchor), a
+#: heavier robot, and one of another period (a group of its own)
+SIDE_BY_SIDE = PROFILES + [
     (('pioneer3', 'asrc1'), ('max_joint_jump=0.001', 'pioneer3.velocity_window=1.0')),
     (('pioneer3', 'asrc1'), ('pioneer3.base_mass=11.0', 'pioneer3.wheel_inertia=0.02')),
     (('pioneer3', 'asmc'), ('asrc_controller.rate_hz=25.0', 'asrc_simulator.rate_hz=25.0')),
