@@ -61,7 +61,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     """
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
-    Every argument after ``law`` has one entry per lane (a run's own parameters, its
+    ``law`` and every argument after it have one entry per lane (a run's own parameters, its
     reference, its payload schedule; ``tables[lane]`` its record); the sample times, the
     period and the plant's substeps are the lanes' common ones. Each lane is the loop of one
     run, in the order it would run alone: its encoders, its session's regular path, its law,
