@@ -146,6 +146,39 @@ def test_a_draw_that_breaks_a_parameter_is_a_failed_row_not_a_crash():
     assert all(r['draw.pioneer3.slip_ratio'] > 0.2 for r in bad)
 
 
+def test_a_chunk_runs_in_blocks_of_lanes_and_gives_each_runs_own_row(monkeypatch):
+    from asrc_ros.core import experiment
+    from asrc_ros.core.fastloop import LANES
+    from asrc_ros.sweep import runner
+    plan = SweepPlan(params_files=('asrc1',), draws=19, seed=0, duration=0.5,
+                     perturb=(Perturbation.parse('pioneer3.slip_ratio=0.1:0.3'),
+                              Perturbation.parse('pioneer3.base_mass=20%')))
+    specs = plan.runs()
+    blocks = []
+    real = experiment.run_many
+
+    def recorded(runs, duration):
+        blocks.append(len(runs))
+        return real(runs, duration)
+    monkeypatch.setattr(experiment, 'run_many', recorded)
+    together = runner.run_many(plan, specs)
+    monkeypatch.undo()
+    # only a block of runs' records at a time, and the blocks as even as they can be
+    assert blocks and max(blocks) <= LANES and max(blocks) - min(blocks) <= 1
+    assert sum(blocks) == sum(1 for row, _ in together if 'error' not in row
+                              or not row['error'].startswith('--perturb'))
+    alone = [run_one(plan, spec) for spec in specs]
+    assert any(row['error'] for row, _ in alone) and not all(row['error'] for row, _ in alone)
+    for (row_a, series_a), (row_b, series_b) in zip(alone, together):
+        assert list(row_b) == list(row_a)                # the same columns, in order
+        assert {k: v for k, v in row_b.items() if k != 'wall_s'} == \
+            {k: v for k, v in row_a.items() if k != 'wall_s'}
+        assert (series_a is None) == (series_b is None)
+        if series_a is not None:
+            for key in series_a:
+                np.testing.assert_array_equal(series_b[key], series_a[key])
+
+
 # -- the report ---------------------------------------------------------------------------------
 
 def test_the_pareto_front_is_the_non_dominated_points():

@@ -330,7 +330,9 @@ def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
     ``runs`` holds each run's ``(controller, simulator)`` parameters. The compiled loops of
     the runs that share their sampling run side by side (:func:`~asrc_ros.core.fastloop.
     run_fast_many`: the same floats as one by one, in less time); a run with a parameter
-    error gives its :class:`AsrcError` in its place instead of a result.
+    error gives its :class:`AsrcError` in its place instead of a result. Every result holds
+    its whole record: give it a block of runs at a time, as a sweep's chunk does (about
+    :data:`~asrc_ros.core.fastloop.LANES` runs), not thousands.
     """
     from .fastloop import run_fast_many
     jobs: list[_Job | AsrcError] = []

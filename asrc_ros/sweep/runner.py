@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core import experiment
 from ..core.errors import AsrcError
+from ..core.fastloop import LANES
 from .plan import RunSpec, SweepPlan
 
 __all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_many', 'run_chunk',
@@ -55,13 +56,14 @@ def run_many(plan: SweepPlan, specs: Sequence[RunSpec], series: bool = True,
     Return :func:`run_one`'s row and series of each of ``specs``, the runs side by side.
 
     Their compiled loops run :data:`~asrc_ros.core.fastloop.LANES` at a time
-    (:func:`asrc_ros.core.experiment.run_many`: the same floats as one by one); ``wall_s``
-    is then each run's share of the chunk's time.
+    (:func:`asrc_ros.core.experiment.run_many`: the same floats as one by one), a block of
+    at most that many runs after the other: only one block's time series are held at once,
+    whatever the chunk's size. ``wall_s`` is a run's share of its block's time.
     """
-    t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     todo: list[tuple[int, dict, dict]] = []
     for spec in specs:
+        t0 = time.perf_counter()
         row: dict[str, Any] = {'run': spec.run, 'config': spec.config, 'draw': spec.draw}
         row.update({f'grid.{name}': value for name, value in spec.point})
         try:
@@ -70,32 +72,42 @@ def run_many(plan: SweepPlan, specs: Sequence[RunSpec], series: bool = True,
             todo.append((len(rows), params['asrc_controller'], params['asrc_simulator']))
         except AsrcError as exc:
             row.update(bounded=False, error=str(exc))
+        row['wall_s'] = time.perf_counter() - t0
         rows.append(row)
     out: list[tuple[dict[str, Any], dict | None]] = [(row, None) for row in rows]
-    results = experiment.run_many([(c, s) for _, c, s in todo], plan.duration)
-    for (i, _, _), result in zip(todo, results):
-        row = rows[i]
-        if isinstance(result, AsrcError):
-            row.update(bounded=False, error=str(result))
-            continue
-        metrics = result.metrics.as_dict()
-        row.update(metrics)
-        finite = all(math.isfinite(v) for v in metrics.values()
-                     if isinstance(v, float))
-        row['bounded'] = bool(finite and metrics['max_e_rad'] <= bound)
-        row['error'] = ''
-        if series:
-            sig, der = result.signals, result.derived
-            err = der['E_p'] if 'E_p' in der else sig['norm_e']
-            at = np.unique(np.linspace(0, len(err) - 1, min(len(err), SERIES_POINTS))
-                           .round().astype(int))      # evenly over the run, both ends in
-            out[i] = (row, {'t': sig['t'][at].astype(np.float32),
-                            'error': err[at].astype(np.float32),
-                            'norm_tau': sig['norm_tau'][at].astype(np.float32)})
-    share = (time.perf_counter() - t0) / max(1, len(rows))
-    for row in rows:
-        row['wall_s'] = share
+    blocks = -(-len(todo) // LANES)                    # as few as hold them, as even
+    for b in range(blocks):
+        block = todo[b * len(todo) // blocks:(b + 1) * len(todo) // blocks]
+        t0 = time.perf_counter()
+        results = experiment.run_many([(c, s) for _, c, s in block], plan.duration)
+        for (i, _, _), result in zip(block, results):
+            out[i] = _finished(rows[i], result, series, bound)
+        del results, result                            # the block's records, before the next
+        share = (time.perf_counter() - t0) / len(block)
+        for i, _, _ in block:
+            rows[i]['wall_s'] += share
     return out
+
+
+def _finished(row: dict[str, Any], result, series: bool,
+              bound: float) -> tuple[dict[str, Any], dict | None]:
+    """Return ``row`` with ``result``'s metrics (or its error), and its short series."""
+    wall = row.pop('wall_s')                 # kept last, as the table has it
+    if isinstance(result, AsrcError):
+        row.update(bounded=False, error=str(result), wall_s=wall)
+        return row, None
+    metrics = result.metrics.as_dict()
+    row.update(metrics)
+    finite = all(math.isfinite(v) for v in metrics.values() if isinstance(v, float))
+    row.update(bounded=bool(finite and metrics['max_e_rad'] <= bound), error='', wall_s=wall)
+    if not series:
+        return row, None
+    sig, der = result.signals, result.derived
+    err = der['E_p'] if 'E_p' in der else sig['norm_e']
+    at = np.unique(np.linspace(0, len(err) - 1, min(len(err), SERIES_POINTS))
+                   .round().astype(int))              # evenly over the run, both ends in
+    return row, {'t': sig['t'][at].astype(np.float32), 'error': err[at].astype(np.float32),
+                 'norm_tau': sig['norm_tau'][at].astype(np.float32)}
 
 
 def _scalar(value: Any) -> Any:
