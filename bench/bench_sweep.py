@@ -11,7 +11,8 @@ The speed targets of sweeps, side by side with their baselines, in one process; 
 3. a sweep of ``--runs`` 60 s runs (Monte Carlo draws of the plant) on a local Dask cluster of
    one and of two workers: aggregate real-time factor per core (target 20,000x) and the
    speed-up of two workers over one (target 1.8x);
-4. memory: the RSS growth over 200 runs in this process with only metrics kept;
+4. memory: the RSS growth over 200 runs in chunks of 50 (as a worker runs them), after a
+   first chunk, only metrics kept;
 5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s);
 6. the alternative not chosen, measured: the plant's 60 s of RK4 substeps with numpy across
    ``L`` lanes (the wheel dynamics and friction's saturated branch only, no law, no payload,
@@ -37,9 +38,9 @@ from asrc_ros.core import plant as plant_module  # noqa: E402
 from asrc_ros.core.experiment import Controller, run  # noqa: E402
 from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
 from asrc_ros.core.schema import defaults  # noqa: E402
-from asrc_ros.sweep.execute import Executor  # noqa: E402
+from asrc_ros.sweep.execute import Executor, chunks  # noqa: E402
 from asrc_ros.sweep.plan import Perturbation, SweepPlan  # noqa: E402
-from asrc_ros.sweep.runner import run_one  # noqa: E402
+from asrc_ros.sweep.runner import run_chunk  # noqa: E402
 
 from bench_core import IvpPlant, closed_loop  # noqa: E402
 
@@ -140,16 +141,15 @@ def main() -> None:
           f'; targets 20000x per core ({"met" if rt2 >= 20000 else "NOT met"}), 1.8x '
           f'({"met" if one / two >= 1.8 else "NOT met"})')
 
-    plan = SweepPlan(params_files=('asrc1',), draws=200, perturb=PERTURB, seed=2)
-    specs = plan.runs()
-    for spec in specs[:20]:
-        run_one(plan, spec, series=False)
+    plan = SweepPlan(params_files=('asrc1',), draws=250, perturb=PERTURB, seed=2)
+    data, parts = plan.to_dict(), chunks(plan.runs(), 50)     # as a worker gets them
+    run_chunk(data, parts[0], False)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    for spec in specs[20:]:
-        run_one(plan, spec, series=False)
+    for part in parts[1:]:
+        run_chunk(data, part, False)
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(f'4. RSS: max {rss1 / 1024:.0f} MB after 200 runs, grew {(rss1 - rss0) / 1024:.1f} MB'
-          ' over the last 180 (metrics kept, not the series)')
+    print(f'4. RSS: max {rss1 / 1024:.0f} MB after 250 runs in chunks of 50, grew '
+          f'{(rss1 - rss0) / 1024:.1f} MB over the last 200 (metrics kept, not the series)')
 
     exe = Path(sys.executable).parent / 'asrc_run'
     cold = []
