@@ -90,9 +90,14 @@ class Executor:
                 # side, two workers ran 1.54x one with it, 1.81x without (runs of 7 ms)
                 with dask.config.set({'distributed.worker.profile.enabled': False,
                                       **WORKER_MALLOC}):
+                    # what a local worker has to say reaches the driver as its task's
+                    # exception (a dead worker's chunk runs again, then KilledWorker); what
+                    # it logs on its own is the cluster closing under it: after Ctrl-C a
+                    # worker's heartbeat to the closed scheduler printed an ERROR and 30
+                    # lines of traceback on the terminal (seen once in CI)
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                 processes=True, dashboard_address=None,
-                                                silence_logs=logging.ERROR)
+                                                silence_logs=logging.CRITICAL)
             finally:
                 if main:
                     signal.signal(signal.SIGINT, old)
