@@ -206,19 +206,14 @@ def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> fl
 def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
         tuple[BaseMetrics, dict[str, np.ndarray]]:
     """Return the wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
-    r, b, d = plant.wheel_radius, plant.track_width, plant.cm_offset
-    des = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d, q_start=(0.0, 0.0))
-    des_rates = odometry.integrate(signals['qd_r'], signals['qd_l'], r, b, d)
-    enc = odometry.integrate(signals['q_r'], signals['q_l'], r, b, d, q_start=(0.0, 0.0))
-    truth = np.column_stack([signals['x_truth'], signals['y_truth']])
-    ep = np.hypot(*(des[:, :2] - enc[:, :2]).T)
-    ep_truth = np.hypot(*(des[:, :2] - truth).T)
-    ep_rates = np.hypot(*(des_rates[:, :2] - enc[:, :2]).T)
+    ser = odometry.ep_series(signals['qd_r'], signals['qd_l'], signals['q_r'], signals['q_l'],
+                             signals['x_truth'], signals['y_truth'], plant.wheel_radius,
+                             plant.track_width, plant.cm_offset)
+    ep, ep_truth, ep_rates = ser[6], ser[7], ser[8]
     t = signals['t']
     half = t >= t[-1] / 2.0
-    derived = dict(x_des=des[:, 0], y_des=des[:, 1], phi_des=des[:, 2], x_enc=enc[:, 0],
-                   y_enc=enc[:, 1], phi_enc=enc[:, 2], E_p=ep, E_p_truth=ep_truth,
-                   E_p_rates=ep_rates)
+    derived = dict(zip(('x_des', 'y_des', 'phi_des', 'x_enc', 'y_enc', 'phi_enc', 'E_p',
+                        'E_p_truth', 'E_p_rates'), ser))
     return BaseMetrics(rms_ep_m=_rms(ep), max_ep_m=float(ep.max()),
                        rms_ep_truth_m=_rms(ep_truth), max_ep_truth_m=float(ep_truth.max()),
                        rms_ep_rates_m=_rms(ep_rates), rms_ep_last_half_m=_rms(ep[half])), \

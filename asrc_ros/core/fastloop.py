@@ -85,14 +85,10 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     q_prev = np.zeros((L, 2))
     qdot_prev = np.zeros((L, 2))
     q_true = np.zeros((L, 2))
-    e = np.zeros((L, 2))
-    e_dot = np.zeros((L, 2))
     tau = np.zeros((L, 2))
     e_f = np.zeros((L, 2))
     theta = theta0.copy()
-    theta_new = np.zeros(theta0.shape)
     integral = np.zeros((L, 2))
-    integral_new = np.zeros((L, 2))
     gamma, K = gamma0.copy(), K0.copy()
     wr, wl, x, y, phi, tp = (np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
                              np.zeros(L))
@@ -100,6 +96,11 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     u_r, u_l, gr, gl = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
     j = np.zeros(L, dtype=np.int64)          # each lane's payload state
     live = np.ones(L, dtype=np.bool_)
+    # the helpers' outputs, one lane at a time: a lane's inputs go in as tuples of its values
+    # and its outputs come out here, so that no sample makes a view of a lane's rows (numba
+    # counts every view's references, atomically: that took 40 % of the loop's time)
+    rates_1, q_1, tau_1, e_f_1 = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
+    theta_1, integral_1 = np.zeros(_N_THETA), np.zeros(2)
     # the substep's constant turns of the disturbance's phase, as _integrate computes them
     h2 = 0.5 * h
     ds_r, dc_r, ds_l, dc_l = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
@@ -117,25 +118,27 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             c_sess = c_law + n_law[ln]
             c_plant = c_sess + 6
             # -- the plant's encoders, then its signals (before the step)
+            rates_1[0], rates_1[1] = rates[ln, 0], rates[ln, 1]
             start[ln], count[ln], full = _encoder_read(
-                tp[ln], q_true[ln], per_rad[ln], window[ln], hist_t[ln], hist_c[ln], start[ln],
-                count[ln], rates[ln], q_meas[ln])
+                tp[ln], (q_true[ln, 0], q_true[ln, 1]), per_rad[ln], window[ln], hist_t[ln],
+                hist_c[ln], start[ln], count[ln], rates_1, q_1)
             if full:
                 status[ln], live[ln] = k, False
                 continue
-            row = tables[ln, k]
-            row[c_plant + 0] = q_true[ln, 0]
-            row[c_plant + 1] = q_true[ln, 1]
-            row[c_plant + 2] = wr[ln]
-            row[c_plant + 3] = wl[ln]
-            row[c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
-            row[c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
-            row[c_plant + 6] = phi[ln]
-            row[c_plant + 7] = st_on[ln, j[ln]]
-            row[c_plant + 8] = st_px[ln, j[ln]]
-            row[c_plant + 9] = st_mass[ln, j[ln]]
-            row[c_plant + 10] = slip_r[ln]
-            row[c_plant + 11] = slip_l[ln]
+            rates[ln, 0], rates[ln, 1] = rates_1[0], rates_1[1]
+            q_meas[ln, 0], q_meas[ln, 1] = q_1[0], q_1[1]
+            tables[ln, k, c_plant + 0] = q_true[ln, 0]
+            tables[ln, k, c_plant + 1] = q_true[ln, 1]
+            tables[ln, k, c_plant + 2] = wr[ln]
+            tables[ln, k, c_plant + 3] = wl[ln]
+            tables[ln, k, c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
+            tables[ln, k, c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
+            tables[ln, k, c_plant + 6] = phi[ln]
+            tables[ln, k, c_plant + 7] = st_on[ln, j[ln]]
+            tables[ln, k, c_plant + 8] = st_px[ln, j[ln]]
+            tables[ln, k, c_plant + 9] = st_mass[ln, j[ln]]
+            tables[ln, k, c_plant + 10] = slip_r[ln]
+            tables[ln, k, c_plant + 11] = slip_l[ln]
             # -- the session's regular path: a joint jump re-anchors (not here)
             if k > 0:
                 hh = 0.5e-9 * gap
@@ -151,24 +154,30 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             for i in range(2):
                 q_prev[ln, i] = q_meas[ln, i]
                 qdot_prev[ln, i] = rates[ln, i]
-                e[ln, i] = q_meas[ln, i] - qd[ln, k, i]
-                e_dot[ln, i] = rates[ln, i] - qd_dot[ln, k, i]
+            e = (q_meas[ln, 0] - qd[ln, k, 0], q_meas[ln, 1] - qd[ln, k, 1])
+            e_dot = (rates[ln, 0] - qd_dot[ln, k, 0], rates[ln, 1] - qd_dot[ln, k, 1])
+            Om = ((Omega[ln, 0, 0], Omega[ln, 0, 1]), (Omega[ln, 1, 0], Omega[ln, 1, 1]))
             if law[ln] == 0:
                 gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_th, \
                     t_g, clipped = _asrc_update(
-                        e[ln], e_dot[ln], T, theta[ln], gamma[ln], G[ln], Omega[ln], varpi[ln],
-                        alpha[ln], alpha3[ln], varsigma[ln], beta[ln], theta_max[ln],
-                        gamma_max[ln], n_theta[ln], xi_power[ln], tau[ln], e_f[ln],
-                        theta_new[ln])
+                        e, e_dot, T, (theta[ln, 0], theta[ln, 1], theta[ln, 2]), gamma[ln],
+                        ((G[ln, 0, 0], G[ln, 0, 1]), (G[ln, 1, 0], G[ln, 1, 1])), Om,
+                        varpi[ln], (alpha[ln, 0], alpha[ln, 1], alpha[ln, 2]), alpha3[ln],
+                        varsigma[ln], beta[ln],
+                        (theta_max[ln, 0], theta_max[ln, 1], theta_max[ln, 2]), gamma_max[ln],
+                        n_theta[ln], xi_power[ln], tau_1, e_f_1, theta_1)
             elif law[ln] == 1:
                 K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
-                    e[ln], e_dot[ln], T, K[ln], Omega[ln], K_bar[ln], K_max[ln], epsilon[ln],
-                    beta[ln], tau[ln], e_f[ln])
+                    e, e_dot, T, K[ln], Om, K_bar[ln], K_max[ln], epsilon[ln], beta[ln], tau_1,
+                    e_f_1)
             else:
                 norm_e, norm_xi, clipped = _pid_update(
-                    e[ln], e_dot[ln], T, integral[ln], kp[ln], ki[ln], kd[ln], i_clamp[ln],
-                    pid_limit[ln], tau[ln], integral_new[ln], e_f[ln])
+                    e, e_dot, T, (integral[ln, 0], integral[ln, 1]), (kp[ln, 0], kp[ln, 1]),
+                    (ki[ln, 0], ki[ln, 1]), (kd[ln, 0], kd[ln, 1]),
+                    (i_clamp[ln, 0], i_clamp[ln, 1]), pid_limit[ln], tau_1, integral_1, e_f_1)
                 branch = 3
+            tau[ln, 0], tau[ln, 1] = tau_1[0], tau_1[1]
+            e_f[ln, 0], e_f[ln, 1] = e_f_1[0], e_f_1[1]
             if not (math.isfinite(tau[ln, 0]) and math.isfinite(tau[ln, 1])):
                 status[ln], live[ln] = k, False
                 continue
@@ -180,50 +189,50 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                 for i in range(2):
                     tau[ln, i] = min(max(tau[ln, i], -lim_cmd[ln, i]), lim_cmd[ln, i])
             # -- the record, in the session's order
-            row[0] = t_seq[k]
+            tables[ln, k, 0] = t_seq[k]
             for i in range(2):
-                row[1 + i] = qd[ln, k, i]
-                row[3 + i] = qd_dot[ln, k, i]
-                row[5 + i] = q_meas[ln, i]
-                row[7 + i] = rates[ln, i]
-                row[9 + i] = e[ln, i]
-                row[11 + i] = e_dot[ln, i]
-                row[13 + i] = e_f[ln, i]
-                row[18 + i] = tau[ln, i]
-            row[15] = norm_e
-            row[16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
-            row[17] = norm_xi
-            row[20] = math.hypot(tau[ln, 0], tau[ln, 1])
+                tables[ln, k, 1 + i] = qd[ln, k, i]
+                tables[ln, k, 3 + i] = qd_dot[ln, k, i]
+                tables[ln, k, 5 + i] = q_meas[ln, i]
+                tables[ln, k, 7 + i] = rates[ln, i]
+                tables[ln, k, 9 + i] = e[i]
+                tables[ln, k, 11 + i] = e_dot[i]
+                tables[ln, k, 13 + i] = e_f[ln, i]
+                tables[ln, k, 18 + i] = tau[ln, i]
+            tables[ln, k, 15] = norm_e
+            tables[ln, k, 16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
+            tables[ln, k, 17] = norm_xi
+            tables[ln, k, 20] = math.hypot(tau[ln, 0], tau[ln, 1])
             if law[ln] == 0:
                 nt = n_theta[ln]
                 for i in range(nt):
-                    row[c_law + i] = theta[ln, i]
-                    theta[ln, i] = theta_new[ln, i]
-                row[c_law + nt] = gamma[ln]
-                row[c_law + nt + 1] = rho_hat
-                row[c_law + nt + 2] = branch
-                row[c_law + nt + 3] = t_e
-                row[c_law + nt + 4] = t_th
-                row[c_law + nt + 5] = t_g
-                row[c_law + nt + 6] = clipped
+                    tables[ln, k, c_law + i] = theta[ln, i]
+                    theta[ln, i] = theta_1[i]
+                tables[ln, k, c_law + nt] = gamma[ln]
+                tables[ln, k, c_law + nt + 1] = rho_hat
+                tables[ln, k, c_law + nt + 2] = branch
+                tables[ln, k, c_law + nt + 3] = t_e
+                tables[ln, k, c_law + nt + 4] = t_th
+                tables[ln, k, c_law + nt + 5] = t_g
+                tables[ln, k, c_law + nt + 6] = clipped
                 gamma[ln] = gamma_new
             elif law[ln] == 1:
-                row[c_law] = K[ln]
-                row[c_law + 1] = branch
-                row[c_law + 2] = clipped
+                tables[ln, k, c_law] = K[ln]
+                tables[ln, k, c_law + 1] = branch
+                tables[ln, k, c_law + 2] = clipped
                 K[ln] = K_new
             else:
                 for i in range(2):
-                    integral[ln, i] = integral_new[ln, i]
-                    row[c_law + i] = integral[ln, i]
-                row[c_law + 2] = branch
-                row[c_law + 3] = clipped
-            row[c_sess] = 1.0                       # enabled
-            row[c_sess + 1] = 0.0                   # rejected samples
-            row[c_sess + 2] = 0.0                   # stale
-            row[c_sess + 3] = saturated
-            row[c_sess + 4] = 0.0                   # skipped samples
-            row[c_sess + 5] = 0.0                   # re-anchors
+                    integral[ln, i] = integral_1[i]
+                    tables[ln, k, c_law + i] = integral[ln, i]
+                tables[ln, k, c_law + 2] = branch
+                tables[ln, k, c_law + 3] = clipped
+            tables[ln, k, c_sess] = 1.0                       # enabled
+            tables[ln, k, c_sess + 1] = 0.0                   # rejected samples
+            tables[ln, k, c_sess + 2] = 0.0                   # stale
+            tables[ln, k, c_sess + 3] = saturated
+            tables[ln, k, c_sess + 4] = 0.0                   # skipped samples
+            tables[ln, k, c_sess + 5] = 0.0                   # re-anchors
             # -- the plant's step (Pioneer3.step), the command held for one period
             ur, ul = tau[ln, 0] / kappa[ln], tau[ln, 1] / kappa[ln]     # N m on the wire
             lim = lim_nm[ln]
@@ -234,9 +243,42 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             u_r[ln], u_l[ln] = ur, ul
             gr[ln], gl[ln] = 1.0 - slip_r[ln], 1.0 - slip_l[ln]
         if vector:
-            _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y, phi,
-                           a_r, a_l, om_r, om_l, ds_r, dc_r, ds_l, dc_l, cv, fs, inv_vs,
-                           inv_ve, r, b, j, st_m11, st_m12, st_fc, st_sat, lanes)
+            # the lanes' state and parameters into the flat lanes (row v of lane ln at
+            # v * LANES + ln), each as _integrate starts a period: the disturbance's phase and
+            # the heading from the C library, u - d_s at the period's start; lanes beyond L or
+            # no longer live run on zeros, and nobody takes them
+            for ln in range(LANES):
+                if ln < L and live[ln]:
+                    t0 = tp[ln]
+                    t1 = t0 + 0 * h
+                    jj = j[ln]
+                    lanes[(_ST + 0) * LANES + ln] = wr[ln]
+                    lanes[(_ST + 1) * LANES + ln] = wl[ln]
+                    lanes[(_ST + 2) * LANES + ln] = q_true[ln, 0]
+                    lanes[(_ST + 3) * LANES + ln] = q_true[ln, 1]
+                    lanes[(_ST + 4) * LANES + ln] = x[ln]
+                    lanes[(_ST + 5) * LANES + ln] = y[ln]
+                    lanes[(_ST + 6) * LANES + ln] = phi[ln]
+                    # t1 is t0 (t0 >= 0): u - d_s at the start from the phase's (sin, cos)
+                    s_r, c_r = math.sin(om_r[ln] * t1), math.cos(om_r[ln] * t1)
+                    s_l, c_l = math.sin(om_l[ln] * t1), math.cos(om_l[ln] * t1)
+                    lanes[(_ST + 7) * LANES + ln] = u_r[ln] - a_r[ln] * s_r
+                    lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l[ln] * c_l
+                    lanes[(_ST + 9) * LANES + ln], lanes[(_ST + 10) * LANES + ln] = s_r, c_r
+                    lanes[(_ST + 11) * LANES + ln], lanes[(_ST + 12) * LANES + ln] = s_l, c_l
+                    lanes[(_ST + 13) * LANES + ln] = math.cos(phi[ln])
+                    lanes[(_ST + 14) * LANES + ln] = math.sin(phi[ln])
+                    prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln],
+                           dc_l[ln], st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj],
+                           fs[ln], inv_vs[ln], inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln],
+                           r[ln] / b[ln])
+                    for v in range(20):
+                        lanes[(_PRM + v) * LANES + ln] = prm[v]
+                else:
+                    for v in range(_ROWS):
+                        lanes[v * LANES + ln] = 0.0
+                lanes[_SLOW * LANES + ln], lanes[_HALF * LANES + ln] = math.inf, 0.0
+            _vector_period(n_sub, h, lanes)
         rows = lanes.reshape((_ROWS, LANES))
         for ln in range(L):
             if not live[ln]:
@@ -285,51 +327,15 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             q_true[ln, 0], q_true[ln, 1] = qr, ql
 
 
-def _vector_period(L, live, n_sub, h, tp, u_r, u_l, gr, gl, wr, wl, q_true, x, y, phi, a_r,
-                   a_l, om_r, om_l, ds_r, dc_r, ds_l, dc_l, cv, fs, inv_vs, inv_ve, r, b, j,
-                   st_m11, st_m12, st_fc, st_sat, lanes):
+def _vector_period(n_sub, h, lanes):
     """
-    One period of the plant's substeps for up to :data:`LANES` lanes at once, into ``lanes``.
+    One period of the plant's substeps for :data:`LANES` lanes at once, in ``lanes``.
 
-    Each lane starts as :func:`~asrc_ros.core.plant._integrate` does (the disturbance's
-    phase and the heading from the C library, ``u - d_s`` at the period's start) and runs
-    :func:`~asrc_ros.core.plant._substep` in its fast forms; the caller takes a lane's result
-    only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
-    ``lanes[_HALF]`` below ``_SERIES_HALF``). Lanes beyond ``L`` or no longer live run on
-    zeros, and nobody takes them. ``lanes`` is flat, row ``v`` of lane ``ln`` at ``v * LANES
-    + ln``: offsets the compiler knows, so that it vectorizes over the lanes (with a 2-D
-    array passed in, whose row length it does not know, it does not).
+    The lanes as :func:`_vector_load` loaded them run :func:`~asrc_ros.core.plant._substep` in
+    its fast forms; the caller takes a lane's result only where those held throughout
+    (``lanes[_SLOW]`` above the saturation speed, ``lanes[_HALF]`` below ``_SERIES_HALF``).
+    Compiled on its own, with one array in (each array a call passes counts a reference).
     """
-    for ln in range(LANES):
-        if ln < L and live[ln]:
-            t0 = tp[ln]
-            t1 = t0 + 0 * h
-            jj = j[ln]
-            lanes[(_ST + 0) * LANES + ln] = wr[ln]
-            lanes[(_ST + 1) * LANES + ln] = wl[ln]
-            lanes[(_ST + 2) * LANES + ln] = q_true[ln, 0]
-            lanes[(_ST + 3) * LANES + ln] = q_true[ln, 1]
-            lanes[(_ST + 4) * LANES + ln] = x[ln]
-            lanes[(_ST + 5) * LANES + ln] = y[ln]
-            lanes[(_ST + 6) * LANES + ln] = phi[ln]
-            # t1 is t0 (t0 >= 0): u - d_s at the start from the same (sin, cos) as the phase
-            s_r, c_r = math.sin(om_r[ln] * t1), math.cos(om_r[ln] * t1)
-            s_l, c_l = math.sin(om_l[ln] * t1), math.cos(om_l[ln] * t1)
-            lanes[(_ST + 7) * LANES + ln] = u_r[ln] - a_r[ln] * s_r
-            lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l[ln] * c_l
-            lanes[(_ST + 9) * LANES + ln], lanes[(_ST + 10) * LANES + ln] = s_r, c_r
-            lanes[(_ST + 11) * LANES + ln], lanes[(_ST + 12) * LANES + ln] = s_l, c_l
-            lanes[(_ST + 13) * LANES + ln] = math.cos(phi[ln])
-            lanes[(_ST + 14) * LANES + ln] = math.sin(phi[ln])
-            prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln], dc_l[ln],
-                   st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln], inv_vs[ln],
-                   inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln], r[ln] / b[ln])
-            for v in range(20):
-                lanes[(_PRM + v) * LANES + ln] = prm[v]
-        else:
-            for v in range(_ROWS):
-                lanes[v * LANES + ln] = 0.0
-        lanes[_SLOW * LANES + ln], lanes[_HALF * LANES + ln] = math.inf, 0.0
     for _ in range(n_sub):
         for ln in range(LANES):              # vectorized: straight-line code and selects
             st = (lanes[0 * LANES + ln], lanes[1 * LANES + ln], lanes[2 * LANES + ln],
@@ -359,7 +365,7 @@ LOOP = Kernel(_loop, helpers=(_friction, _saturated_friction, _wheel_friction, _
                               _half_turn_series, _half_turn, _substep, _integrate, _encoder_read,
                               _filtered_error, _error_norms, _asrc_update, _asmc_update,
                               _pid_update, _vector_period),
-              outline=(_integrate, _vector_period))     # 31 / 35 arguments: not inlined
+              outline=(_integrate, _vector_period))     # 31 arguments; vectorized
 
 
 def eligible(session, plant) -> bool:

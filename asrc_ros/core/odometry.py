@@ -25,7 +25,8 @@ import numpy as np
 
 from .kernels import Kernel
 
-__all__ = ['Pose', 'Odometry', 'integrate', 's_matrix', 'arc_factor', 'yaw_from_quaternion']
+__all__ = ['Pose', 'Odometry', 'integrate', 'ep_series', 's_matrix', 'arc_factor',
+           'yaw_from_quaternion']
 
 
 class Pose(NamedTuple):
@@ -118,6 +119,57 @@ def _poses(q_r, q_l, start_r: float, start_l: float, r: float, b: float, d: floa
 #: series of every run: 0.9 ms a 60 s run as numpy, a sweep's largest cost after the loop)
 POSES = Kernel(_poses, helpers=(arc_factor, _arc_step),
                warm=(np.zeros(1), np.zeros(1)) + (1.0,) * 8 + (np.zeros((1, 3)),))
+
+
+def _ep_series(qd_r, qd_l, q_r, q_l, x_truth, y_truth, r: float, b: float, d: float,
+               out) -> None:
+    """
+    Write the wheeled robot's metric series after each sample into the rows of ``out``.
+
+    In one pass, the three odometries of :func:`~asrc_ros.core.experiment.metrics_of`, each
+    :func:`integrate`'s (the same arcs, so the same floats): the desired pose from ``q^d``
+    with the wheels at 0 at the start (rows 0-2: ``x_des, y_des, phi_des``), the encoders'
+    from 0 (rows 3-5), and the desired pose by ``q^d``'s rates alone; then the distances
+    ``E_p`` (desired - encoders), ``E_p_truth`` (desired - ``x_truth, y_truth``) and
+    ``E_p_rates`` (the rates' pose - encoders) in rows 6-8.
+    """
+    xd = yd = pd = xe = ye = pe = xr = yr = pr = 0.0
+    des_r, des_l, enc_r, enc_l = 0.0, 0.0, 0.0, 0.0       # the wheels at 0 at the start
+    rate_r, rate_l = qd_r[0], qd_l[0]       # the rates' pose: from q^d(t0), no move at k = 0
+    for k in range(len(q_r)):
+        xd, yd, pd = _arc_step(xd, yd, pd, qd_r[k] - des_r, qd_l[k] - des_l, r, b)
+        xr, yr, pr = _arc_step(xr, yr, pr, qd_r[k] - rate_r, qd_l[k] - rate_l, r, b)
+        xe, ye, pe = _arc_step(xe, ye, pe, q_r[k] - enc_r, q_l[k] - enc_l, r, b)
+        des_r = rate_r = qd_r[k]
+        des_l = rate_l = qd_l[k]
+        enc_r, enc_l = q_r[k], q_l[k]
+        x_des, y_des = xd + d * math.cos(pd), yd + d * math.sin(pd)
+        x_enc, y_enc = xe + d * math.cos(pe), ye + d * math.sin(pe)
+        out[0, k], out[1, k], out[2, k] = x_des, y_des, pd
+        out[3, k], out[4, k], out[5, k] = x_enc, y_enc, pe
+        out[6, k] = math.hypot(x_des - x_enc, y_des - y_enc)
+        out[7, k] = math.hypot(x_des - x_truth[k], y_des - y_truth[k])
+        out[8, k] = math.hypot(xr + d * math.cos(pr) - x_enc, yr + d * math.sin(pr) - y_enc)
+
+
+#: the metrics' series of a run in one compiled pass (three odometries and their distances:
+#: 0.6 ms a 60 s run as three :func:`integrate` calls and numpy, a sweep's largest cost
+#: after the loop)
+EP_SERIES = Kernel(_ep_series, helpers=(arc_factor, _arc_step),
+                   warm=(np.zeros(1),) * 6 + (1.0,) * 3 + (np.zeros((9, 1)),))
+
+
+def ep_series(qd_r, qd_l, q_r, q_l, x_truth, y_truth, r: float, b: float,
+              d: float) -> np.ndarray:
+    """Return :func:`_ep_series`'s rows (9, n) for series of one length (see there)."""
+    cols = [np.ascontiguousarray(c, dtype=float) for c in (qd_r, qd_l, q_r, q_l, x_truth,
+                                                            y_truth)]
+    if any(c.shape != cols[0].shape or c.ndim != 1 for c in cols):
+        raise ValueError(f'the series must be 1-D of one length, not {[c.shape for c in cols]}')
+    out = np.empty((9, len(cols[0])))
+    if len(cols[0]):
+        EP_SERIES(*cols, float(r), float(b), float(d), out)
+    return out
 
 
 def integrate(q_r: np.ndarray, q_l: np.ndarray, r: float, b: float, d: float,
