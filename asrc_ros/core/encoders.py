@@ -21,10 +21,12 @@ def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_
     """
     One reading at ``t`` of true angles ``q``: writes the angles ``q_out`` and ``rates``.
 
-    ``hist_t[start:start + count]`` / ``hist_c`` are the earlier readings (times, counts),
-    oldest first; returns the new ``(start, count, full)``, ``full`` when the buffer has no
-    room left (the caller grows it and reads again: nothing has changed that a second call
-    would not do the same way). The equations of :class:`Encoders`, also compiled into the
+    ``hist_t[start:start + count]`` are the earlier readings' times, oldest first, and
+    ``hist_c[k * n + i]`` reading ``k``'s count of joint ``i`` (flat, so that no row is a
+    view in the compiled loop); returns the new ``(start, count, full)``, ``full`` when the
+    buffer has no room left (the caller grows it and reads again: nothing has changed that
+    a second call would not do the same way). The equations of :class:`Encoders`, also
+    compiled into the
     headless loop.
     """
     n = len(q)
@@ -36,19 +38,19 @@ def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_
     if count > 0 and t > hist_t[start]:
         t0 = hist_t[start]
         for i in range(n):
-            rates[i] = (math.floor(q[i] * per_rad) - hist_c[start][i]) * rad / (t - t0)
+            rates[i] = (math.floor(q[i] * per_rad) - hist_c[start * n + i]) * rad / (t - t0)
     if count == 0 or t > hist_t[start + count - 1]:
         if start + count >= len(hist_t):    # compact to the front
             for k in range(count):
                 hist_t[k] = hist_t[start + k]
                 for i in range(n):
-                    hist_c[k][i] = hist_c[start + k][i]
+                    hist_c[k * n + i] = hist_c[(start + k) * n + i]
             start = 0
         if count >= len(hist_t):
             return start, count, True
         hist_t[start + count] = t
         for i in range(n):
-            hist_c[start + count][i] = math.floor(q[i] * per_rad)
+            hist_c[(start + count) * n + i] = math.floor(q[i] * per_rad)
         count += 1
     for i in range(n):
         q_out[i] = math.floor(q[i] * per_rad) * rad
@@ -67,7 +69,7 @@ class Encoders:
     def reset(self) -> None:
         """Forget every earlier reading."""
         self._hist_t: list[float] = [0.0] * 8
-        self._hist_c: list[list[int]] = [[0] * self.n for _ in range(8)]
+        self._hist_c: list[int] = [0] * (8 * self.n)
         self._start = self._count = 0
         self._rates = [0.0] * self.n
 
@@ -87,4 +89,4 @@ class Encoders:
                 return tuple(out), tuple(self._rates)
             grow = len(self._hist_t)                 # room for more readings per window
             self._hist_t += [0.0] * grow
-            self._hist_c += [[0] * self.n for _ in range(grow)]
+            self._hist_c += [0] * (grow * self.n)

@@ -77,7 +77,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     """
     L = n_lanes
     hist_t = np.zeros((L, hist_len))
-    hist_c = np.zeros((L, hist_len, 2), dtype=np.int64)
+    hist_c = np.zeros((L, hist_len * 2), dtype=np.int64)
     start = np.zeros(L, dtype=np.int64)
     count = np.zeros(L, dtype=np.int64)
     rates = np.zeros((L, 2))
@@ -100,6 +100,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     # and its outputs come out here, so that no sample makes a view of a lane's rows (numba
     # counts every view's references, atomically: that took 40 % of the loop's time)
     rates_1, q_1, tau_1, e_f_1 = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
+    hist_t_1, hist_c_1 = np.zeros(hist_len), np.zeros(hist_len * 2, dtype=np.int64)
     theta_1, integral_1 = np.zeros(_N_THETA), np.zeros(2)
     # the substep's constant turns of the disturbance's phase, as _integrate computes them
     h2 = 0.5 * h
@@ -119,12 +120,18 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             c_plant = c_sess + 6
             # -- the plant's encoders, then its signals (before the step)
             rates_1[0], rates_1[1] = rates[ln, 0], rates[ln, 1]
+            for i in range(hist_len):
+                hist_t_1[i] = hist_t[ln, i]
+                hist_c_1[2 * i], hist_c_1[2 * i + 1] = hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1]
             start[ln], count[ln], full = _encoder_read(
-                tp[ln], (q_true[ln, 0], q_true[ln, 1]), per_rad[ln], window[ln], hist_t[ln],
-                hist_c[ln], start[ln], count[ln], rates_1, q_1)
+                tp[ln], (q_true[ln, 0], q_true[ln, 1]), per_rad[ln], window[ln], hist_t_1,
+                hist_c_1, start[ln], count[ln], rates_1, q_1)
             if full:
                 status[ln], live[ln] = k, False
                 continue
+            for i in range(hist_len):
+                hist_t[ln, i] = hist_t_1[i]
+                hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1] = hist_c_1[2 * i], hist_c_1[2 * i + 1]
             rates[ln, 0], rates[ln, 1] = rates_1[0], rates_1[1]
             q_meas[ln, 0], q_meas[ln, 1] = q_1[0], q_1[1]
             tables[ln, k, c_plant + 0] = q_true[ln, 0]
