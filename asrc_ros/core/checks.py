@@ -21,6 +21,7 @@ range ``ros2 param describe`` shows is the range the core enforces::
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections import OrderedDict
@@ -288,9 +289,8 @@ def from_values(cls, values: dict, prefix: str = '', **fixed):
     ``fixed`` sets fields the mapping cannot (``n``).
     """
     lead = f'{prefix}.' if prefix else ''
-    names = {f.name for f in fields(cls) if f.name not in fixed}
-    picked = {k[len(lead):]: v for k, v in values.items()
-              if k.startswith(lead) and k[len(lead):] in names}
+    names = _names(cls, lead, tuple(fixed))
+    picked = {name: values[param] for name, param in names if param in values}
     key = _key(cls, picked, fixed)
     if key is not None:
         built = _BUILT.get(key)
@@ -302,7 +302,8 @@ def from_values(cls, values: dict, prefix: str = '', **fixed):
     except ParameterError as exc:
         if lead and not exc.name.startswith(lead):
             raise ParameterError(lead + exc.name, exc.value,
-                                 _prefixed(exc.constraint, lead, names)) from None
+                                 _prefixed(exc.constraint, lead, {n for n, _ in names})) \
+                from None
         raise
     if key is not None:
         _BUILT[key] = built
@@ -318,6 +319,12 @@ def from_values(cls, values: dict, prefix: str = '', **fixed):
 #: are checked differently)
 _BUILT: OrderedDict = OrderedDict()
 _BUILT_MAX = 64
+
+
+@functools.lru_cache(maxsize=None)
+def _names(cls, lead: str, fixed: tuple) -> tuple[tuple[str, str], ...]:
+    """Return ``cls``' fields that a mapping sets, each with its parameter's name."""
+    return tuple((f.name, lead + f.name) for f in fields(cls) if f.name not in fixed)
 
 
 def _frozen(value):
