@@ -107,6 +107,25 @@ def test_run_many_gives_each_runs_result_and_its_error_in_its_place():
         assert result.metrics.as_dict() == alone.metrics.as_dict()
 
 
+def test_metrics_only_keeps_the_signals_the_metrics_read_and_the_same_metrics():
+    # all three laws side by side, a run the kernel leaves (Python's), and the arm (Python's)
+    cases = [_params(*case) for case in SIDE_BY_SIDE[:5] + SIDE_BY_SIDE[8:9]] + \
+        [_params(('arm2',))]
+    runs = [(p['asrc_controller'], p['asrc_simulator']) for p in cases]
+    full = experiment.run_many(runs, 4.0)
+    only = experiment.run_many(runs, 4.0, metrics_only=True)
+    for a, b in zip(full, only):
+        kept = experiment.metric_signals(list(a.signals))
+        assert list(b.signals) == list(kept) and len(kept) < len(a.signals) / 2
+        assert {'t', 'norm_tau', 'norm_e'} <= set(kept)           # a sweep's series too
+        for name in kept:
+            np.testing.assert_array_equal(b.signals[name], a.signals[name], err_msg=name)
+        assert b.metrics.as_dict() == a.metrics.as_dict()
+        for name, x in a.derived.items():
+            np.testing.assert_array_equal(b.derived[name], x, err_msg=name)
+    assert 'K' in only[3].signals and 'gamma' in only[0].signals  # the final gains' series
+
+
 def test_the_saturating_case_does_saturate():
     params = _params(('pioneer3', 'asmc'), ('pioneer3.torque_limit_nm=0.3',))
     r = experiment.run(params['asrc_controller'], params['asrc_simulator'], 5.0)

@@ -157,13 +157,15 @@ def test_a_chunk_runs_in_blocks_of_lanes_and_gives_each_runs_own_row(monkeypatch
     blocks = []
     real = experiment.run_many
 
-    def recorded(runs, duration):
-        blocks.append(len(runs))
-        return real(runs, duration)
+    def recorded(runs, duration, metrics_only=False):
+        blocks.append((len(runs), metrics_only))
+        return real(runs, duration, metrics_only)
     monkeypatch.setattr(experiment, 'run_many', recorded)
     together = runner.run_many(plan, specs)
     monkeypatch.undo()
     # only a block of runs' records at a time, and the blocks as even as they can be
+    assert all(only for _, only in blocks)       # the records' metric signals alone
+    blocks = [size for size, _ in blocks]
     assert blocks and max(blocks) <= LANES and max(blocks) - min(blocks) <= 1
     assert sum(blocks) == sum(1 for row, _ in together if 'error' not in row
                               or not row['error'].startswith('--perturb'))

@@ -32,8 +32,8 @@ from .plants import make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
 
 __all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
-           'run', 'run_many', 'metrics_of', 'result_from_arrays', 'settling_band',
-           'settling_time', 'max_samples', 'joint_labels']
+           'run', 'run_many', 'metrics_of', 'metric_signals', 'result_from_arrays',
+           'settling_band', 'settling_time', 'max_samples', 'joint_labels']
 
 #: bytes of memory one sample of a headless run needs: its row of signals, the metrics'
 #: arrays (poses, E_p ...) and the CSV writer's buffer, measured with margin
@@ -222,6 +222,15 @@ def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
 
 #: the adaptive gains whose last value the metrics report (those the record has)
 FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K')
+#: the signals :func:`metrics_of` reads, beside the joint torques ``tau_*`` (a test holds
+#: that the metrics of these alone are those of the whole record)
+METRIC_SIGNALS = frozenset(('t', 'norm_e', 'norm_e_f', 'norm_tau', 'qd_r', 'qd_l', 'q_r',
+                            'q_l', 'x_truth', 'y_truth') + FINAL_GAINS)
+
+
+def metric_signals(names: Sequence[str]) -> tuple[str, ...]:
+    """Return the names of a record's signals that :func:`metrics_of` reads, in order."""
+    return tuple(n for n in names if n in METRIC_SIGNALS or n.startswith('tau_'))
 
 
 def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = None,
@@ -317,8 +326,8 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float,
     return job.result(table)
 
 
-def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
-             duration: float) -> list[ExperimentResult | AsrcError]:
+def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]], duration: float,
+             metrics_only: bool = False) -> list[ExperimentResult | AsrcError]:
     """
     Run many experiments of ``duration`` seconds: each what :func:`run` returns for it.
 
@@ -326,8 +335,10 @@ def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
     the runs that share their sampling run side by side (:func:`~asrc_ros.core.fastloop.
     run_fast_many`: the same floats as one by one, in less time); a run with a parameter
     error gives its :class:`AsrcError` in its place instead of a result. Every result holds
-    its whole record: give it a block of runs at a time, as a sweep's chunk does (about
-    :data:`~asrc_ros.core.fastloop.LANES` runs), not thousands.
+    its record: give it a block of runs at a time, as a sweep's chunk does (about
+    :data:`~asrc_ros.core.fastloop.LANES` runs), not thousands. ``metrics_only`` keeps of
+    each record the signals its metrics read (:func:`metric_signals`): the same metrics, a
+    third of the memory.
     """
     from .fastloop import run_fast_many
     jobs: list[_Job | AsrcError] = []
@@ -340,9 +351,10 @@ def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
     tables: list = [None] * len(live)
     for n in {job.n for job in live}:          # the runs of one length side by side
         at = [i for i, job in enumerate(live) if job.n == n]
+        columns = [live[i].columns if metrics_only else None for i in at]
         try:
             for i, table in zip(at, run_fast_many([(live[i].session, live[i].plant)
-                                                   for i in at], n)):
+                                                   for i in at], n, columns)):
                 tables[i] = table
         except AsrcError:                       # one run's fault: the Python loop finds it
             pass
@@ -354,7 +366,7 @@ def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]],
             continue
         live_job, table = next(results)
         try:
-            out.append(live_job.result(table))
+            out.append(live_job.result(table, metrics_only))
         except AsrcError as exc:
             out.append(exc)
     return out
@@ -383,13 +395,26 @@ class _Job:
                                  f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
                                  f'{limit * session.period:.6g} s fit in the memory available')
 
-    def result(self, table: np.ndarray | None) -> ExperimentResult:
-        """Return the run's result from the compiled loop's ``table`` (None: the Python loop)."""
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The signals of the run's record that its metrics read."""
+        return metric_signals(self.session.signal_names + self.plant.SIGNALS)
+
+    def result(self, table: np.ndarray | None, metrics_only: bool = False) -> ExperimentResult:
+        """
+        Return the run's result from the compiled loop's ``table`` (None: the Python loop).
+
+        ``metrics_only``: the table (and the result) has only :attr:`columns`.
+        """
         session, plant = self.session, self.plant
         names = session.signal_names + plant.SIGNALS
         if table is None:
             table = _python_loop(session, plant, self.n, session.period, session.period_ns,
                                  len(names))
+            if metrics_only:
+                table = table[:, [names.index(name) for name in self.columns]]
+        if metrics_only:
+            names = self.columns
         signals = {name: table[:, i] for i, name in enumerate(names)}
         metrics, derived = metrics_of(signals, self.sim.plant, settling_band(self.controller),
                                       session.law.kind)

@@ -57,7 +57,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
           gamma_max, n_theta, xi_power, theta0, gamma0, K_bar, K_max, epsilon, K0, kp, ki, kd,
           i_clamp, pid_limit, per_rad, window, lim_nm, slip_ratio, slip_per_nm, slip_max, a_r,
           a_l, om_r, om_l, cv, fs, inv_vs, inv_ve, r, b, d, sw_t, st_m11, st_m12, st_fc,
-          st_sat, st_mass, st_on, st_px, n_law, tables, status):
+          st_sat, st_mass, st_on, st_px, n_law, n_cols, cols, tables, status):
     """
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
@@ -71,9 +71,11 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     whose payload changes within it steps that period by ``_integrate``, as alone. Writes
     ``status[lane]``: -1, or the sample where that lane's regular path ends (it stops there).
 
-    The columns: the controller's base signals (21), the law's (``n_law``), the session's (6),
-    the plant's (12), as :class:`~asrc_ros.core.session.ControlSession` and
-    :class:`~asrc_ros.core.plant.Pioneer3` name them.
+    A sample's columns: the controller's base signals (21), the law's (``n_law``), the
+    session's (6), the plant's (12), as :class:`~asrc_ros.core.session.ControlSession` and
+    :class:`~asrc_ros.core.plant.Pioneer3` name them; ``tables[lane]`` keeps the first
+    ``n_cols[lane]`` of them that ``cols[lane]`` lists (all, or what a sweep's metrics read:
+    a third of the memory to write and read back).
     """
     L = n_lanes
     hist_t = np.zeros((L, hist_len))
@@ -110,6 +112,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
         ds_l[ln], dc_l[ln] = math.sin(om_l[ln] * h2), math.cos(om_l[ln] * h2)
     lanes = np.zeros(_ROWS * LANES)
     c_law = 21
+    row = np.zeros(c_law + 18 + n_law.max())  # a lane's sample, every column (see cols)
     for ln in range(L):
         status[ln] = -1
     for k in range(n):
@@ -134,18 +137,18 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                 hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1] = hist_c_1[2 * i], hist_c_1[2 * i + 1]
             rates[ln, 0], rates[ln, 1] = rates_1[0], rates_1[1]
             q_meas[ln, 0], q_meas[ln, 1] = q_1[0], q_1[1]
-            tables[ln, k, c_plant + 0] = q_true[ln, 0]
-            tables[ln, k, c_plant + 1] = q_true[ln, 1]
-            tables[ln, k, c_plant + 2] = wr[ln]
-            tables[ln, k, c_plant + 3] = wl[ln]
-            tables[ln, k, c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
-            tables[ln, k, c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
-            tables[ln, k, c_plant + 6] = phi[ln]
-            tables[ln, k, c_plant + 7] = st_on[ln, j[ln]]
-            tables[ln, k, c_plant + 8] = st_px[ln, j[ln]]
-            tables[ln, k, c_plant + 9] = st_mass[ln, j[ln]]
-            tables[ln, k, c_plant + 10] = slip_r[ln]
-            tables[ln, k, c_plant + 11] = slip_l[ln]
+            row[c_plant + 0] = q_true[ln, 0]
+            row[c_plant + 1] = q_true[ln, 1]
+            row[c_plant + 2] = wr[ln]
+            row[c_plant + 3] = wl[ln]
+            row[c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
+            row[c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
+            row[c_plant + 6] = phi[ln]
+            row[c_plant + 7] = st_on[ln, j[ln]]
+            row[c_plant + 8] = st_px[ln, j[ln]]
+            row[c_plant + 9] = st_mass[ln, j[ln]]
+            row[c_plant + 10] = slip_r[ln]
+            row[c_plant + 11] = slip_l[ln]
             # -- the session's regular path: a joint jump re-anchors (not here)
             if k > 0:
                 hh = 0.5e-9 * gap
@@ -196,50 +199,52 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                 for i in range(2):
                     tau[ln, i] = min(max(tau[ln, i], -lim_cmd[ln, i]), lim_cmd[ln, i])
             # -- the record, in the session's order
-            tables[ln, k, 0] = t_seq[k]
+            row[0] = t_seq[k]
             for i in range(2):
-                tables[ln, k, 1 + i] = qd[ln, k, i]
-                tables[ln, k, 3 + i] = qd_dot[ln, k, i]
-                tables[ln, k, 5 + i] = q_meas[ln, i]
-                tables[ln, k, 7 + i] = rates[ln, i]
-                tables[ln, k, 9 + i] = e[i]
-                tables[ln, k, 11 + i] = e_dot[i]
-                tables[ln, k, 13 + i] = e_f[ln, i]
-                tables[ln, k, 18 + i] = tau[ln, i]
-            tables[ln, k, 15] = norm_e
-            tables[ln, k, 16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
-            tables[ln, k, 17] = norm_xi
-            tables[ln, k, 20] = math.hypot(tau[ln, 0], tau[ln, 1])
+                row[1 + i] = qd[ln, k, i]
+                row[3 + i] = qd_dot[ln, k, i]
+                row[5 + i] = q_meas[ln, i]
+                row[7 + i] = rates[ln, i]
+                row[9 + i] = e[i]
+                row[11 + i] = e_dot[i]
+                row[13 + i] = e_f[ln, i]
+                row[18 + i] = tau[ln, i]
+            row[15] = norm_e
+            row[16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
+            row[17] = norm_xi
+            row[20] = math.hypot(tau[ln, 0], tau[ln, 1])
             if law[ln] == 0:
                 nt = n_theta[ln]
                 for i in range(nt):
-                    tables[ln, k, c_law + i] = theta[ln, i]
+                    row[c_law + i] = theta[ln, i]
                     theta[ln, i] = theta_1[i]
-                tables[ln, k, c_law + nt] = gamma[ln]
-                tables[ln, k, c_law + nt + 1] = rho_hat
-                tables[ln, k, c_law + nt + 2] = branch
-                tables[ln, k, c_law + nt + 3] = t_e
-                tables[ln, k, c_law + nt + 4] = t_th
-                tables[ln, k, c_law + nt + 5] = t_g
-                tables[ln, k, c_law + nt + 6] = clipped
+                row[c_law + nt] = gamma[ln]
+                row[c_law + nt + 1] = rho_hat
+                row[c_law + nt + 2] = branch
+                row[c_law + nt + 3] = t_e
+                row[c_law + nt + 4] = t_th
+                row[c_law + nt + 5] = t_g
+                row[c_law + nt + 6] = clipped
                 gamma[ln] = gamma_new
             elif law[ln] == 1:
-                tables[ln, k, c_law] = K[ln]
-                tables[ln, k, c_law + 1] = branch
-                tables[ln, k, c_law + 2] = clipped
+                row[c_law] = K[ln]
+                row[c_law + 1] = branch
+                row[c_law + 2] = clipped
                 K[ln] = K_new
             else:
                 for i in range(2):
                     integral[ln, i] = integral_1[i]
-                    tables[ln, k, c_law + i] = integral[ln, i]
-                tables[ln, k, c_law + 2] = branch
-                tables[ln, k, c_law + 3] = clipped
-            tables[ln, k, c_sess] = 1.0                       # enabled
-            tables[ln, k, c_sess + 1] = 0.0                   # rejected samples
-            tables[ln, k, c_sess + 2] = 0.0                   # stale
-            tables[ln, k, c_sess + 3] = saturated
-            tables[ln, k, c_sess + 4] = 0.0                   # skipped samples
-            tables[ln, k, c_sess + 5] = 0.0                   # re-anchors
+                    row[c_law + i] = integral[ln, i]
+                row[c_law + 2] = branch
+                row[c_law + 3] = clipped
+            row[c_sess] = 1.0                       # enabled
+            row[c_sess + 1] = 0.0                   # rejected samples
+            row[c_sess + 2] = 0.0                   # stale
+            row[c_sess + 3] = saturated
+            row[c_sess + 4] = 0.0                   # skipped samples
+            row[c_sess + 5] = 0.0                   # re-anchors
+            for c in range(n_cols[ln]):             # the columns the lane's table keeps
+                tables[ln, k, c] = row[cols[ln, c]]
             # -- the plant's step (Pioneer3.step), the command held for one period
             ur, ul = tau[ln, 0] / kappa[ln], tau[ln, 1] / kappa[ln]     # N m on the wire
             lim = lim_nm[ln]
@@ -430,7 +435,8 @@ def _matrix(m) -> np.ndarray:
 #: the longest law state a lane holds (ASRC's theta_hat: 1, ||xi||, ||xi||^2)
 _N_THETA = 3
 #: a lane's inputs in the order of :func:`_loop`'s arguments after ``law``, and their kinds:
-#: 'i' an integer, 'f' a float, 'a' an array, 's' a payload schedule (padded per lane)
+#: 'i' an integer, 'f' a float, 'a' an array, 's' a payload schedule, 'c' the columns kept
+#: (both padded per lane)
 _LANE = (('law', 'i'), ('jump', 'f'), ('qd', 'a'), ('qd_dot', 'a'), ('kappa', 'f'),
          ('lim_cmd', 'a'), ('G', 'a'), ('Omega', 'a'), ('varpi', 'f'), ('alpha', 'a'),
          ('alpha3', 'f'), ('varsigma', 'f'), ('beta', 'f'), ('theta_max', 'a'),
@@ -442,7 +448,7 @@ _LANE = (('law', 'i'), ('jump', 'f'), ('qd', 'a'), ('qd_dot', 'a'), ('kappa', 'f
          ('om_l', 'f'), ('cv', 'f'), ('fs', 'f'), ('inv_vs', 'f'), ('inv_ve', 'f'), ('r', 'f'),
          ('b', 'f'), ('d', 'f'), ('sw_t', 's'), ('st_m11', 's'), ('st_m12', 's'),
          ('st_fc', 's'), ('st_sat', 's'), ('st_mass', 's'), ('st_on', 's'), ('st_px', 's'),
-         ('n_law', 'i'))
+         ('n_law', 'i'), ('n_cols', 'i'), ('cols', 'c'))
 
 
 def _padded(values, size: int) -> np.ndarray:
@@ -451,13 +457,17 @@ def _padded(values, size: int) -> np.ndarray:
     return out
 
 
-def _lane(session, plant, n: int) -> tuple[dict, tuple]:
+def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     """
     Return one run's inputs to :func:`_loop` (a lane) and what the lanes of a call share.
 
     ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
-    them); the lane's table has the columns ``session.signal_names + plant.SIGNALS``.
+    them); the lane's table has the columns ``session.signal_names + plant.SIGNALS``, or of
+    those the ones named in ``columns``, in that order.
     """
+    names = session.signal_names + plant.SIGNALS
+    keep = set(names if columns is None else columns)
+    cols = np.array([i for i, name in enumerate(names) if name in keep], dtype=np.int64)
     cfg = session.config
     a, m, pd = cfg.laws['asrc'], cfg.laws['asmc'], cfg.laws['pid']
     p = plant.params
@@ -492,8 +502,7 @@ def _lane(session, plant, n: int) -> tuple[dict, tuple]:
         inv_vs=1.0 / p.stribeck_velocity, inv_ve=1.0 / p.friction_smoothing_velocity,
         r=p.wheel_radius, b=p.track_width, d=p.cm_offset, sw_t=sw_t, st_m11=m11,
         st_m12=m12, st_fc=fc, st_sat=sat, st_mass=mass, st_on=on, st_px=px,
-        n_law=len(law.signal_names()),
-        width=len(session.signal_names) + len(plant.SIGNALS),
+        n_law=len(law.signal_names()), n_cols=len(cols), cols=cols, width=len(cols),
         hist_len=int(math.ceil(p.velocity_window / period)) + 4, t_seq=t_seq)
     return lane, (n, period, session.period_ns, n_sub, period / n_sub)
 
@@ -507,7 +516,11 @@ def _run(lanes: list[dict], shared: tuple, vector: bool) -> tuple[list, np.ndarr
         if kind == 's':                  # pad each schedule with its last entry
             size = max(len(v) for v in values)
             values = [np.concatenate([v, np.full(size - len(v), v[-1])]) for v in values]
-        arr = np.array(values, dtype=np.int64 if kind == 'i' else float)
+        elif kind == 'c':                # pad each lane's columns (the lane reads its own)
+            size = max(len(v) for v in values)
+            values = [np.concatenate([v, np.zeros(size - len(v), dtype=np.int64)])
+                      for v in values]
+        arr = np.array(values, dtype=np.int64 if kind in 'ic' else float)
         args.append(np.ascontiguousarray(arr))
     width = max(lane['width'] for lane in lanes)
     tables = np.empty((len(lanes), n, width))
@@ -531,20 +544,21 @@ def run_fast(session, plant, n: int) -> np.ndarray | None:
     return table if status[0] < 0 else None
 
 
-def run_fast_many(runs, n: int) -> list[np.ndarray | None]:
+def run_fast_many(runs, n: int, columns=None) -> list[np.ndarray | None]:
     """
     Return the tables of :func:`run_fast` for many ``(session, plant)`` runs of ``n`` samples.
 
     The runs that share their sample times and the plant's substeps run side by side,
     :data:`LANES` at a time, the plant's substeps vectorized over them; each table is the
     one :func:`run_fast` returns for that run alone (the same floats: a test compares), or
-    None where the regular loop does not apply or ends.
+    None where the regular loop does not apply or ends. ``columns`` (one sequence of signal
+    names per run) keeps only those columns of a run's table, in the record's order.
     """
     out: list[np.ndarray | None] = [None] * len(runs)
     groups: dict[tuple, list] = {}
     for i, (session, plant) in enumerate(runs):
         if eligible(session, plant):
-            lane, shared = _lane(session, plant, n)
+            lane, shared = _lane(session, plant, n, None if columns is None else columns[i])
             groups.setdefault(shared, []).append((i, lane))
     for shared, members in groups.items():
         calls = -(-len(members) // LANES)          # as few calls as can hold them, as even

@@ -79,7 +79,8 @@ def run_many(plan: SweepPlan, specs: Sequence[RunSpec], series: bool = True,
     for b in range(blocks):
         block = todo[b * len(todo) // blocks:(b + 1) * len(todo) // blocks]
         t0 = time.perf_counter()
-        results = experiment.run_many([(c, s) for _, c, s in block], plan.duration)
+        results = experiment.run_many([(c, s) for _, c, s in block], plan.duration,
+                                      metrics_only=True)
         for (i, _, _), result in zip(block, results):
             out[i] = _finished(rows[i], result, series, bound)
         del results, result                            # the block's records, before the next
