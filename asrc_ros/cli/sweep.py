@@ -85,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--scheduler-timeout', type=float, default=10.0, metavar='S',
                     help='seconds to wait for --scheduler to answer (default 10)')
     ap.add_argument('--chunk', type=int, default=None, metavar='N',
-                    help='runs per task (default: about 8 tasks per worker, at most 50)')
+                    help='runs per task (default: about 8 tasks per worker, at most 48)')
     ap.add_argument('--bound', type=float, default=DEFAULT_BOUND_RAD, metavar='RAD',
                     help='a run is bounded when its max ||e|| stays below this (default 50)')
     ap.add_argument('--out', metavar='DIR',

@@ -16,6 +16,7 @@ import threading
 from typing import Callable, Sequence
 
 from ..core.errors import AsrcError
+from ..core.fastloop import LANES
 from .plan import RunSpec, SweepPlan
 from .runner import DEFAULT_BOUND_RAD, run_chunk
 
@@ -41,8 +42,14 @@ def default_workers() -> int:
 
 
 def chunk_size(n_runs: int, workers: int) -> int:
-    """Return the runs per task: about eight tasks per worker, at most 50 runs each."""
-    return max(1, min(50, math.ceil(n_runs / max(1, 8 * workers))))
+    """
+    Return the runs per task: about eight tasks per worker, at most 48 runs each.
+
+    Above :data:`~asrc_ros.core.fastloop.LANES` runs, a multiple of it: a chunk's runs go
+    that many side by side, and a block of fewer steps the empty lanes all the same.
+    """
+    size = max(1, math.ceil(n_runs / max(1, 8 * workers)))
+    return min(6 * LANES, LANES * math.ceil(size / LANES)) if size > LANES else size
 
 
 def chunks(specs: Sequence[RunSpec], size: int) -> list[list[tuple]]:
