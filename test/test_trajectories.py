@@ -86,6 +86,30 @@ def test_online_and_batch_odometry_are_one_update_compiled_or_not():
         odometry.integrate(q[:, 0], q[:-1, 1], 0.097, 0.381, 0.02)
 
 
+def test_the_carried_heading_stays_on_phi_and_the_arc_is_the_exact_one():
+    """The odometry turns its heading's (cos, sin) by the half-turn instead of calling the C
+    library each sample: after 200,000 steps (over an hour at 50 Hz), some sharper than the
+    series' range, it still is (cos phi, sin phi) to 1e-12; one step is the exact arc."""
+    rng = np.random.default_rng(2)
+    r, b = 0.097, 0.381
+    dq = rng.normal(0.03, 0.02, size=(200_000, 2))
+    dq[::1000, 0] += 0.2                         # half-turns beyond the series' 0.02 rad
+    odo = odometry.Odometry(r, b, 0.02)
+    for dq_r, dq_l in dq.tolist():
+        odo.update(dq_r, dq_l)
+    assert abs(odo.c - math.cos(odo.phi)) < 1e-12 and abs(odo.s - math.sin(odo.phi)) < 1e-12
+    for dq_r, dq_l in ((0.3, 0.1), (0.01, 0.012), (0.5, -0.5), (0.2, 0.2)):
+        x, y, phi, c, s = odometry._arc_step(0.0, 0.0, 0.4, math.cos(0.4), math.sin(0.4), dq_r,
+                                             dq_l, r, b)
+        dphi = r * (dq_r - dq_l) / b
+        ds = 0.5 * r * (dq_r + dq_l)
+        radius_x = (math.sin(0.4 + dphi) - math.sin(0.4)) / dphi if dphi else math.cos(0.4)
+        radius_y = (math.cos(0.4) - math.cos(0.4 + dphi)) / dphi if dphi else math.sin(0.4)
+        assert x == pytest.approx(ds * radius_x, abs=1e-15)
+        assert y == pytest.approx(ds * radius_y, abs=1e-15)
+        assert (c, s) == pytest.approx((math.cos(phi), math.sin(phi)), abs=1e-15)
+
+
 def test_odometry_follows_S_q_for_fine_steps():
     # Euler through eq. (S) with a tiny step converges to the exact-arc odometry.
     r, b, d = 0.097, 0.381, 0.02

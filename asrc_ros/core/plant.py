@@ -48,7 +48,7 @@ from .checks import from_values, joint_names, param, payload_schedule, validate_
 from .encoders import Encoders
 from .errors import AsrcError, InputError, ParameterError
 from .kernels import Kernel
-from .odometry import Pose
+from .odometry import _SERIES_HALF, Pose, _half_turn, _half_turn_series  # noqa: F401
 
 __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix',
            'PlantFault']
@@ -228,28 +228,6 @@ def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, c
     fl = friction(wl, cv, fc, fs, inv_vs, inv_ve, sat)
     dr, dl = pr - fr, pl - fl
     return m11 * dr + m12 * dl, m12 * dr + m11 * dl
-
-
-#: the Taylor coefficients of sin(x) / x and cos(x) in x^2 (multiplied: a division costs more)
-_S1, _S2, _S3 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0
-_C1, _C2, _C3 = 0.5, 1.0 / 24.0, 1.0 / 720.0
-#: the half-turns within which the series hold (to 1e-18)
-_SERIES_HALF = 0.02
-
-
-def _half_turn_series(half: float) -> tuple[float, float, float]:
-    """Return ``(cos, sin, sin(x) / x)`` of ``half`` by their series (1e-18 within 0.02)."""
-    hh = half * half
-    sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
-    return 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3)), half * sinc, sinc
-
-
-def _half_turn(half: float) -> tuple[float, float, float]:
-    """Return ``(cos, sin, sin(x) / x)`` of ``half``: the series within 0.02, libm's beyond."""
-    if -_SERIES_HALF < half < _SERIES_HALF:
-        return _half_turn_series(half)
-    c_half, s_half = math.cos(half), math.sin(half)
-    return c_half, s_half, s_half / half
 
 
 def _substep(st, prm, friction, half_turn):
