@@ -116,7 +116,7 @@ def _arc_step(x: float, y: float, phi: float, c: float, s: float, dq_r: float, d
     to the arc's middle (the chord's direction) and again to its end, by the half-turn's
     series within :data:`_SERIES_HALF` (exact to 1e-18) and the C library's beyond, as the
     plant's ground truth turns it. Returns ``(x, y, phi, c, s)``; the heading ``phi`` is the
-    sum of the turns, and ``(c, s)`` stays on it to rounding (1e-13 rad after a day at 50 Hz).
+    sum of the turns, and ``(c, s)`` stays on it to rounding (1.7e-13 after 200,000 steps).
     """
     ds = 0.5 * r * (dq_r + dq_l)
     dphi = r * (dq_r - dq_l) / b                              # eq. (S): phi_dot
