@@ -95,6 +95,7 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     wr, wl, x, y, phi, tp = (np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
                              np.zeros(L))
     slip_r, slip_l = np.zeros(L), np.zeros(L)
+    c_phi, s_phi = np.ones(L), np.zeros(L)
     u_r, u_l, gr, gl = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
     j = np.zeros(L, dtype=np.int64)          # each lane's payload state
     live = np.ones(L, dtype=np.bool_)
@@ -141,8 +142,9 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             row[c_plant + 1] = q_true[ln, 1]
             row[c_plant + 2] = wr[ln]
             row[c_plant + 3] = wl[ln]
-            row[c_plant + 4] = x[ln] + d[ln] * math.cos(phi[ln])
-            row[c_plant + 5] = y[ln] + d[ln] * math.sin(phi[ln])
+            c_phi[ln], s_phi[ln] = math.cos(phi[ln]), math.sin(phi[ln])  # the period's too
+            row[c_plant + 4] = x[ln] + d[ln] * c_phi[ln]
+            row[c_plant + 5] = y[ln] + d[ln] * s_phi[ln]
             row[c_plant + 6] = phi[ln]
             row[c_plant + 7] = st_on[ln, j[ln]]
             row[c_plant + 8] = st_px[ln, j[ln]]
@@ -278,8 +280,8 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                     lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l[ln] * c_l
                     lanes[(_ST + 9) * LANES + ln], lanes[(_ST + 10) * LANES + ln] = s_r, c_r
                     lanes[(_ST + 11) * LANES + ln], lanes[(_ST + 12) * LANES + ln] = s_l, c_l
-                    lanes[(_ST + 13) * LANES + ln] = math.cos(phi[ln])
-                    lanes[(_ST + 14) * LANES + ln] = math.sin(phi[ln])
+                    lanes[(_ST + 13) * LANES + ln] = c_phi[ln]      # cos, sin of phi: its
+                    lanes[(_ST + 14) * LANES + ln] = s_phi[ln]      # record's this sample
                     prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln],
                            dc_l[ln], st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj],
                            fs[ln], inv_vs[ln], inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln],
