@@ -327,23 +327,21 @@ def _names(cls, lead: str, fixed: tuple) -> tuple[tuple[str, str], ...]:
     return tuple((f.name, lead + f.name) for f in fields(cls) if f.name not in fixed)
 
 
-def _frozen(value):
-    if isinstance(value, (list, tuple)):
-        return type(value), tuple(_frozen(v) for v in value)
-    if isinstance(value, float):
-        return type(value), float.hex(value)     # -0.0 and 0.0 are equal, not the same
-    return type(value), value
+#: the types of the values a key is made of: the repr of each is its value and its type
+#: (``1``, ``1.0``, ``True``; ``-0.0`` and ``0.0``), whole
+_PLAIN = frozenset((bool, int, float, str, type(None)))
+
+
+def _plain(value) -> bool:
+    t = type(value)
+    return t in _PLAIN or ((t is list or t is tuple) and all(map(_plain, value)))
 
 
 def _key(cls, picked: dict, fixed: dict):
-    """Return the hashable inputs of a build, None when a value is not hashable."""
-    key = (cls, tuple(sorted((k, _frozen(v)) for k, v in picked.items())),
-           tuple(sorted((k, _frozen(v)) for k, v in fixed.items())))
-    try:
-        hash(key)
-    except TypeError:
+    """Return the inputs of a build as a key, None unless every value is plain (or lists)."""
+    if not (all(map(_plain, picked.values())) and all(map(_plain, fixed.values()))):
         return None
-    return key
+    return cls, repr(sorted(picked.items())), repr(sorted(fixed.items()))
 
 
 def _prefixed(text: str, lead: str, names) -> str:
