@@ -146,6 +146,22 @@ def test_a_draw_that_breaks_a_parameter_is_a_failed_row_not_a_crash():
     assert all(r['draw.pioneer3.slip_ratio'] > 0.2 for r in bad)
 
 
+def test_chunks_are_whole_blocks_of_lanes_about_eight_a_worker():
+    from asrc_ros.core.fastloop import LANES
+    from asrc_ros.sweep.execute import chunk_size, chunks
+    for n_runs in (1, 5, 30, 64, 70, 100, 333, 1000, 10_000):
+        for workers in (1, 2, 3, 8):
+            size = chunk_size(n_runs, workers)
+            assert 1 <= size <= 6 * LANES
+            assert size <= LANES or size % LANES == 0          # the lanes all busy
+            if size < 6 * LANES:                              # about eight tasks a worker
+                assert math.ceil(n_runs / size) >= min(n_runs, 8 * workers) // 2
+    specs = [RunSpec(i, 'asrc1', (), i) for i in range(100)]
+    parts = chunks(specs, chunk_size(100, 1))
+    assert [len(p) for p in parts] == [16] * 6 + [4]
+    assert [row[0] for part in parts for row in part] == list(range(100))
+
+
 def test_a_chunk_runs_in_blocks_of_lanes_and_gives_each_runs_own_row(monkeypatch):
     from asrc_ros.core import experiment
     from asrc_ros.core.fastloop import LANES
