@@ -12,11 +12,11 @@ rosbag2_bagfile_information:
       10.0\n    cmd_vel.stamped: true\n    cmd_vel.timeout: 0.5\n    command_units_per_nm:
       300.0\n    controller: asmc\n    joint_labels:\n    - r\n    - l\n    joints:\n\
       \    - right_wheel_joint\n    - left_wheel_joint\n    max_joint_jump: 0.5\n\
-      \    pid.i_clamp:\n    - 60.0\n    pid.kd:\n    - 60.0\n    pid.ki:\n    - 30.0\n\
-      \    pid.kp:\n    - 150.0\n    publish_on: joint_state\n    rate_hz: 50.0\n\
-      \    reanchor_time: 1.0\n    reference: internal\n    sensor_timeout: 0.1\n\
-      \    start_type_description_service: true\n    torque_limit:\n    - 3.0\n  \
-      \  trajectory.circle_rates:\n    - 4.0\n    - 3.0\n    trajectory.kind: circle\n\
+      \    monitor_rate_hz: 0.0\n    pid.i_clamp:\n    - 60.0\n    pid.kd:\n    -
+      60.0\n    pid.ki:\n    - 30.0\n    pid.kp:\n    - 150.0\n    publish_on: joint_state\n\
+      \    rate_hz: 50.0\n    reanchor_time: 1.0\n    reference: internal\n    sensor_timeout:
+      0.1\n    start_type_description_service: true\n    torque_limit:\n    - 3.0\n\
+      \    trajectory.circle_rates:\n    - 4.0\n    - 3.0\n    trajectory.kind: circle\n\
       \    trajectory.lawnmower_leg_time: 6.0\n    trajectory.lawnmower_ramp_time:
       0.5\n    trajectory.lawnmower_rate: 3.0\n    trajectory.lawnmower_turn_time:
       3.0\n    trajectory.offset:\n    - 0.3141592653589793\n    - 0.3141592653589793\n\
@@ -34,11 +34,11 @@ rosbag2_bagfile_information:
       0.5\n    arm2.payload_off_time: 5.0\n    arm2.payload_on_time: 5.0\n    arm2.torque_limit_nm:\n\
       \    - 150.0\n    - 15.0\n    arm2.velocity_window: 0.001\n    arm2.viscous_friction:\n\
       \    - 2.288\n    - 0.175\n    base_frame: base_link\n    command_timeout: 0.2\n\
-      \    duration: 60.0\n    lockstep: true\n    lockstep_timeout: 1.0\n    odom_frame:
-      odom\n    path_length: 600\n    pioneer3.base_inertia: 0.264\n    pioneer3.base_mass:
-      9.0\n    pioneer3.cm_offset: 0.02\n    pioneer3.coulomb_friction: 0.1\n    pioneer3.disturbance_amplitude:\n\
-      \    - 0.007\n    - 0.007\n    pioneer3.disturbance_frequency:\n    - 0.5\n\
-      \    - 0.3\n    pioneer3.encoder_ppr: 500\n    pioneer3.encoder_quadrature:
+      \    duration: 60.0\n    lockstep: true\n    lockstep_timeout: 1.0\n    monitor_rate_hz:
+      0.0\n    odom_frame: odom\n    path_length: 600\n    pioneer3.base_inertia:
+      0.264\n    pioneer3.base_mass: 9.0\n    pioneer3.cm_offset: 0.02\n    pioneer3.coulomb_friction:
+      0.1\n    pioneer3.disturbance_amplitude:\n    - 0.007\n    - 0.007\n    pioneer3.disturbance_frequency:\n\
+      \    - 0.5\n    - 0.3\n    pioneer3.encoder_ppr: 500\n    pioneer3.encoder_quadrature:
       4\n    pioneer3.friction_smoothing_velocity: 0.01\n    pioneer3.gear_ratio:
       38.3\n    pioneer3.integration_rate_hz: 1000.0\n    pioneer3.joints:\n    -
       right_wheel_joint\n    - left_wheel_joint\n    pioneer3.payload_first_on: 5.0\n\
@@ -52,23 +52,91 @@ rosbag2_bagfile_information:
       \    plant: pioneer3\n    publish_clock: false\n    rate_hz: 50.0\n    start_type_description_service:
       true\n    use_sim_time: false\n    wait_for_subscribers: 3\n"
   duration:
-    nanoseconds: 5480761314
+    nanoseconds: 5372145483
   files:
   - duration:
-      nanoseconds: 5480761314
-    message_count: 20941
+      nanoseconds: 5372145483
+    message_count: 21070
     path: asmc.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797229690716920779
-  message_count: 20941
+      nanoseconds_since_epoch: 1797338477614447086
+  message_count: 21070
   relative_file_paths:
   - asmc.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797229690716920779
+    nanoseconds_since_epoch: 1797338477614447086
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 2979
+  - message_count: 50
+    topic_metadata:
+      name: /parameter_events
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: rcl_interfaces/msg/ParameterEvent
+      type_description_hash: 
+        RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204
+  - message_count: 3000
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -91,7 +159,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 2979
+  - message_count: 3000
     topic_metadata:
       name: /asrc_simulator/payload
       offered_qos_profiles:
@@ -160,7 +228,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 2983
+  - message_count: 3020
     topic_metadata:
       name: /wheel_torques
       offered_qos_profiles:

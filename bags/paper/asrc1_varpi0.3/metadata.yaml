@@ -12,30 +12,31 @@ rosbag2_bagfile_information:
       \    cmd_vel.max_wheel_acceleration: 10.0\n    cmd_vel.stamped: true\n    cmd_vel.timeout:
       0.5\n    command_units_per_nm: 300.0\n    controller: asrc\n    joint_labels:\n\
       \    - r\n    - l\n    joints:\n    - right_wheel_joint\n    - left_wheel_joint\n\
-      \    max_joint_jump: 0.5\n    pid.i_clamp:\n    - 60.0\n    pid.kd:\n    - 60.0\n\
-      \    pid.ki:\n    - 30.0\n    pid.kp:\n    - 150.0\n    publish_on: joint_state\n\
-      \    rate_hz: 50.0\n    reanchor_time: 1.0\n    reference: internal\n    sensor_timeout:
-      0.1\n    start_type_description_service: true\n    torque_limit:\n    - 3.0\n\
-      \    trajectory.circle_rates:\n    - 4.0\n    - 3.0\n    trajectory.kind: circle\n\
-      \    trajectory.lawnmower_leg_time: 6.0\n    trajectory.lawnmower_ramp_time:
-      0.5\n    trajectory.lawnmower_rate: 3.0\n    trajectory.lawnmower_turn_time:
-      3.0\n    trajectory.offset:\n    - 0.3141592653589793\n    - 0.3141592653589793\n\
-      \    trajectory.sinusoid_amplitude:\n    - 0.6\n    - 0.8\n    trajectory.sinusoid_frequency:\n\
-      \    - 0.2\n    - 0.3\n    trajectory.straight_rate: 3.0\n    use_sim_time:
-      false\n    wheel_radius: 0.097\n    wheel_separation: 0.381\nasrc_simulator:\n\
-      \  ros__parameters:\n    arm2.com_distances:\n    - 0.0983\n    - 0.0229\n \
-      \   arm2.coulomb_friction:\n    - 7.17\n    - 1.734\n    arm2.disturbance_amplitude:\n\
-      \    - 0.5\n    - 0.1\n    arm2.disturbance_frequency:\n    - 0.5\n    - 0.3\n\
-      \    arm2.encoder_counts: 262144\n    arm2.friction_smoothing_velocity: 0.01\n\
-      \    arm2.integration_rate_hz: 4000.0\n    arm2.joints:\n    - shoulder_joint\n\
-      \    - elbow_joint\n    arm2.link_inertias:\n    - 0.1213\n    - 0.0116\n  \
-      \  arm2.link_lengths:\n    - 0.26\n    - 0.26\n    arm2.link_masses:\n    -
-      6.5225\n    - 2.0458\n    arm2.payload_first_on: 5.0\n    arm2.payload_mass:
-      0.5\n    arm2.payload_off_time: 5.0\n    arm2.payload_on_time: 5.0\n    arm2.torque_limit_nm:\n\
-      \    - 150.0\n    - 15.0\n    arm2.velocity_window: 0.001\n    arm2.viscous_friction:\n\
-      \    - 2.288\n    - 0.175\n    base_frame: base_link\n    command_timeout: 0.2\n\
-      \    duration: 60.0\n    lockstep: true\n    lockstep_timeout: 1.0\n    odom_frame:
-      odom\n    path_length: 600\n    pioneer3.base_inertia: 0.264\n    pioneer3.base_mass:
+      \    max_joint_jump: 0.5\n    monitor_rate_hz: 0.0\n    pid.i_clamp:\n    -
+      60.0\n    pid.kd:\n    - 60.0\n    pid.ki:\n    - 30.0\n    pid.kp:\n    - 150.0\n\
+      \    publish_on: joint_state\n    rate_hz: 50.0\n    reanchor_time: 1.0\n  \
+      \  reference: internal\n    sensor_timeout: 0.1\n    start_type_description_service:
+      true\n    torque_limit:\n    - 3.0\n    trajectory.circle_rates:\n    - 4.0\n\
+      \    - 3.0\n    trajectory.kind: circle\n    trajectory.lawnmower_leg_time:
+      6.0\n    trajectory.lawnmower_ramp_time: 0.5\n    trajectory.lawnmower_rate:
+      3.0\n    trajectory.lawnmower_turn_time: 3.0\n    trajectory.offset:\n    -
+      0.3141592653589793\n    - 0.3141592653589793\n    trajectory.sinusoid_amplitude:\n\
+      \    - 0.6\n    - 0.8\n    trajectory.sinusoid_frequency:\n    - 0.2\n    -
+      0.3\n    trajectory.straight_rate: 3.0\n    use_sim_time: false\n    wheel_radius:
+      0.097\n    wheel_separation: 0.381\nasrc_simulator:\n  ros__parameters:\n  \
+      \  arm2.com_distances:\n    - 0.0983\n    - 0.0229\n    arm2.coulomb_friction:\n\
+      \    - 7.17\n    - 1.734\n    arm2.disturbance_amplitude:\n    - 0.5\n    -
+      0.1\n    arm2.disturbance_frequency:\n    - 0.5\n    - 0.3\n    arm2.encoder_counts:
+      262144\n    arm2.friction_smoothing_velocity: 0.01\n    arm2.integration_rate_hz:
+      4000.0\n    arm2.joints:\n    - shoulder_joint\n    - elbow_joint\n    arm2.link_inertias:\n\
+      \    - 0.1213\n    - 0.0116\n    arm2.link_lengths:\n    - 0.26\n    - 0.26\n\
+      \    arm2.link_masses:\n    - 6.5225\n    - 2.0458\n    arm2.payload_first_on:
+      5.0\n    arm2.payload_mass: 0.5\n    arm2.payload_off_time: 5.0\n    arm2.payload_on_time:
+      5.0\n    arm2.torque_limit_nm:\n    - 150.0\n    - 15.0\n    arm2.velocity_window:
+      0.001\n    arm2.viscous_friction:\n    - 2.288\n    - 0.175\n    base_frame:
+      base_link\n    command_timeout: 0.2\n    duration: 60.0\n    lockstep: true\n\
+      \    lockstep_timeout: 1.0\n    monitor_rate_hz: 0.0\n    odom_frame: odom\n\
+      \    path_length: 600\n    pioneer3.base_inertia: 0.264\n    pioneer3.base_mass:
       9.0\n    pioneer3.cm_offset: 0.02\n    pioneer3.coulomb_friction: 0.1\n    pioneer3.disturbance_amplitude:\n\
       \    - 0.007\n    - 0.007\n    pioneer3.disturbance_frequency:\n    - 0.5\n\
       \    - 0.3\n    pioneer3.encoder_ppr: 500\n    pioneer3.encoder_quadrature:
@@ -52,20 +53,20 @@ rosbag2_bagfile_information:
       \    plant: pioneer3\n    publish_clock: false\n    rate_hz: 50.0\n    start_type_description_service:
       true\n    use_sim_time: false\n    wait_for_subscribers: 3\n"
   duration:
-    nanoseconds: 5473983567
+    nanoseconds: 5297986714
   files:
   - duration:
-      nanoseconds: 5473983567
-    message_count: 21018
+      nanoseconds: 5297986714
+    message_count: 21006
     path: asrc1_varpi0.3.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797229665166179151
-  message_count: 21018
+      nanoseconds_since_epoch: 1797338452897142163
+  message_count: 21006
   relative_file_paths:
   - asrc1_varpi0.3.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797229665166179151
+    nanoseconds_since_epoch: 1797338452897142163
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 3000
@@ -160,7 +161,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-  - message_count: 3018
+  - message_count: 3006
     topic_metadata:
       name: /wheel_torques
       offered_qos_profiles:
