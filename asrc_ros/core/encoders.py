@@ -26,8 +26,7 @@ def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_
     view in the compiled loop); returns the new ``(start, count, full)``, ``full`` when the
     buffer has no room left (the caller grows it and reads again: nothing has changed that
     a second call would not do the same way). The equations of :class:`Encoders`, also
-    compiled into the
-    headless loop.
+    compiled into the headless loop.
     """
     n = len(q)
     rad = 1.0 / per_rad

@@ -345,10 +345,12 @@ def _vector_period(n_sub, h, lanes):
     """
     One period of the plant's substeps for :data:`LANES` lanes at once, in ``lanes``.
 
-    The lanes as :func:`_vector_load` loaded them run :func:`~asrc_ros.core.plant._substep` in
-    its fast forms; the caller takes a lane's result only where those held throughout
-    (``lanes[_SLOW]`` above the saturation speed, ``lanes[_HALF]`` below ``_SERIES_HALF``).
-    Compiled on its own, with one array in (each array a call passes counts a reference).
+    The lanes as :func:`_loop` loaded them (flat: row ``v`` of lane ``ln`` at ``v * LANES +
+    ln``, offsets the compiler knows, so that it vectorizes over the lanes) run
+    :func:`~asrc_ros.core.plant._substep` in its fast forms; the caller takes a lane's result
+    only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
+    ``lanes[_HALF]`` below ``_SERIES_HALF``). Compiled on its own, with one array in (each
+    array a call passes counts a reference).
     """
     for _ in range(n_sub):
         for ln in range(LANES):              # vectorized: straight-line code and selects
