@@ -18,6 +18,7 @@ Usage::
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import asdict, dataclass, field
@@ -395,9 +396,9 @@ class _Job:
                                  f'{n * BYTES_PER_SAMPLE / 1e9:.3g} GB; at most '
                                  f'{limit * session.period:.6g} s fit in the memory available')
 
-    @property
+    @functools.cached_property
     def columns(self) -> tuple[str, ...]:
-        """The signals of the run's record that its metrics read."""
+        """The signals of the run's record that its metrics read (found once)."""
         return metric_signals(self.session.signal_names + self.plant.SIGNALS)
 
     def result(self, table: np.ndarray | None, metrics_only: bool = False) -> ExperimentResult:
