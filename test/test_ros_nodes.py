@@ -479,6 +479,28 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 9
 
 
+def test_a_simulator_waiting_for_a_controller_waits_for_its_commands_too(ros):
+    # a JointState reader but no wheel_torques writer: the simulator does not step for up to
+    # 5 s, then starts and says why (started again beside a running controller, it had
+    # stepped with zero torque until its commands matched, up to 3 s later)
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
+    log = Path(sim.log_path)
+    first = []
+    ros.node.create_subscription(JointState, 'joint_states', lambda m: first.append(
+        log.read_text()) if not first else None, QOS)
+    ros.spin_until(lambda: first, DISCOVERY + 10.0, 'the first joint state')
+    assert 'starting although no /wheel_torques publisher has matched within 5 s' in first[0]
+    # with a command writer there (any controller's), it does not wait and does not warn
+    sim.terminate()
+    sim.wait()
+    ros.spin_for(0.5)                                  # its last states, before the next
+    ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
+    log, first[:] = Path(sim.log_path), []
+    ros.spin_until(lambda: first, DISCOVERY + 10.0, 'the first joint state')
+    assert 'publisher has matched' not in first[0] and 'free-running' in first[0]
+
+
 def test_simulator_parameters_live(ros):
     ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 5}})
     client = AsyncParameterClient(ros.node, 'asrc_simulator')

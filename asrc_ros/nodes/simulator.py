@@ -226,11 +226,19 @@ class AsrcSimulator(Node):
         now = time.monotonic()
         self._gate_since = self._gate_since or now
         missing = unmatched(self, self._recorded)
-        if missing:                             # a recorder's first samples must not be lost
+        # waiting for a controller, the commands must reach the plant from its first step: a
+        # simulator started again while the controller ran matched its commands' writer up
+        # to 3 s after its states' reader (DDS), and its robot stood still meanwhile
+        deaf = self._config.wait_for_subscribers > 0 and self._cmd_sub.get_publisher_count() < 1
+        if missing or deaf:                     # a recorder's first samples must not be lost
             if now - self._gate_since < MATCH_WAIT:
                 return
-            self.get_logger().warn(f'starting although {", ".join(missing)} has not matched '
-                                   f'every reader within {MATCH_WAIT:g} s')
+            if missing:
+                self.get_logger().warn(f'starting although {", ".join(missing)} has not '
+                                       f'matched every reader within {MATCH_WAIT:g} s')
+            if deaf:
+                self.get_logger().warn(f'starting although no {self._cmd_sub.topic_name} '
+                                       f'publisher has matched within {MATCH_WAIT:g} s')
         self._started = True
         self._start_timer.cancel()
         self._tick_wall = time.monotonic()
