@@ -94,6 +94,34 @@ def test_sigint_finalizes_every_message_readable_by_both_readers(ros, tmp_path, 
         assert chunks and {c.compression for c in chunks} == {compression}
 
 
+def test_stopping_writes_what_the_readers_hold_but_the_executor_has_not_taken(ros, tmp_path):
+    # SIGINT right after the publishers' acks: the executor may not have taken them all (a CI
+    # run kept 277 of 500). Here it takes none: the recorder is never spun
+    from rclpy.parameter import Parameter
+
+    from asrc_ros.nodes.recorder import AsrcRecorder
+    bag = tmp_path / 'held'
+    rec = AsrcRecorder(context=ros.context, parameter_overrides=[
+        Parameter('bag', value=str(bag)),
+        Parameter('topics', value=['/joint_states', '/wheel_torques']),
+        Parameter('parameters_of', Parameter.Type.STRING_ARRAY, [''])])
+    js = ros.node.create_publisher(JointState, 'joint_states', QOS)
+    tq = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
+    try:
+        ros.spin_until(lambda: (rec._discover(), js.get_subscription_count() > 0
+                                and tq.get_subscription_count() > 0)[1],
+                       10.0, 'the recorder to subscribe')
+        publish(ros, js, tq, 300)
+        assert rec.counts == {'/wheel_torques': 0, '/joint_states': 0}
+    finally:
+        rec.destroy_node()
+    assert rec.counts == {'/wheel_torques': 300, '/joint_states': 300}
+    msgs = read_mcap(bag)
+    assert [m.position[0] for m in msgs['/joint_states']] == \
+        pytest.approx([0.001 * k for k in range(300)])
+    assert [m.data[0] for m in msgs['/wheel_torques']] == [float(k) for k in range(300)]
+
+
 def test_sigkill_then_recover_keeps_every_complete_chunk(ros, tmp_path):
     bag = tmp_path / 'killed'
     rec, js, tq = start_recorder(ros, bag)

@@ -48,6 +48,9 @@ _RUN_QOS = {c.node_topic(node, t): t.qos for node in (c.CONTROLLER_NODE, c.SIMUL
 #: seconds the recorder waits for the run's publishers before it subscribes joint_states anyway
 GATE_WAIT = 5.0
 
+#: seconds the recorder, stopping, goes on writing what its readers already hold
+DRAIN_LIMIT = 2.0
+
 #: chunk compressions rosbags' writer offers (the readers also read lz4 chunks)
 COMPRESSIONS = ('none', 'zstd')
 
@@ -73,8 +76,8 @@ def to_rosbags_qos(profile):
 class AsrcRecorder(Node):
     """The recorder node; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('asrc_recorder')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('asrc_recorder', **kwargs)     # kwargs: Node's (context, overrides)
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
         from rosbags.typesys import Stores, get_typestore
@@ -205,9 +208,26 @@ class AsrcRecorder(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
 
+    def _drain(self, limit: float = DRAIN_LIMIT) -> None:
+        """Write the messages the readers have received but the executor has not yet taken.
+
+        A publisher's message is acknowledged once it is in this node's reader; on SIGINT the
+        executor stops and these would be lost. Taken as the executor takes them, for at most
+        ``limit`` seconds (a publisher that goes on publishing does not hold the stop up).
+        """
+        end = time.monotonic() + limit
+        for sub in list(self._subs.values()):
+            while time.monotonic() < end:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    break
+                sub.callback(taken[0])
+
     def destroy_node(self) -> None:
-        """Finalize the bag (summary, metadata.yaml), then destroy the node."""
+        """Write what the readers hold, finalize the bag (summary, metadata.yaml), destroy."""
         try:
+            self._drain()
             snapshot = self._params.as_yaml()
             if snapshot:
                 self._writer.set_custom_data(PARAMETERS_KEY, snapshot)
