@@ -228,7 +228,8 @@ def kilohertz(args):
         path.write_text(f'asrc_simulator:\n  ros__parameters:\n    path_length: '
                         f'{args.khz_path_length}\n')
         sim = spawn(['-m', 'asrc_ros.nodes.composed', '--executor', args.khz_executor,
-                     *ros_args, '--params-file', str(path)], rt)
+                     '--intra-process', args.khz_intra, *ros_args, '--params-file', str(path)],
+                    rt)
         ctrl = None
     else:
         sim = spawn(['-m', 'asrc_ros.nodes.simulator', '--executor', args.khz_executor,
@@ -266,14 +267,17 @@ def kilohertz(args):
     answered = final['answered_periods'] - first['answered_periods']
     late = final['late_periods'] - first['late_periods']
     periods = final['periods'] - first['periods']
-    print(f'{args.khz_rate:g} Hz free-running, both nodes '
-          f'{"in one process (asrc_composed)" if args.khz_composed else "as two processes"},'
+    overrun = final['overrun_periods'] - first['overrun_periods']
+    where = f'in one process (asrc_composed, intra-process {args.khz_intra})' \
+        if args.khz_composed else 'as two processes'
+    print(f'{args.khz_rate:g} Hz free-running, both nodes {where},'
           f' {args.khz_seconds:g} s ({args.khz_executor} executor'
           f'{"" if args.khz_composed else "s"}, monitor_rate_hz {args.khz_monitor:g}, path_length '
           f'{args.khz_path_length}'
           f'{f", SCHED_FIFO {args.khz_rt}" if args.khz_rt else ""}): {periods} periods stepped '
           f'({periods / args.khz_seconds:.1f} per s), {late} without the answer to the last '
-          f'sample: {100 * late / max(1, answered + late):.3f} % (target < 0.1 %)')
+          f'sample: {100 * late / max(1, answered + late):.3f} % (target < 0.1 %); '
+          f'{overrun} ticks more than half a period late: {100 * overrun / max(1, periods):.3f} %')
 
 
 def lockstep(args):
@@ -304,6 +308,8 @@ def main():
                     help="the simulator's path_length (600 poses take 2.6 ms to publish)")
     ap.add_argument('--khz-composed', action='store_true',
                     help='both nodes in one process on one executor (asrc_composed)')
+    ap.add_argument('--khz-intra', default='on', choices=['on', 'off'],
+                    help="asrc_composed's --intra-process")
     ap.add_argument('--khz-monitor', type=float, default=50.0,
                     help='monitor_rate_hz of both nodes (0: every period)')
     ap.add_argument('--samples', type=int, default=1000, help='latency samples per setup')

@@ -636,6 +636,26 @@ def test_monitoring_topics_decimate_and_the_simulator_reports_its_timeliness(ros
     assert values['late_periods'] <= 0.05 * values['answered_periods']   # 50 Hz: in time
 
 
+def test_a_tick_more_than_half_a_period_late_re_phases_the_timer(ros):
+    """The next tick a period after the late one, not at once (ros2_control's overrun rule)."""
+    from asrc_ros.nodes.simulator import AsrcSimulator
+    sim = AsrcSimulator(context=ros.context)                   # 50 Hz, never spun
+    try:
+        sim._started = True
+        period = sim._period
+        sim._tick_wall = time.monotonic() - 0.9 * period        # on time: the phase kept
+        sim._tick()
+        assert sim.overrun_periods == 0
+        sim._tick_wall = time.monotonic() - 1.8 * period        # late: re-phased
+        sim._tick()
+        assert sim.overrun_periods == 1
+        left = sim._step_timer.time_until_next_call() * 1e-9
+        assert left == pytest.approx(period, abs=0.004)
+        assert sim._k == 2                                      # both ticks stepped the plant
+    finally:
+        sim.destroy_node()
+
+
 # ------------------------------------------------------------------------- serialized paths
 
 @pytest.mark.parametrize('frame', ['', 'o', 'od', 'odo', 'odom', 'map1', 'world_frame'])

@@ -258,12 +258,14 @@ def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None
 
 
 def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
-               args: Sequence[str] | None = None) -> int:
+               args: Sequence[str] | None = None, intra_process: bool = False) -> int:
     """
     :func:`spin_node` for several nodes in one process, on one executor (composition).
 
     The nodes are made in order and destroyed in reverse; a bad start-up of any of them is
-    the one line of :func:`spin_node` and exit code 2, the ones made before destroyed.
+    the one line of :func:`spin_node` and exit code 2, the ones made before destroyed. With
+    ``intra_process`` the process takes ``--intra-process on|off`` (default on): the nodes'
+    linked topics are delivered in the process (:mod:`asrc_ros.nodes.intra`).
     """
     import argparse
 
@@ -285,6 +287,10 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
     ap = argparse.ArgumentParser(prog=name, description=f'{name} of asrc_ros; ROS '
                                  'arguments go after --ros-args')
     ap.add_argument('--executor', choices=('single', 'events'), default='single')
+    if intra_process:
+        ap.add_argument('--intra-process', choices=('on', 'off'), default='on',
+                        help='deliver joint_states and wheel_torques between the nodes in the '
+                             'process as well as on DDS (default on)')
     opts = ap.parse_args(rest)
     try:
         # our own SIGINT/SIGTERM handling: the node then finalizes (a recorder its bag) and
@@ -299,6 +305,10 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, on_signal)
     nodes: list[Node] = []
+    link = None
+    if intra_process and opts.intra_process == 'on':
+        from .intra import Link
+        link = Link()
     try:
         try:
             for factory in factories:
@@ -327,6 +337,8 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
     finally:
         for node in reversed(nodes):
             node.destroy_node()
+        if link is not None:
+            link.close()
         rclpy.try_shutdown()
 
 

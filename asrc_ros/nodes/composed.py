@@ -5,10 +5,12 @@ ROS 2's answer to a loop whose round trip must be short is composition: nodes th
 a high rate run in one process. ``asrc_simulator`` and ``asrc_controller`` are the same nodes
 as ever (names, topics, services, parameters, ``ros2 param``, ``ros2 lifecycle``); they share
 one executor thread, so a JointState and the command that answers it never wait for another
-process to be scheduled; Fast DDS delivers between them in the process. Use it with
-``--executor events`` (the launch file's ``composed:=true`` does): at 1 kHz it leaves a few
-times fewer periods without their answer than two processes (docs/performance.md); with the
-SingleThreadedExecutor, which waits on both nodes' wait sets in one thread, more.
+process to be scheduled. rclpy has no intra-process communication, so this process makes its
+own for the loop's two topics (:mod:`asrc_ros.nodes.intra`): the simulator's JointState is
+handed to the controller in the simulator's tick, and the command back to the simulator, as
+ros2_control's read, update, write; both still go out on DDS for the rest of the graph.
+``--intra-process off`` leaves the two to Fast DDS (docs/performance.md compares them). Use
+it with ``--executor events`` (the launch file's ``composed:=true`` does).
 
 Usage::
 
@@ -37,7 +39,8 @@ def main(args=None) -> int:
               'their namespace (-r __ns:=/robot) or run asrc_simulator and asrc_controller '
               'apart', file=sys.stderr)
         return 2
-    return spin_nodes('asrc_composed', (AsrcSimulator, AsrcController), argv)
+    return spin_nodes('asrc_composed', (AsrcSimulator, AsrcController), argv,
+                      intra_process=True)
 
 
 if __name__ == '__main__':

@@ -58,6 +58,7 @@ from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
                      monitor_every, reject, schema_values, spin_node, unmatched, validated)
+from .intra import forget, sender, subscription
 
 __all__ = ['AsrcController', 'main']
 
@@ -65,8 +66,8 @@ __all__ = ['AsrcController', 'main']
 class AsrcController(LifecycleNode):
     """The controller node; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('asrc_controller')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('asrc_controller', **kwargs)     # kwargs: Node's (context, overrides)
         declare_schema(self, 'asrc_controller')
         self._specs = {s.name: s for s in CONTROLLER}
         self._values = schema_values(self, 'asrc_controller')
@@ -112,10 +113,12 @@ class AsrcController(LifecycleNode):
             self._entities.append(p)
             return p
         self._torque_pub = pub(Float64MultiArray, c.WHEEL_TORQUES)
+        self._send_torque = sender(self, self._torque_pub)     # linked in asrc_composed
         self._state_pub = pub(JointState, c.STATE)
         self._desired_pub = pub(JointState, c.DESIRED)
-        self._entities.append(self.create_subscription(
-            JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['input'], raw=True))
+        self._entities.append(subscription(
+            self, JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['input'],
+            raw=True))
         reference = session.config.session.reference
         if reference == 'cmd_vel':
             from geometry_msgs.msg import Twist, TwistStamped
@@ -177,6 +180,7 @@ class AsrcController(LifecycleNode):
             if isinstance(entity, Publisher):
                 self.destroy_publisher(entity)
             elif isinstance(entity, Subscription):
+                forget(self, entity)
                 self.destroy_subscription(entity)
             else:
                 self.destroy_timer(entity)
@@ -365,7 +369,7 @@ class AsrcController(LifecycleNode):
         self._torque_msg.layout.dim[0].label = 'wheel' if answers is None else \
             stamp_label(answers)
         self._torque_msg.data = [float(x) for x in tau]
-        self._torque_pub.publish(self._torque_msg)
+        self._send_torque(self._torque_msg)
 
     # -- services -------------------------------------------------------------------------
 

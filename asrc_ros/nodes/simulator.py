@@ -69,6 +69,7 @@ from ..core.schema import SIMULATOR
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
                      monitor_every, reject, schema_values, sec_to_stamp, spin_node, unmatched,
                      validated)
+from .intra import sender, subscription
 from .paths import SerializedPath
 
 __all__ = ['AsrcSimulator', 'main']
@@ -84,8 +85,8 @@ def _yaw_quaternion(msg, phi: float) -> None:
 class AsrcSimulator(Node):
     """The simulator node; see the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__('asrc_simulator')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('asrc_simulator', **kwargs)     # kwargs: Node's (context, overrides)
         declare_schema(self, 'asrc_simulator')
         self._specs = {s.name: s for s in SIMULATOR}
         self._values = v = schema_values(self, 'asrc_simulator')
@@ -118,6 +119,7 @@ class AsrcSimulator(Node):
         self._js_label = ''
         self.answered_periods = 0
         self.late_periods = 0
+        self.overrun_periods = 0              # ticks more than half a period late
         self._started = False
         self._done = False
         self._tick_wall = 0.0                 # free-running: when the plant last stepped
@@ -126,6 +128,7 @@ class AsrcSimulator(Node):
         def pub(msg_type, topic):
             return self.create_publisher(msg_type, topic.name, WRITER_QOS[topic.qos])
         self._js_pub = pub(JointState, c.JOINT_STATES)
+        self._send_js = sender(self, self._js_pub)             # linked in asrc_composed
         self._payload_pub = pub(JointState, c.PAYLOAD)
         self._recorded = [self._js_pub, self._payload_pub]
         if self._mobile:
@@ -138,8 +141,8 @@ class AsrcSimulator(Node):
         # /clock only when asked: it is the one time source of a domain (two lockstep robots
         # must not both publish it)
         self._clock_pub = pub(Clock, c.CLOCK) if v['publish_clock'] else None
-        self._cmd_sub = self.create_subscription(Float64MultiArray, c.WHEEL_TORQUES.name,
-                                                 self._on_command, QOS[c.WHEEL_TORQUES.qos])
+        self._cmd_sub = subscription(self, Float64MultiArray, c.WHEEL_TORQUES.name,
+                                     self._on_command, QOS[c.WHEEL_TORQUES.qos])
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -269,6 +272,12 @@ class AsrcSimulator(Node):
         # stamped with the wall clock, the plant keeps real time: it steps by the time since
         # its last step (a late or slow timer does not slow the robot down; at most
         # command_timeout at once); with /clock it defines time itself, one period a tick
+        if now - self._tick_wall > 1.5 * self._period and self._tick_wall:
+            # more than half a period late: re-phase (the next tick a period from now, as
+            # ros2_control's loop does after an overrun) rather than tick again at once, too
+            # soon for the controller, which skips samples under half a period apart
+            self.overrun_periods += 1
+            self._step_timer.reset()
         dt = self._period if self._sim_stamps else \
             min(max(now - self._tick_wall, 1e-6), self._config.command_timeout)
         self._tick_wall = now
@@ -291,7 +300,9 @@ class AsrcSimulator(Node):
         """Publish the loop's timeliness on /diagnostics (rqt_robot_monitor, bench_ros.py).
 
         Free-running: ``answered_periods`` stepped with the command answering the JointState
-        before, ``late_periods`` with an older one; lockstep: ``missed_commands``.
+        before, ``late_periods`` with an older one, ``overrun_periods`` a tick more than half a
+        period after the one before (the loop itself late, whoever answers it); lockstep:
+        ``missed_commands``.
         """
         total = self.answered_periods + self.late_periods
         late = self.late_periods / total if total else 0.0
@@ -301,7 +312,8 @@ class AsrcSimulator(Node):
             message=f'{100 * late:.3f} % of periods without the answer to the last sample')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in (
             ('periods', self._k), ('answered_periods', self.answered_periods),
-            ('late_periods', self.late_periods), ('missed_commands', self.missed_commands),
+            ('late_periods', self.late_periods), ('overrun_periods', self.overrun_periods),
+            ('missed_commands', self.missed_commands),
             ('resent', self.resent))]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -313,7 +325,7 @@ class AsrcSimulator(Node):
         now = time.monotonic()
         if not self._answered or now - self._published_wall <= self._config.lockstep_timeout:
             if now - self._sent_wall > LOCKSTEP_RESEND:
-                self._js_pub.publish(self._js)      # the same sample, in case it was dropped
+                self._send_js(self._js)             # the same sample, in case it was dropped
                 self._sent_wall = now
                 self.resent += 1
                 if not self._answered and now - self._published_wall > 2.0:
@@ -373,7 +385,7 @@ class AsrcSimulator(Node):
             self._published_wall = self._sent_wall = time.monotonic()
         else:
             self._js_label = stamp_label(stamp)
-        self._js_pub.publish(js)
+        self._send_js(js)
         pose_odo = self._odo_step(q) if self._mobile else None     # every period, in order
         if self._k % self._monitor_every:
             return                               # monitoring decimated (monitor_rate_hz)
