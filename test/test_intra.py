@@ -134,3 +134,15 @@ def test_composed_answers_every_joint_state_once_in_the_tick(ros):
     values = {kv.key: int(kv.value) for kv in diags[-1].values}
     assert values['answered_periods'] > 100
     assert values['late_periods'] <= 0.01 * values['answered_periods']
+
+
+@pytest.mark.parametrize('args, names', [
+    (['--intra-process', 'maybe'], "argument --intra-process: invalid choice: 'maybe'"),
+    (['--executor', 'multi'], "argument --executor: invalid choice: 'multi'")])
+def test_a_bad_process_option_is_one_line_naming_the_value(args, names):
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, '-m', 'asrc_ros.nodes.composed', *args],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stderr.count('\n') == 1, out.stderr
+    assert out.stderr.startswith(f'asrc_composed: error: {names}'), out.stderr

@@ -286,6 +286,7 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
         return fail(f'invalid ROS arguments: {str(exc).splitlines()[0]}')
     ap = argparse.ArgumentParser(prog=name, description=f'{name} of asrc_ros; ROS '
                                  'arguments go after --ros-args')
+    ap.error = lambda message: sys.exit(fail(message))       # one line, not usage and error
     ap.add_argument('--executor', choices=('single', 'events'), default='single')
     if intra_process:
         ap.add_argument('--intra-process', choices=('on', 'off'), default='on',
