@@ -108,6 +108,24 @@ def test_a_lockstep_loop_does_not_recurse_and_lets_the_executor_run_between_step
     assert max(depth[1:]) == min(depth[1:]) < 100, depth
 
 
+def test_an_answer_queued_before_a_callback_raised_is_still_delivered(ros, link):
+    a, b = nodes(ros, 'intra_e', 'intra_f')
+    send_ping = intra.sender(a, a.create_publisher(Float64MultiArray, 'ping', QOS))
+    send_pong = intra.sender(b, b.create_publisher(Float64MultiArray, 'pong', QOS))
+    pongs = []
+
+    def on_ping(msg):
+        send_pong(Float64MultiArray(data=[msg.data[0] + 1.0]))   # queued: a delivery runs
+        raise RuntimeError('after its answer')
+    intra.subscription(b, Float64MultiArray, 'ping', on_ping, QOS)
+    intra.subscription(a, Float64MultiArray, 'pong', pongs.append, QOS)
+    with pytest.raises(RuntimeError, match='after its answer'):
+        send_ping(Float64MultiArray(data=[1.0]))
+    assert pongs == []                            # the raise cut the generation short ...
+    ros.spin_until(lambda: pongs, 5.0, 'the queued answer')     # ... the executor delivers it
+    assert pongs[0].data[0] == 2.0
+
+
 def test_composed_answers_every_joint_state_once_in_the_tick(ros):
     """asrc_composed, free-running: one command per JointState, answered before the next."""
     from diagnostic_msgs.msg import DiagnosticArray

@@ -155,8 +155,8 @@ class Link:
                     receiver.deliver(raw)
         finally:
             self._running = False
-        if self._queue:
-            self._kick.reset()                  # the rest when the executor comes to it
+            if self._queue:                     # the rest when the executor comes to it
+                self._kick.reset()              # (also when a callback raised)
 
     def _resume(self) -> None:
         self._kick.cancel()
