@@ -46,7 +46,7 @@ def test_without_a_link_the_helpers_are_rclpy_s_own(ros):
 
 def test_linked_messages_arrive_once_at_once_and_others_still_over_dds(ros, link):
     a, b = nodes(ros, 'intra_a', 'intra_b')
-    as_msg, as_raw, stacks = [], [], []
+    as_msg, as_raw, outside, stacks = [], [], [], []
     intra.subscription(b, Float64MultiArray, 'ping', as_msg.append, QOS)
     intra.subscription(b, Float64MultiArray, 'ping', as_raw.append, QOS, raw=True)
     pub = a.create_publisher(Float64MultiArray, 'ping', QOS)
@@ -54,18 +54,30 @@ def test_linked_messages_arrive_once_at_once_and_others_still_over_dds(ros, link
     other = ros.node.create_publisher(Float64MultiArray, 'ping', QOS)   # not linked: DDS only
     ros.spin_until(lambda: pub.get_subscription_count() == 2 and
                    other.get_subscription_count() == 2, 10.0, 'the readers to match')
-    for k in range(20):
+    for k in range(20):               # no reader but the linked ones: nothing goes on DDS
         send(Float64MultiArray(data=[float(k)]))
         assert len(as_msg) == len(as_raw) == k + 1       # handed over in the publisher's call
     stacks.append(len(inspect.stack()))
     other.publish(Float64MultiArray(data=[-1.0]))
-    ros.spin_until(lambda: link.dropped == 40 and len(as_msg) == 21, 10.0,
-                   "the DDS copies and the other publisher's message")
+    ros.spin_until(lambda: len(as_msg) == 21, 10.0, "the other publisher's message")
     ros.spin_for(0.3)
-    assert [m.data[0] for m in as_msg] == [float(k) for k in range(20)] + [-1.0]
+    assert link.dropped == 0 and link.published == 0   # no DDS copy came back to drop
+    # a reader the link does not feed (a recorder, ros2 topic echo): DDS as well, once each
+    ros.node.create_subscription(Float64MultiArray, 'ping', outside.append, QOS)
+    ros.spin_until(lambda: pub.get_subscription_count() == 3, 10.0, 'the plain reader')
+    for k in range(20, 40):
+        send(Float64MultiArray(data=[float(k)]))
+        assert len(as_msg) == k + 2
+    ros.spin_until(lambda: len(outside) == 20 and link.dropped == 40, 10.0,
+                   'the DDS copies')
+    ros.spin_for(0.3)
+    assert [m.data[0] for m in outside] == [float(k) for k in range(20, 40)]
+    assert [m.data[0] for m in as_msg] == \
+        [float(k) for k in range(20)] + [-1.0] + [float(k) for k in range(20, 40)]
     assert [deserialize_message(r, Float64MultiArray).data[0] for r in as_raw] == \
         [m.data[0] for m in as_msg]
-    assert link.delivered == 40 and link.dropped == 40     # each DDS copy to each reader
+    assert link.delivered == 80 and link.published == 20
+    assert link.dropped == 40                             # each DDS copy to each linked reader
 
 
 def test_a_forgotten_subscription_is_handed_nothing(ros, link):

@@ -8,7 +8,8 @@ one executor thread, so a JointState and the command that answers it never wait 
 process to be scheduled. rclpy has no intra-process communication, so this process makes its
 own for the loop's two topics (:mod:`asrc_ros.nodes.intra`): the simulator's JointState is
 handed to the controller in the simulator's tick, and the command back to the simulator, as
-ros2_control's read, update, write; both still go out on DDS for the rest of the graph.
+ros2_control's read, update, write; both still go out on DDS whenever a reader outside the
+loop (a recorder, ``ros2 topic echo``, Foxglove) has matched, and only then.
 ``--intra-process off`` leaves the two to Fast DDS (docs/performance.md compares them). Use
 it with ``--executor events`` (the launch file's ``composed:=true`` does).
 

@@ -8,13 +8,18 @@ the topics between the simulator and the controller, without changing what the r
 graph sees.
 
 With a :class:`Link` made for the context (``asrc_composed`` does, unless
-``--intra-process off``), a message sent with :func:`sender` goes out on DDS as ever (the
-recorder, Foxglove, ``ros2 topic echo`` and remote subscribers receive it) *and* is handed to
-this process's subscriptions of the topic made with :func:`subscription`, in the publishing
-thread, by value (the serialized bytes, or a message deserialized from them). The DDS copy
-those subscriptions receive as well is recognised by its bytes and dropped, so each message
-arrives once; messages of other publishers arrive over DDS as before. A message byte for byte
-equal to one sent in this process in the last :data:`RECENT` is taken for its DDS copy.
+``--intra-process off``), a message sent with :func:`sender` is handed to this process's
+subscriptions of the topic made with :func:`subscription`, in the publishing thread, by value
+(the serialized bytes, or a message deserialized from them), *and* goes out on DDS as ever
+whenever the writer has matched a reader the link does not feed (the recorder, Foxglove,
+``ros2 topic echo``, remote subscribers, a plain subscription in this process). The DDS copy
+the linked subscriptions then receive as well is recognised by its bytes and dropped, so each
+message arrives once; messages of other publishers arrive over DDS as before. A message byte
+for byte equal to one sent in this process in the last :data:`RECENT` is taken for its DDS
+copy. With no such reader, nothing goes out on DDS: the control pair's writers are volatile,
+so no reader that comes later could have had the sample; at 1 kHz the publish and the
+executor's take of the copy it would drop cost a fifth of the process's CPU (``asrc_composed``
+with the EventsExecutor, side by side: 416-557 against 515-686 us a period).
 
 A delivery made while another runs (the controller's command, sent while it handles the
 JointState) waits until that one returns; then one more generation runs, and anything sent
@@ -95,6 +100,7 @@ class Link:
         self._queue: deque = deque()
         self._running = False
         self.delivered = 0                    # messages handed over in the process
+        self.published = 0                    # linked messages that went out on DDS too
         self.dropped = 0                      # their DDS copies, dropped
         _LINKS[id(self.context)] = self
 
@@ -112,10 +118,13 @@ class Link:
             pub.publish(msg)
             return
         raw = msg if isinstance(msg, bytes) else serialize_message(msg)
-        self._recent[pub.topic_name].add(raw)
-        pub.publish(raw)
         # of the topic's type only (Fast DDS refuses a second type in a process; others may not)
-        self._queue.extend((r, raw) for r in receivers if r.msg_type is pub.msg_type)
+        local = [r for r in receivers if r.msg_type is pub.msg_type]
+        if pub.get_subscription_count() > len(local):   # a reader the link does not feed
+            self._recent[pub.topic_name].add(raw)
+            pub.publish(raw)
+            self.published += 1
+        self._queue.extend((r, raw) for r in local)
         self._run()
 
     def receive(self, node, msg_type, topic: str, callback: Callable, qos, raw: bool = False):
