@@ -12,7 +12,11 @@ Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
 - ``kilohertz``: both nodes free-running at ``--khz-rate`` (default 1000 Hz) for
   ``--khz-seconds`` (default 600): the share of the simulator's periods stepped without the
   answer to its last JointState, from its /diagnostics (target < 0.1 %); ``--khz-composed``
-  runs both nodes in one process (``asrc_composed``).
+  runs both nodes in one process (``asrc_composed``). Before and after, for
+  ``--khz-floor-seconds`` each, the host's own floor: a bare ``time.sleep`` loop at the same
+  rate, in a process of the same scheduling, re-phased the same way, and the share of its
+  ticks more than half a period late (what the VM's timer gives any process);
+- ``floor``: that loop alone.
 
 Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID are set here.
@@ -222,6 +226,7 @@ def kilohertz(args):
     ros_args = ['--ros-args', '-p', f'rate_hz:={float(args.khz_rate)}', '-p',
                 f'monitor_rate_hz:={float(args.khz_monitor)}']
     rt = ('chrt', '-f', str(args.khz_rt)) if args.khz_rt else ()
+    before = host_floor(args, rt) if args.khz_floor_seconds > 0 else None
     if args.khz_composed:          # both nodes in one process (asrc_composed)
         import tempfile
         path = Path(tempfile.mkdtemp(prefix='asrc_bench_')) / 'khz_params.yaml'
@@ -264,6 +269,7 @@ def kilohertz(args):
         node.destroy_node()
     if not first or not final:
         raise SystemExit('bench: no /diagnostics from the simulator')
+    after = host_floor(args, rt) if args.khz_floor_seconds > 0 else None
     answered = final['answered_periods'] - first['answered_periods']
     late = final['late_periods'] - first['late_periods']
     periods = final['periods'] - first['periods']
@@ -278,6 +284,46 @@ def kilohertz(args):
           f'({periods / args.khz_seconds:.1f} per s), {late} without the answer to the last '
           f'sample: {100 * late / max(1, answered + late):.3f} % (target < 0.1 %); '
           f'{overrun} ticks more than half a period late: {100 * overrun / max(1, periods):.3f} %')
+    if before is not None:
+        print(f'  the host\'s floor, a bare time.sleep loop at {args.khz_rate:g} Hz in a process '
+              f'of the same scheduling, {args.khz_floor_seconds:g} s before and after: '
+              f'{before:.3f} % and {after:.3f} % of its ticks more than half a period late')
+
+
+def floor(args, quiet: bool = False) -> float:
+    """Return the share of a bare sleep loop's ticks more than half a period late [%]."""
+    period, n, late = 1.0 / args.khz_rate, 0, 0
+    t0 = last = time.monotonic()
+    due = t0 + period
+    while True:
+        wait = due - time.monotonic()
+        if wait > 0.0:
+            time.sleep(wait)
+        now = time.monotonic()
+        if now - t0 > args.khz_floor_seconds:
+            break
+        n += 1
+        if now - last > 1.5 * period:       # as the simulator: count it, re-phase
+            late += 1
+            due = now + period
+        else:
+            due += period
+        last = now
+    share = 100.0 * late / max(1, n)
+    if not quiet:
+        print(f'floor: a bare time.sleep loop at {args.khz_rate:g} Hz, '
+              f'{args.khz_floor_seconds:g} s: {n} ticks, {late} more than half a period late: '
+              f'{share:.3f} %')
+    return share
+
+
+def host_floor(args, rt) -> float:
+    """Return :func:`floor` of a new process of the scheduling ``rt`` (a ``chrt`` prefix)."""
+    out = subprocess.run([*rt, sys.executable, __file__, 'floor', '--khz-rate',
+                          str(args.khz_rate), '--khz-floor-seconds',
+                          str(args.khz_floor_seconds)], capture_output=True, text=True,
+                         check=True).stdout
+    return float(out.rsplit(':', 1)[1].strip(' %\n'))
 
 
 def lockstep(args):
@@ -298,7 +344,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('parts', nargs='*', default=['latency', 'maxrate', 'lockstep', 'jitter',
                                                  'kilohertz'],
-                    choices=['latency', 'jitter', 'maxrate', 'lockstep', 'kilohertz'])
+                    choices=['latency', 'jitter', 'maxrate', 'lockstep', 'kilohertz', 'floor'])
     ap.add_argument('--khz-rate', type=float, default=1000.0)
     ap.add_argument('--khz-seconds', type=float, default=600.0)
     ap.add_argument('--khz-executor', default='events', choices=['events', 'single'])
@@ -306,6 +352,8 @@ def main():
                     help='run both nodes SCHED_FIFO at this priority (chrt -f; needs root)')
     ap.add_argument('--khz-path-length', type=int, default=600,
                     help="the simulator's path_length (600 poses take 2.6 ms to publish)")
+    ap.add_argument('--khz-floor-seconds', type=float, default=60.0,
+                    help="seconds of the host's floor before and after kilohertz (0: none)")
     ap.add_argument('--khz-composed', action='store_true',
                     help='both nodes in one process on one executor (asrc_composed)')
     ap.add_argument('--khz-intra', default='on', choices=['on', 'off'],

@@ -472,6 +472,18 @@ def test_every_sampler_runs_its_trials_through_the_executor(tmp_path, sampler):
         assert mine[0]['grid.asrc.varpi'] == t['params']['asrc.varpi']
 
 
+def test_two_local_clusters_at_once_say_nothing_of_ports():
+    import warnings
+    from asrc_ros.sweep.execute import Executor
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter('always')
+        with Executor(workers=1) as one, Executor(workers=1) as two:
+            addresses = {ex.cluster.scheduler.http_server.port for ex in (one, two)}
+    assert len(addresses) == 2 and 8787 not in addresses
+    assert not [w for w in seen if 'already in use' in str(w.message)], \
+        [str(w.message) for w in seen]
+
+
 def test_ctrl_c_to_the_terminal_stops_a_dask_sweep_in_one_line(tmp_path):
     """SIGINT to the whole process group (as a terminal's Ctrl-C): the workers ignore it."""
     out = tmp_path / 'sweep'

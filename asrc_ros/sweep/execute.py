@@ -102,8 +102,13 @@ class Executor:
                     # it logs on its own is the cluster closing under it: after Ctrl-C a
                     # worker's heartbeat to the closed scheduler printed an ERROR and 30
                     # lines of traceback on the terminal (seen once in CI)
+                    # no dashboard; the scheduler's HTTP routes (health, metrics) on a free
+                    # port, not on 8787: a second sweep at once warned "Port 8787 is already
+                    # in use" on the terminal (seen when a test ran beside another sweep)
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                 processes=True, dashboard_address=None,
+                                                scheduler_kwargs={'dashboard': False,
+                                                                  'dashboard_address': ':0'},
                                                 silence_logs=logging.CRITICAL)
             finally:
                 if main:
