@@ -16,6 +16,8 @@ Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
   ``--khz-floor-seconds`` each, the host's own floor: a bare ``time.sleep`` loop at the same
   rate, in a process of the same scheduling, re-phased the same way, and the share of its
   ticks more than half a period late (what the VM's timer gives any process);
+  ``--khz-record`` runs ``asrc_recorder`` beside the loop (a reader outside it: the loop then
+  publishes on DDS as well), at normal priority;
 - ``floor``: that loop alone.
 
 Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
@@ -241,6 +243,12 @@ def kilohertz(args):
                      *ros_args, '-p', f'path_length:={args.khz_path_length}'], rt)
         ctrl = spawn(['-m', 'asrc_ros.nodes.controller', '--executor', args.khz_executor,
                       *ros_args], rt)
+    recorder, bag = None, None
+    if args.khz_record:
+        import tempfile
+        bag = Path(tempfile.mkdtemp(prefix='asrc_bench_')) / 'bag'
+        recorder = spawn(['-m', 'asrc_ros.nodes.recorder', '--executor', 'events',
+                          '--ros-args', '-p', f'bag:={bag}'])
     node = rclpy.create_node('asrc_bench_khz')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -265,6 +273,8 @@ def kilohertz(args):
         if ctrl is not None:
             stop(ctrl)
         stop(sim)
+        if recorder is not None:
+            stop(recorder)
         ex.shutdown()
         node.destroy_node()
     if not first or not final:
@@ -280,10 +290,20 @@ def kilohertz(args):
           f' {args.khz_seconds:g} s ({args.khz_executor} executor'
           f'{"" if args.khz_composed else "s"}, monitor_rate_hz {args.khz_monitor:g}, path_length '
           f'{args.khz_path_length}'
-          f'{f", SCHED_FIFO {args.khz_rt}" if args.khz_rt else ""}): {periods} periods stepped '
+          f'{f", SCHED_FIFO {args.khz_rt}" if args.khz_rt else ""}'
+          f'{f", asrc_recorder to {bag}" if bag else ""}): {periods} periods stepped '
           f'({periods / args.khz_seconds:.1f} per s), {late} without the answer to the last '
           f'sample: {100 * late / max(1, answered + late):.3f} % (target < 0.1 %); '
           f'{overrun} ticks more than half a period late: {100 * overrun / max(1, periods):.3f} %')
+    if bag is not None:
+        import yaml
+        meta = bag / 'metadata.yaml'
+        counts = {t['topic_metadata']['name']: t['message_count'] for t in yaml.safe_load(
+            meta.read_text())['rosbag2_bagfile_information']['topics_with_message_count']} \
+            if meta.exists() else {}
+        print(f'  the bag: {counts.get("/joint_states", 0)} joint_states, '
+              f'{counts.get("/wheel_torques", 0)} wheel_torques (the whole run, start-up '
+              f'included){"" if meta.exists() else "; no metadata.yaml: not finalized"}')
     if before is not None:
         print(f'  the host\'s floor, a bare time.sleep loop at {args.khz_rate:g} Hz in a process '
               f'of the same scheduling, {args.khz_floor_seconds:g} s before and after: '
@@ -354,6 +374,8 @@ def main():
                     help="the simulator's path_length (600 poses take 2.6 ms to publish)")
     ap.add_argument('--khz-floor-seconds', type=float, default=60.0,
                     help="seconds of the host's floor before and after kilohertz (0: none)")
+    ap.add_argument('--khz-record', action='store_true',
+                    help='asrc_recorder beside the loop, recording its topics')
     ap.add_argument('--khz-composed', action='store_true',
                     help='both nodes in one process on one executor (asrc_composed)')
     ap.add_argument('--khz-intra', default='on', choices=['on', 'off'],
