@@ -120,7 +120,9 @@ class Link:
         raw = msg if isinstance(msg, bytes) else serialize_message(msg)
         # of the topic's type only (Fast DDS refuses a second type in a process; others may not)
         local = [r for r in receivers if r.msg_type is pub.msg_type]
-        if pub.get_subscription_count() > len(local):   # a reader the link does not feed
+        # a reader the link does not feed (the linked ones are matched: both nodes wait for
+        # every reader the graph shows before their first message, nodes/common.unmatched)
+        if pub.get_subscription_count() > len(local):
             self._recent[pub.topic_name].add(raw)
             pub.publish(raw)
             self.published += 1
