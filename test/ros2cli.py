@@ -32,6 +32,10 @@ NO_DAEMON = {('param', v) for v in ('set', 'get', 'describe', 'dump', 'load', 'l
     ('service', 'list')}
 #: verbs that wait (--timeout) for the node to appear
 WAITS = {('param', v) for v in ('set', 'get', 'describe', 'dump', 'load')}
+#: verbs that may be made again after a hang: the same parameter values again, or queries
+REPEATABLE = WAITS | {('param', 'list'), ('node', 'list'), ('node', 'info'), ('topic', 'list'),
+                      ('topic', 'info'), ('service', 'list'), ('lifecycle', 'get'),
+                      ('lifecycle', 'nodes'), ('pkg', 'prefix'), ('pkg', 'executables')}
 #: what a command prints when discovery has not caught up yet: try again
 NOT_YET = ('Node not found', 'Unable to find node', 'does not appear to be published yet',
            'not available',
@@ -58,6 +62,13 @@ def find_ros2() -> tuple[Path | None, str]:
                  'on PATH'
 
 
+def _text(data) -> str:
+    """Return what a killed command had printed (bytes or str, or nothing)."""
+    if data is None:
+        return ''
+    return data.decode(errors='replace') if isinstance(data, bytes) else data
+
+
 class Ros2:
     """``ros2`` commands in one private domain."""
 
@@ -71,6 +82,8 @@ class Ros2:
                         PATH=f'{BIN}{os.pathsep}{os.environ.get("PATH", "")}')
         self.procs: list[subprocess.Popen] = []
         self._daemon = False
+        #: the commands that hung and were killed (and tried again)
+        self.hangs: list[str] = []
 
     def _argv(self, args) -> list[str]:
         args = [str(a) for a in args]
@@ -83,22 +96,41 @@ class Ros2:
                 args[2:2] = ['--timeout', '10']
         return [self.exe, *args]
 
-    def run(self, *args, timeout: float = 60.0, attempts: int = 5, check: bool = True,
+    def run(self, *args, timeout: float = 30.0, attempts: int = 5, check: bool = True,
             cwd: Path | None = None, patience: float = 20.0) -> subprocess.CompletedProcess:
-        """``ros2 ARGS``, again while discovery has not caught up.
+        """``ros2 ARGS``, again while discovery has not caught up or the command hangs.
 
         At least ``attempts`` tries, and for up to ``patience`` seconds: a verb's own node
         discovers the services of the others in a second or two, but on a loaded 2-core
         machine (the soak beside the suite) it took more than five once.
+
+        An attempt still running after ``timeout`` seconds is killed and made again, as a
+        user would Ctrl-C it and retry. ``ros2 param`` waits for the node's reply with no
+        timeout (``spin_until_future_complete(node, future)`` in ros2param's api), so a reply
+        lost while the two nodes were still discovering each other leaves it waiting forever:
+        one ``ros2 param set`` of a CI run did, and the run's next test found the value that
+        set's test would have put back. Only the verbs in :data:`REPEATABLE` are made
+        again; a hung ``lifecycle set`` or ``topic pub`` fails the test at once (a repeat
+        could change what it tests).
         """
         deadline = time.monotonic() + patience
         attempt = 0
+        hung: list[str] = []
         while True:
-            proc = subprocess.run(self._argv(args), capture_output=True, text=True,
-                                  timeout=timeout, env=self.env, stdin=subprocess.DEVNULL,
-                                  cwd=cwd)
-            out = proc.stdout + proc.stderr
+            argv = self._argv(args)
             attempt += 1
+            try:
+                proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
+                                      env=self.env, stdin=subprocess.DEVNULL, cwd=cwd)
+            except subprocess.TimeoutExpired as exc:
+                hung.append(f'attempt {attempt} still running after {timeout:g} s, killed; '
+                            f'it had printed: {_text(exc.stdout)}{_text(exc.stderr)}'.strip())
+                self.hangs.append(' '.join(argv))
+                if attempt >= attempts or tuple(map(str, args[:2])) not in REPEATABLE:
+                    raise AssertionError(f'ros2 {" ".join(map(str, args))} hung:\n'
+                                         + '\n'.join(hung)) from None
+                continue
+            out = proc.stdout + proc.stderr
             if not any(s in out for s in NOT_YET) or \
                     (attempt >= attempts and time.monotonic() > deadline):
                 break
@@ -107,7 +139,7 @@ class Ros2:
             assert proc.returncode == 0, f'ros2 {" ".join(map(str, args))}:\n{out}'
         return proc
 
-    def run_all(self, commands, timeout: float = 60.0) -> list[subprocess.CompletedProcess]:
+    def run_all(self, commands, timeout: float = 30.0) -> list[subprocess.CompletedProcess]:
         """Independent ``ros2`` commands at once (each one's discovery takes seconds here).
 
         Each again while discovery has not caught up. Returned in order, not checked.

@@ -82,6 +82,37 @@ def test_a_controller_alone_warns_of_nothing_before_a_sample_was_due(ros2, tmp_p
     assert 'Failed to publish log message' not in text
 
 
+def _hangs_once(tmp_path) -> Path:
+    """A stand-in ``ros2`` that hangs on its first call and answers on the next ones."""
+    exe = tmp_path / 'ros2'
+    exe.write_text(f'''#!{sys.executable}
+import pathlib, sys, time
+mark = pathlib.Path({str(tmp_path / 'called')!r})
+if not mark.exists():
+    mark.write_text('once')
+    print('waiting for the reply', flush=True)
+    time.sleep(3600)
+print('Set parameter successful', ' '.join(sys.argv[1:]))
+''')
+    exe.chmod(0o755)
+    return exe
+
+
+def test_a_hung_query_is_killed_and_made_again_a_hung_transition_fails(tmp_path):
+    # the helper's own behaviour (a stand-in ros2): ros2param waits for a reply forever
+    cli = Ros2(_hangs_once(tmp_path), RosSession.next_domain())
+    t0 = time.monotonic()
+    out = cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.3', timeout=2.0)
+    assert time.monotonic() - t0 < 20.0
+    assert out.stdout.startswith('Set parameter successful param set --timeout 10 --no-daemon')
+    assert len(cli.hangs) == 1 and 'asrc.varpi 0.3' in cli.hangs[0]
+    (tmp_path / 'called').unlink()
+    with pytest.raises(AssertionError, match=r'lifecycle set /asrc_controller configure hung:'
+                                             r'\n.*it had printed: waiting for the reply'):
+        cli.run('lifecycle', 'set', '/asrc_controller', 'configure', timeout=2.0)
+    assert len(cli.hangs) == 2                   # not made again: a repeat is another transition
+
+
 # ----------------------------------------------------------------------------- packaging
 
 def test_ros2_pkg_finds_every_executable_in_the_venv_the_readme_makes(ros2):
@@ -148,23 +179,25 @@ def test_param_set_accepts_refuses_with_the_reason_and_keeps_read_only(robot):
     cli, _, _ = robot
     assert 'Set parameter successful' in cli.run('param', 'set', '/asrc_controller',
                                                  'asrc.varpi', '0.3').stdout
-    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
-        'Double value is: 0.3'
-    cases = {('asrc.varpi', '-1.0'): 'Parameter asrc.varpi out of range Min: 0.001, Max: 10.0, '
-                                     'value: -1.0',
-             ('asrc.gamma0', '150.0'): 'asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100',
-             ('pid.kp', '[1.0e+308, 1.0]'): 'pid.kp = [1e+308, 1.0]: every entry must be in '
-                                            '[0, 100000]',
-             ('controller', 'asmc'): 'Trying to set a read-only parameter: controller',
-             ('asrc.varpi', 'wide'): 'Wrong parameter type'}
-    outs = cli.run_all([('param', 'set', '/asrc_controller', name, value)
-                        for name, value in cases])
-    for ((name, _), reason), out in zip(cases.items(), outs):
-        text = out.stdout + out.stderr
-        assert 'Setting parameter failed' in text and reason in text, (name, text)
-    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
-        'Double value is: 0.3'
-    cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
+    try:
+        assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
+            'Double value is: 0.3'
+        cases = {('asrc.varpi', '-1.0'): 'Parameter asrc.varpi out of range Min: 0.001, '
+                                         'Max: 10.0, value: -1.0',
+                 ('asrc.gamma0', '150.0'): 'asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100',
+                 ('pid.kp', '[1.0e+308, 1.0]'): 'pid.kp = [1e+308, 1.0]: every entry must be in '
+                                                '[0, 100000]',
+                 ('controller', 'asmc'): 'Trying to set a read-only parameter: controller',
+                 ('asrc.varpi', 'wide'): 'Wrong parameter type'}
+        outs = cli.run_all([('param', 'set', '/asrc_controller', name, value)
+                            for name, value in cases])
+        for ((name, _), reason), out in zip(cases.items(), outs):
+            text = out.stdout + out.stderr
+            assert 'Setting parameter failed' in text and reason in text, (name, text)
+        assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
+            'Double value is: 0.3'
+    finally:                                     # the module's robot goes on to other tests
+        cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
 
 
 def test_param_dump_is_a_params_file_asrc_run_and_param_load_take(robot, tmp_path):
@@ -189,9 +222,11 @@ def test_param_dump_is_a_params_file_asrc_run_and_param_load_take(robot, tmp_pat
     # and ros2 param load sets what may change (read-only ones are refused, as ROS does)
     out = cli.run('param', 'load', '/asrc_controller', dump_file, check=False)
     assert 'Set parameter asrc.varpi successful' in out.stdout + out.stderr
-    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
-        'Double value is: 0.3'
-    cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
+    try:
+        assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
+            'Double value is: 0.3'
+    finally:
+        cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.5')
     bad = dump_file.with_name('bad.yaml')
     bad.write_text(yaml.safe_dump({'/asrc_controller': {'ros__parameters': {'asrc': {
         'varpy': 0.3}}}}))
@@ -485,8 +520,11 @@ def test_a_joint_trajectory_moves_the_wheels_to_its_points(ros2, tmp_path):
         wait_nodes(ros2, ['/asrc_controller', '/asrc_simulator'],
                    [tmp_path / 'sim.log', tmp_path / 'ctrl.log'])
         session.spin_until(lambda: len(states) > 20, 15.0, 'the loop')
-        # both wheels 6 rad forward in 3 s, the right one 2 more in the next 2 s
-        ros2.run('topic', 'pub', '--once', '/asrc_controller/joint_trajectory',
+        # both wheels 6 rad forward in 3 s, the right one 2 more in the next 2 s; the writer
+        # of `pub --once` lives 0.1 s after the write unless kept alive, and a reader that had
+        # not matched it by then never gets the (reliable, volatile) message
+        ros2.run('topic', 'pub', '--once', '--keep-alive', '3',
+                 '/asrc_controller/joint_trajectory',
                  'trajectory_msgs/msg/JointTrajectory',
                  '{joint_names: [left_wheel_joint, right_wheel_joint], points: ['
                  '{positions: [6.0, 6.0], time_from_start: {sec: 3}}, '
