@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import os
 import signal
+import shutil
 import subprocess
 import sys
 import time
@@ -387,6 +388,17 @@ def main():
     ap.add_argument('--rate-seconds', type=float, default=5.0, help='seconds per rate tried')
     ap.add_argument('--repeat', type=int, default=3, help='lockstep runs (best of)')
     args = ap.parse_args()
+    if args.khz_rt:
+        lo, hi = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(os.SCHED_FIFO)
+        if not lo <= args.khz_rt <= hi:
+            ap.error(f'--khz-rt {args.khz_rt}: a SCHED_FIFO priority must be in [{lo}, {hi}]')
+        if shutil.which('chrt') is None:
+            ap.error(f'--khz-rt {args.khz_rt}: needs chrt (util-linux), not on PATH')
+        probe = subprocess.run(['chrt', '-f', str(args.khz_rt), 'true'], capture_output=True,
+                               text=True)
+        if probe.returncode != 0:
+            ap.error(f'--khz-rt {args.khz_rt}: SCHED_FIFO needs root or CAP_SYS_NICE '
+                     f'({probe.stderr.strip().splitlines()[-1]})')
     os.chdir(ROOT)
     rclpy.init()
     try:

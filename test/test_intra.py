@@ -78,6 +78,15 @@ def test_linked_messages_arrive_once_at_once_and_others_still_over_dds(ros, link
         [m.data[0] for m in as_msg]
     assert link.delivered == 80 and link.published == 20
     assert link.dropped == 40                             # each DDS copy to each linked reader
+    # another publisher's message, byte for byte one just sent here, is its own message: the
+    # linked readers get both (bytes alone took it for the DDS copy and dropped it)
+    send(Float64MultiArray(data=[7.0]))
+    other.publish(Float64MultiArray(data=[7.0]))
+    ros.spin_until(lambda: len(as_raw) == 43 and len(outside) == 22, 10.0,
+                   "the other publisher's equal message")
+    ros.spin_for(0.3)
+    assert [m.data[0] for m in as_msg[-2:]] == [7.0, 7.0] and len(as_msg) == 43
+    assert link.delivered == 82 and link.published == 21 and link.dropped == 42
 
 
 def test_a_forgotten_subscription_is_handed_nothing(ros, link):

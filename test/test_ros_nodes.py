@@ -643,15 +643,39 @@ def test_a_tick_more_than_half_a_period_late_re_phases_the_timer(ros):
     try:
         sim._started = True
         period = sim._period
-        sim._tick_wall = time.monotonic() - 0.9 * period        # on time: the phase kept
+        sim._tick_at = sim._tick_wall = time.monotonic() - 0.9 * period   # on time: kept
         sim._tick()
         assert sim.overrun_periods == 0
-        sim._tick_wall = time.monotonic() - 1.8 * period        # late: re-phased
+        sim._tick_at = sim._tick_wall = time.monotonic() - 1.8 * period   # late: re-phased
         sim._tick()
         assert sim.overrun_periods == 1
         left = sim._step_timer.time_until_next_call() * 1e-9
         assert left == pytest.approx(period, abs=0.004)
         assert sim._k == 2                                      # both ticks stepped the plant
+    finally:
+        sim.destroy_node()
+
+
+def test_under_a_players_clock_lateness_is_on_that_clock_not_the_wall(ros):
+    """use_sim_time and a /clock at half speed: a tick a period of ROS time on is on time."""
+    from rclpy.time import Time
+
+    from asrc_ros.nodes.simulator import AsrcSimulator
+    sim = AsrcSimulator(context=ros.context, parameter_overrides=[
+        Parameter('use_sim_time', value=True)])                           # never spun
+    try:
+        clock = sim.get_clock()
+        sim._started = True
+        period = sim._period
+        clock.set_ros_time_override(Time(seconds=10.0))
+        sim._tick_at, sim._tick_wall = sim._timer_seconds(0.0), time.monotonic() - 2 * period
+        clock.set_ros_time_override(Time(seconds=10.0 + period))  # two periods of wall later
+        sim._tick()
+        assert sim.overrun_periods == 0                         # the wall said late: 2 periods
+        clock.set_ros_time_override(Time(seconds=10.0 + 2.6 * period))
+        sim._tick()
+        assert sim.overrun_periods == 1                         # 1.6 periods of ROS time
+        assert sim._tick_at == pytest.approx(10.0 + 2.6 * period)
     finally:
         sim.destroy_node()
 

@@ -123,6 +123,7 @@ class AsrcSimulator(Node):
         self._started = False
         self._done = False
         self._tick_wall = 0.0                 # free-running: when the plant last stepped
+        self._tick_at = 0.0                   # ... on the step timer's clock [s]
         self._gate_since = 0.0                # when the start conditions first held
 
         def pub(msg_type, topic):
@@ -245,6 +246,7 @@ class AsrcSimulator(Node):
         self._started = True
         self._start_timer.cancel()
         self._tick_wall = time.monotonic()
+        self._tick_at = self._timer_seconds(self._tick_wall)
         self._publish()
 
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -265,19 +267,30 @@ class AsrcSimulator(Node):
             self._cmd_wall = time.monotonic()
             self._cmd_label = msg.layout.dim[0].label if msg.layout.dim else ''
 
+    def _timer_seconds(self, wall: float) -> float:
+        """Return now on the step timer's clock [s]: ROS time once a /clock drives it.
+
+        A player's /clock under the node's ``use_sim_time`` runs at any rate; ``wall``
+        (monotonic) otherwise, which system time jumps do not move.
+        """
+        clock = self.get_clock()
+        return clock.now().nanoseconds * 1e-9 if clock.ros_time_is_active else wall
+
     def _tick(self) -> None:
         if not self._started or self._done:
             return
         now = time.monotonic()
-        # stamped with the wall clock, the plant keeps real time: it steps by the time since
-        # its last step (a late or slow timer does not slow the robot down; at most
-        # command_timeout at once); with /clock it defines time itself, one period a tick
-        if now - self._tick_wall > 1.5 * self._period and self._tick_wall:
+        at = self._timer_seconds(now)
+        if self._tick_at and at - self._tick_at > 1.5 * self._period:
             # more than half a period late: re-phase (the next tick a period from now, as
             # ros2_control's loop does after an overrun) rather than tick again at once, too
             # soon for the controller, which skips samples under half a period apart
             self.overrun_periods += 1
             self._step_timer.reset()
+        self._tick_at = at
+        # stamped with the wall clock, the plant keeps real time: it steps by the time since
+        # its last step (a late or slow timer does not slow the robot down; at most
+        # command_timeout at once); with /clock it defines time itself, one period a tick
         dt = self._period if self._sim_stamps else \
             min(max(now - self._tick_wall, 1e-6), self._config.command_timeout)
         self._tick_wall = now
