@@ -70,3 +70,12 @@ def pytest_sessionfinish(session, exitstatus):
             proc.wait(30)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """List the ``ros2`` commands that hung and were killed (and, if repeatable, made again)."""
+    hung = sys.modules.get('ros2cli')
+    if hung is not None and hung.HUNG:
+        terminalreporter.section('ros2 commands that hung')
+        for line in hung.HUNG:
+            terminalreporter.line(line)

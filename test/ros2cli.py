@@ -36,6 +36,8 @@ WAITS = {('param', v) for v in ('set', 'get', 'describe', 'dump', 'load')}
 REPEATABLE = WAITS | {('param', 'list'), ('node', 'list'), ('node', 'info'), ('topic', 'list'),
                       ('topic', 'info'), ('service', 'list'), ('lifecycle', 'get'),
                       ('lifecycle', 'nodes'), ('pkg', 'prefix'), ('pkg', 'executables')}
+#: every command of the session that hung, with what it had printed (the summary shows them)
+HUNG: list[str] = []
 #: what a command prints when discovery has not caught up yet: try again
 NOT_YET = ('Node not found', 'Unable to find node', 'does not appear to be published yet',
            'not available',
@@ -96,7 +98,7 @@ class Ros2:
                 args[2:2] = ['--timeout', '10']
         return [self.exe, *args]
 
-    def run(self, *args, timeout: float = 30.0, attempts: int = 5, check: bool = True,
+    def run(self, *args, timeout: float = 20.0, attempts: int = 5, check: bool = True,
             cwd: Path | None = None, patience: float = 20.0) -> subprocess.CompletedProcess:
         """``ros2 ARGS``, again while discovery has not caught up or the command hangs.
 
@@ -123,9 +125,12 @@ class Ros2:
                 proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
                                       env=self.env, stdin=subprocess.DEVNULL, cwd=cwd)
             except subprocess.TimeoutExpired as exc:
+                printed = f'{_text(exc.stdout)}{_text(exc.stderr)}'.strip()
                 hung.append(f'attempt {attempt} still running after {timeout:g} s, killed; '
-                            f'it had printed: {_text(exc.stdout)}{_text(exc.stderr)}'.strip())
+                            f'it had printed: {printed}'.strip())
                 self.hangs.append(' '.join(argv))
+                HUNG.append(f'ros2 {" ".join(map(str, args))} (domain {self.domain}): hung '
+                            f'{timeout:g} s, killed, having printed {printed!r}')
                 if attempt >= attempts or tuple(map(str, args[:2])) not in REPEATABLE:
                     raise AssertionError(f'ros2 {" ".join(map(str, args))} hung:\n'
                                          + '\n'.join(hung)) from None
@@ -139,7 +144,7 @@ class Ros2:
             assert proc.returncode == 0, f'ros2 {" ".join(map(str, args))}:\n{out}'
         return proc
 
-    def run_all(self, commands, timeout: float = 30.0) -> list[subprocess.CompletedProcess]:
+    def run_all(self, commands, timeout: float = 20.0) -> list[subprocess.CompletedProcess]:
         """Independent ``ros2`` commands at once (each one's discovery takes seconds here).
 
         Each again while discovery has not caught up. Returned in order, not checked.

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ros2cli import Ros2, daemons, find_ros2
+from ros2cli import HUNG, Ros2, daemons, find_ros2
 from rosutil import RosSession
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,16 +101,22 @@ print('Set parameter successful', ' '.join(sys.argv[1:]))
 def test_a_hung_query_is_killed_and_made_again_a_hung_transition_fails(tmp_path):
     # the helper's own behaviour (a stand-in ros2): ros2param waits for a reply forever
     cli = Ros2(_hangs_once(tmp_path), RosSession.next_domain())
-    t0 = time.monotonic()
-    out = cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.3', timeout=2.0)
-    assert time.monotonic() - t0 < 20.0
-    assert out.stdout.startswith('Set parameter successful param set --timeout 10 --no-daemon')
-    assert len(cli.hangs) == 1 and 'asrc.varpi 0.3' in cli.hangs[0]
-    (tmp_path / 'called').unlink()
-    with pytest.raises(AssertionError, match=r'lifecycle set /asrc_controller configure hung:'
-                                             r'\n.*it had printed: waiting for the reply'):
-        cli.run('lifecycle', 'set', '/asrc_controller', 'configure', timeout=2.0)
-    assert len(cli.hangs) == 2                   # not made again: a repeat is another transition
+    n_hung = len(HUNG)
+    try:
+        t0 = time.monotonic()
+        out = cli.run('param', 'set', '/asrc_controller', 'asrc.varpi', '0.3', timeout=2.0)
+        assert time.monotonic() - t0 < 20.0
+        assert out.stdout.startswith('Set parameter successful param set --timeout 10 '
+                                     '--no-daemon')
+        assert len(cli.hangs) == 1 and 'asrc.varpi 0.3' in cli.hangs[0]
+        assert "having printed 'waiting for the reply'" in HUNG[-1]
+        (tmp_path / 'called').unlink()
+        with pytest.raises(AssertionError, match=r'lifecycle set /asrc_controller configure '
+                                                 r'hung:\n.*it had printed: waiting for the'):
+            cli.run('lifecycle', 'set', '/asrc_controller', 'configure', timeout=2.0)
+        assert len(cli.hangs) == 2               # not made again: a repeat is another transition
+    finally:
+        del HUNG[n_hung:]                        # the session's summary lists the real ones
 
 
 # ----------------------------------------------------------------------------- packaging
