@@ -80,8 +80,8 @@ class RosSession:
             {node: {'ros__parameters': values} for node, values in params.items()}))
         return path
 
-    def launch(self, module: str, params: dict | None = None) -> subprocess.Popen:
-        cmd = [sys.executable, '-m', module]
+    def launch(self, module: str, params: dict | None = None, args=()) -> subprocess.Popen:
+        cmd = [sys.executable, '-m', module, *args]
         if params:
             cmd += ['--ros-args', '--params-file', str(self.params_file(params))]
         log = open(Path(self._tmp.name) / f'{module}.{len(self.procs)}.log', 'w')

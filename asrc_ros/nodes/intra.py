@@ -13,16 +13,16 @@ subscriptions of the topic made with :func:`subscription`, in the publishing thr
 (the serialized bytes, or a message deserialized from them), *and* goes out on DDS as ever
 whenever the writer has matched a reader the link does not feed (the recorder, Foxglove,
 ``ros2 topic echo``, remote subscribers, a plain subscription in this process). The DDS copy
-the linked subscriptions then receive as well is recognised and dropped, so each message
-arrives once; messages of other publishers arrive over DDS as before. A DDS copy is known by
-its bytes and its writer's sequence number (the link counts what each linked writer has
-written on DDS): a message of another publisher is taken for one only if it is byte for byte
-one sent here in the last :data:`RECENT` *and* carries that send's sequence number (bytes
-alone, where the middleware reports no sequence number). With no such reader, nothing goes
-out on DDS: the control pair's writers are volatile, so no reader that comes later could
-have had the sample; at 1 kHz the publish and the executor's take of the copy it would drop
-cost a fifth of the process's CPU (``asrc_composed`` with the EventsExecutor, side by side:
-416-557 against 515-686 us a period).
+the linked subscriptions then receive as well is recognised by its bytes and dropped, so each
+message arrives once; messages of other publishers arrive over DDS as before. A message byte
+for byte equal to one sent in this process in the last :data:`RECENT` is taken for its DDS
+copy. (The writer's sequence number would tell them apart, but rclpy hands it only to a
+callback that takes a MessageInfo, which Jazzy's EventsExecutor, the 1 kHz loop's, cannot
+call: ``SystemError: null argument to internal routine``, tried.) With no such reader,
+nothing goes out on DDS: the control pair's writers are volatile, so no reader that comes
+later could have had the sample; at 1 kHz the publish and the executor's take of the copy it
+would drop cost a fifth of the process's CPU (``asrc_composed`` with the EventsExecutor, side
+by side: 416-557 against 515-686 us a period).
 
 A delivery made while another runs (the controller's command, sent while it handles the
 JointState) waits until that one returns; then one more generation runs, and anything sent
@@ -57,29 +57,26 @@ _LINKS: dict[int, 'Link'] = {}
 
 
 class _Recent:
-    """The last ``size`` messages sent on DDS on a topic: (sequence number, bytes), counted."""
+    """The bytes of the last ``size`` messages sent on a topic, with their multiplicity."""
 
     def __init__(self, size: int = RECENT) -> None:
-        self._order: deque[tuple[int, bytes]] = deque()
-        self._count: dict[tuple[int, bytes] | bytes, int] = {}
+        self._order: deque[bytes] = deque()
+        self._count: dict[bytes, int] = {}
         self._size = size
 
-    def add(self, seq: int, raw: bytes) -> None:
-        self._order.append((seq, raw))
-        for key in ((seq, raw), raw):
-            self._count[key] = self._count.get(key, 0) + 1
+    def add(self, raw: bytes) -> None:
+        self._order.append(raw)
+        self._count[raw] = self._count.get(raw, 0) + 1
         if len(self._order) > self._size:
             old = self._order.popleft()
-            for key in (old, old[1]):
-                left = self._count[key] - 1
-                if left:
-                    self._count[key] = left
-                else:
-                    del self._count[key]
+            left = self._count[old] - 1
+            if left:
+                self._count[old] = left
+            else:
+                del self._count[old]
 
-    def sent(self, raw: bytes, seq: int | None) -> bool:
-        """Whether a message received with ``raw`` and ``seq`` is the copy of one sent here."""
-        return (raw if seq is None else (seq, raw)) in self._count
+    def __contains__(self, raw: bytes) -> bool:
+        return raw in self._count
 
 
 class _Receiver:
@@ -103,7 +100,6 @@ class Link:
         self._kick = None                     # the one-shot timer that resumes deliveries
         self._receivers: dict[str, list[_Receiver]] = {}
         self._recent: dict[str, _Recent] = {}
-        self._written: dict = {}                # DDS writes of each linked publisher so far
         self._queue: deque = deque()
         self._running = False
         self.delivered = 0                    # messages handed over in the process
@@ -123,7 +119,6 @@ class Link:
         receivers = self._receivers.get(pub.topic_name)
         if not receivers:
             pub.publish(msg)
-            self._written[pub] = self._written.get(pub, 0) + 1
             return
         raw = msg if isinstance(msg, bytes) else serialize_message(msg)
         # of the topic's type only (Fast DDS refuses a second type in a process; others may not)
@@ -131,8 +126,7 @@ class Link:
         # a reader the link does not feed (the linked ones are matched: both nodes wait for
         # every reader the graph shows before their first message, nodes/common.unmatched)
         if pub.get_subscription_count() > len(local):
-            seq = self._written[pub] = self._written.get(pub, 0) + 1  # the writer's next one
-            self._recent[pub.topic_name].add(seq, raw)
+            self._recent[pub.topic_name].add(raw)
             pub.publish(raw)
             self.published += 1
         self._queue.extend((r, raw) for r in local)
@@ -144,8 +138,8 @@ class Link:
         receiver = _Receiver(callback, msg_type, raw)
         recent = self._recent.setdefault(name, _Recent())
 
-        def on_dds(data: bytes, info) -> None:
-            if recent.sent(data, info.get('publication_sequence_number')):
+        def on_dds(data: bytes) -> None:
+            if data in recent:
                 self.dropped += 1               # sent in this process: delivered already
                 return
             receiver.deliver(data)
