@@ -74,8 +74,8 @@ def pytest_sessionfinish(session, exitstatus):
 
 def pytest_terminal_summary(terminalreporter):
     """List the ``ros2`` commands that hung and were killed (and, if repeatable, made again)."""
-    hung = sys.modules.get('ros2cli')
-    if hung is not None and hung.HUNG:
+    helper = sys.modules.get('ros2cli')          # imported only by the tests that drive ros2
+    if helper is not None and helper.HUNG:
         terminalreporter.section('ros2 commands that hung')
-        for line in hung.HUNG:
+        for line in helper.HUNG:
             terminalreporter.line(line)
