@@ -668,7 +668,9 @@ def test_under_a_players_clock_lateness_is_on_that_clock_not_the_wall(ros):
         sim._started = True
         period = sim._period
         clock.set_ros_time_override(Time(seconds=10.0))
-        sim._tick_at, sim._tick_wall = sim._timer_seconds(0.0), time.monotonic() - 2 * period
+        sim._tick_at, sim._tick_on_ros = sim._timer_now(0.0)
+        sim._tick_wall = time.monotonic() - 2 * period
+        assert sim._tick_on_ros and sim._tick_at == 10.0
         clock.set_ros_time_override(Time(seconds=10.0 + period))  # two periods of wall later
         sim._tick()
         assert sim.overrun_periods == 0                         # the wall said late: 2 periods
@@ -676,6 +678,13 @@ def test_under_a_players_clock_lateness_is_on_that_clock_not_the_wall(ros):
         sim._tick()
         assert sim.overrun_periods == 1                         # 1.6 periods of ROS time
         assert sim._tick_at == pytest.approx(10.0 + 2.6 * period)
+        # use_sim_time off: the wall's seconds are not compared with ROS time's
+        sim.set_parameters([Parameter('use_sim_time', value=False)])
+        sim._tick()
+        assert sim.overrun_periods == 1 and not sim._tick_on_ros
+        sim._tick_at = sim._tick_wall = time.monotonic() - 1.8 * period   # and on the wall
+        sim._tick()
+        assert sim.overrun_periods == 2
     finally:
         sim.destroy_node()
 

@@ -124,6 +124,8 @@ class AsrcSimulator(Node):
         self._done = False
         self._tick_wall = 0.0                 # free-running: when the plant last stepped
         self._tick_at = 0.0                   # ... on the step timer's clock [s]
+        self._tick_on_ros = False             # ... which was ROS time (a /clock)
+        self._step_clock = self.get_clock()    # the timers' clock (use_sim_time switches it)
         self._gate_since = 0.0                # when the start conditions first held
 
         def pub(msg_type, topic):
@@ -246,7 +248,7 @@ class AsrcSimulator(Node):
         self._started = True
         self._start_timer.cancel()
         self._tick_wall = time.monotonic()
-        self._tick_at = self._timer_seconds(self._tick_wall)
+        self._tick_at, self._tick_on_ros = self._timer_now(self._tick_wall)
         self._publish()
 
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -267,27 +269,31 @@ class AsrcSimulator(Node):
             self._cmd_wall = time.monotonic()
             self._cmd_label = msg.layout.dim[0].label if msg.layout.dim else ''
 
-    def _timer_seconds(self, wall: float) -> float:
-        """Return now on the step timer's clock [s]: ROS time once a /clock drives it.
+    def _timer_now(self, wall: float) -> tuple[float, bool]:
+        """Return now on the step timer's clock [s], and whether that is ROS time.
 
-        A player's /clock under the node's ``use_sim_time`` runs at any rate; ``wall``
-        (monotonic) otherwise, which system time jumps do not move.
+        ROS time once a /clock drives the timer (a player's, at any rate, under the node's
+        ``use_sim_time``); ``wall`` (monotonic) otherwise, which system time jumps do not move.
         """
-        clock = self.get_clock()
-        return clock.now().nanoseconds * 1e-9 if clock.ros_time_is_active else wall
+        clock = self._step_clock
+        if clock.ros_time_is_active:
+            return clock.now().nanoseconds * 1e-9, True
+        return wall, False
 
     def _tick(self) -> None:
         if not self._started or self._done:
             return
         now = time.monotonic()
-        at = self._timer_seconds(now)
-        if self._tick_at and at - self._tick_at > 1.5 * self._period:
+        at, on_ros = self._timer_now(now)
+        # (not across a switch of use_sim_time: the two clocks' seconds do not compare)
+        if self._tick_at and on_ros == self._tick_on_ros and \
+                at - self._tick_at > 1.5 * self._period:
             # more than half a period late: re-phase (the next tick a period from now, as
             # ros2_control's loop does after an overrun) rather than tick again at once, too
             # soon for the controller, which skips samples under half a period apart
             self.overrun_periods += 1
             self._step_timer.reset()
-        self._tick_at = at
+        self._tick_at, self._tick_on_ros = at, on_ros
         # stamped with the wall clock, the plant keeps real time: it steps by the time since
         # its last step (a late or slow timer does not slow the robot down; at most
         # command_timeout at once); with /clock it defines time itself, one period a tick
