@@ -156,7 +156,8 @@ def test_composed_answers_every_joint_state_once_in_the_tick(ros, executor):
         diags.extend(s for s in m.status if s.name == 'asrc_simulator: loop')
     ros.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, QOS)
     ros.spin_until(lambda: len(torques) > 50 and len(diags) > 1, 15.0, 'the composed loop')
-    ros.spin_for(2.0)
+    up = {kv.key: int(kv.value) for kv in diags[-1].values}
+    ros.spin_for(6.0)                  # steady state: some 300 periods, so 1 % is 3 of them
     proc.send_signal(signal.SIGINT)
     assert proc.wait(20) == 0
     ros.spin_for(0.3)
@@ -167,9 +168,9 @@ def test_composed_answers_every_joint_state_once_in_the_tick(ros, executor):
     assert len(set(labels)) == len(labels)               # no sample answered twice (DDS copy)
     assert set(labels) <= set(stamps)
     assert all(math.isfinite(x) for m in torques for x in m.data)
-    values = {kv.key: int(kv.value) for kv in diags[-1].values}
-    assert values['answered_periods'] > 100
-    assert values['late_periods'] <= 0.01 * values['answered_periods']
+    values = {kv.key: int(kv.value) - up[kv.key] for kv in diags[-1].values}
+    assert values['answered_periods'] > 200
+    assert values['late_periods'] <= 0.01 * values['answered_periods'], values
 
 
 @pytest.mark.parametrize('args, names', [

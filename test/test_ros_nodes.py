@@ -364,7 +364,8 @@ def test_wall_clock_loop_holds_50_hz_and_the_simulator_times_out_a_dead_controll
 
     def on_js(m):
         arrivals.append(time.monotonic())
-        efforts.append((time.monotonic(), list(m.effort)))
+        # the simulator's own stamp (its wall clock): when it stepped, not when we heard
+        efforts.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, list(m.effort)))
     ros.node.create_subscription(JointState, 'joint_states', on_js, QOS)
     ros.spin_until(lambda: len(efforts) > 10 and any(e != [0.0, 0.0] for _, e in efforts),
                    DISCOVERY, 'the loop commanding')
@@ -375,7 +376,7 @@ def test_wall_clock_loop_holds_50_hz_and_the_simulator_times_out_a_dead_controll
     assert np.mean(periods) == pytest.approx(0.02, abs=0.002)
     assert np.percentile(np.abs(periods - 0.02), 99) < 0.015      # loose: a shared CI machine
     ctrl.send_signal(signal.SIGKILL)
-    killed = time.monotonic()
+    killed = time.time()                        # the system clock, as the stamps
     ros.spin_until(lambda: efforts[-1][1] == [0.0, 0.0] and efforts[-1][0] > killed, 3.0,
                    'zero torque after the controller died')
     first_zero = next(t for t, e in efforts if t > killed and e == [0.0, 0.0])
