@@ -8,9 +8,14 @@ already on PATH (a full ROS install). The package itself never imports them.
 
 :class:`Ros2` runs ``ros2 VERB ...`` as a user would, in a private ROS_DOMAIN_ID with
 localhost discovery and ``AMENT_PREFIX_PATH`` set to the environment (where the wheels' and
-this package's ament index live). Commands that take ``--no-daemon`` get it, so no daemon is
-started behind the tests' backs; :meth:`Ros2.daemon` starts one for a test that needs the
-daemon's view (and stops it).
+this package's ament index live). The verbs that look at the graph go through a daemon of the
+helper's own, as in a user's shell: :class:`Ros2` starts it (``ros2 daemon start``) before its
+first such command and stops it in :meth:`Ros2.close`, so none outlives a test. Without one,
+each command discovers the graph itself in the ``--spin-time`` it is given, and here that
+failed often (``ros2 lifecycle get`` with ``--spin-time 1`` said "Node not found" of a node
+running for seconds in 5 of 8 tries, and in 3 of 8 with 2 s): the lifecycle test made 20
+commands for its 7 and took 37-60 s. ``Ros2(..., daemon=False)`` gives every such verb
+``--no-daemon`` instead.
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ REPEATABLE = WAITS | {('param', 'list'), ('node', 'list'), ('node', 'info'), ('t
                       ('lifecycle', 'nodes'), ('pkg', 'prefix'), ('pkg', 'executables')}
 #: every command of the session that hung, with what it had printed (the summary shows them)
 HUNG: list[str] = []
+#: the domains of the helpers closed so far (none of them may have a daemon left)
+CLOSED: list[int] = []
 #: what a command prints when discovery has not caught up yet: try again
 NOT_YET = ('Node not found', 'Unable to find node', 'does not appear to be published yet',
            'not available',
@@ -74,7 +81,7 @@ def _text(data) -> str:
 class Ros2:
     """``ros2`` commands in one private domain."""
 
-    def __init__(self, exe: Path, domain: int) -> None:
+    def __init__(self, exe: Path, domain: int, daemon: bool = True) -> None:
         self.exe = str(exe)
         self.domain = domain
         ament = os.environ.get('AMENT_PREFIX_PATH', '')
@@ -83,6 +90,8 @@ class Ros2:
                         AMENT_PREFIX_PATH=os.pathsep.join(p for p in (sys.prefix, ament) if p),
                         PATH=f'{BIN}{os.pathsep}{os.environ.get("PATH", "")}')
         self.procs: list[subprocess.Popen] = []
+        #: whether the graph verbs use a daemon, and whether it was started
+        self.use_daemon = daemon
         self._daemon = False
         #: the commands that hung and were killed (and tried again)
         self.hangs: list[str] = []
@@ -90,12 +99,14 @@ class Ros2:
     def _argv(self, args) -> list[str]:
         args = [str(a) for a in args]
         verb = tuple(args[:2])
-        if verb in NO_DAEMON and '--no-daemon' not in args and not self._daemon:
-            # discovery without a daemon: spin long enough to see the other nodes (one time
-            # in ten, discovery takes over 2 s here), and wait for the node to appear
-            args[2:2] = ['--no-daemon', '--spin-time', '1']
-            if verb in WAITS:
-                args[2:2] = ['--timeout', '10']
+        if verb in NO_DAEMON and '--no-daemon' not in args:
+            if self.use_daemon and not self._daemon:
+                self.daemon()
+            if not self._daemon:
+                # discovery without a daemon: spin a while to see the other nodes
+                args[2:2] = ['--no-daemon', '--spin-time', '1']
+        if verb in WAITS:
+            args[2:2] = ['--timeout', '10']      # wait for the node's services to appear
         return [self.exe, *args]
 
     def run(self, *args, timeout: float = 20.0, attempts: int = 5, check: bool = True,
@@ -179,9 +190,10 @@ class Ros2:
             raise AssertionError(f'{proc.args} did not stop on SIGINT within {timeout:g} s')
 
     def daemon(self) -> 'Ros2':
-        """Use a daemon for the commands from now on (started here, stopped by close())."""
-        self.run('daemon', 'start')
-        self._daemon = True
+        """Start this domain's daemon for the graph verbs (stopped by :meth:`close`)."""
+        if not self._daemon:
+            self.run('daemon', 'start')
+            self._daemon = True
         return self
 
     def close(self) -> None:
@@ -196,26 +208,41 @@ class Ros2:
                     except ProcessLookupError:
                         pass
                     proc.wait()
+        CLOSED.append(self.domain)
         if self._daemon:
             self.run('daemon', 'stop', check=False)
             self._daemon = False
+            for pid in daemons([self.domain]):   # a stop that did not reach it
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
 
 
 def daemons(domains) -> list[int]:
-    """Pids of ros2 daemons running with one of ``domains`` as their ROS_DOMAIN_ID."""
+    """Pids of the ros2 daemons of any of ``domains``.
+
+    Jazzy's daemon runs as ``python -c "from ros2cli.daemon.daemonize import main; main()"
+    --name ros2-daemon --ros-domain-id N ...`` (older ones as ``_ros2_daemon``, their domain in
+    the environment).
+    """
+    wanted = {str(d) for d in domains}
     found = []
     for proc in Path('/proc').iterdir():
         if not proc.name.isdigit():
             continue
         try:
-            cmd = (proc / 'cmdline').read_bytes()
-            if b'_ros2_daemon' not in cmd:
+            argv = (proc / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+            if not any('ros2cli.daemon' in a or '_ros2_daemon' in a for a in argv):
                 continue
-            env = dict(kv.split('=', 1) for kv in
-                       (proc / 'environ').read_bytes().decode(errors='replace').split('\0')
-                       if '=' in kv)
+            if '--ros-domain-id' in argv[:-1]:
+                domain = argv[argv.index('--ros-domain-id') + 1]
+            else:
+                domain = dict(kv.split('=', 1) for kv in (proc / 'environ').read_bytes()
+                              .decode(errors='replace').split('\0') if '=' in kv
+                              ).get('ROS_DOMAIN_ID', '0')
         except OSError:
             continue
-        if env.get('ROS_DOMAIN_ID') in {str(d) for d in domains}:
+        if domain in wanted:
             found.append(int(proc.name))
     return found

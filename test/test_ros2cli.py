@@ -3,9 +3,9 @@ The package as a ROS user drives it: through the real ``ros2`` commands (Jazzy r
 
 ``ros2`` comes from the wheels of ``../shared/ros2cli`` (installed into the test environment
 once) or from PATH; without either, these tests skip and say why. Every command runs in a
-private ROS_DOMAIN_ID with localhost discovery and ``--no-daemon`` where the verb takes it;
-the one test that needs the daemon's view starts one and stops it, and the last test checks
-that no daemon of these domains outlives them.
+private ROS_DOMAIN_ID with localhost discovery; the graph verbs go through a daemon of the
+test's own, as in a user's shell (started with its first such command, stopped after the
+test), and the last test checks that no daemon of these domains outlives them.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ros2cli import HUNG, Ros2, daemons, find_ros2
+from ros2cli import CLOSED, HUNG, Ros2, daemons, find_ros2
 from rosutil import RosSession
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,7 +100,7 @@ print('Set parameter successful', ' '.join(sys.argv[1:]))
 
 def test_a_hung_query_is_killed_and_made_again_a_hung_transition_fails(tmp_path):
     # the helper's own behaviour (a stand-in ros2): ros2param waits for a reply forever
-    cli = Ros2(_hangs_once(tmp_path), RosSession.next_domain())
+    cli = Ros2(_hangs_once(tmp_path), RosSession.next_domain(), daemon=False)
     n_hung = len(HUNG)
     try:
         t0 = time.monotonic()
@@ -268,22 +268,18 @@ def test_topic_hz_shows_the_50_hz_loop(robot, tmp_path):
 def test_a_late_topic_echo_shows_a_current_sample(robot):
     cli, _, _ = robot
     from asrc_ros.nodes.common import LIFESPAN
-    cli.daemon()                   # as a user's shell: echo then adapts to the publisher's QoS
-    try:
-        start = time.time()
-        out = cli.run('topic', 'echo', '--once', '/asrc_controller/state', '--field',
-                      'header.stamp').stdout
-        # (ros2 topic echo may say 'A message was lost!!!' first: the history's samples
-        # older than its lifespan, which it is not handed)
-        sec = int(re.search(r'^sec: (\d+)$', out, re.M).group(1))
-        nanosec = int(re.search(r'^nanosec: (\d+)$', out, re.M).group(1))
-        age = start - (sec + nanosec * 1e-9)
-        # a sample at most the history's lifespan old (before: the whole 1000-sample history,
-        # 20 s old at 50 Hz)
-        assert age < LIFESPAN + 0.1, age
-    finally:
-        cli.run('daemon', 'stop', check=False)
-        cli._daemon = False
+    assert cli.use_daemon          # as a user's shell: echo then adapts to the publisher's QoS
+    start = time.time()
+    out = cli.run('topic', 'echo', '--once', '/asrc_controller/state', '--field',
+                  'header.stamp').stdout
+    # (ros2 topic echo may say 'A message was lost!!!' first: the history's samples
+    # older than its lifespan, which it is not handed)
+    sec = int(re.search(r'^sec: (\d+)$', out, re.M).group(1))
+    nanosec = int(re.search(r'^nanosec: (\d+)$', out, re.M).group(1))
+    age = start - (sec + nanosec * 1e-9)
+    # a sample at most the history's lifespan old (before: the whole 1000-sample history,
+    # 20 s old at 50 Hz)
+    assert age < LIFESPAN + 0.1, age
 
 
 def test_node_info_and_lifecycle_state(robot):
@@ -544,8 +540,22 @@ def test_a_joint_trajectory_moves_the_wheels_to_its_points(ros2, tmp_path):
         session.close()
 
 
+def test_a_helpers_daemon_is_found_while_it_runs_and_gone_after_close(ros2_exe):
+    cli = _cli(ros2_exe)
+    try:
+        assert daemons([cli.domain]) == []
+        nodes(cli)                                  # a graph verb: the daemon starts
+        assert len(daemons([cli.domain])) == 1
+        assert daemons([cli.domain + 1]) == []      # another domain's is not this one
+    finally:
+        cli.close()
+    assert daemons([cli.domain]) == []
+
+
 def test_no_ros2_daemon_outlives_the_tests():
-    assert daemons(DOMAINS) == []
+    # (the module's launch keeps its daemon until the module ends; the helper above shows
+    # that a daemon is found)
+    assert daemons([d for d in DOMAINS if d in CLOSED]) == []
 
 
 def test_a_renamed_controller_still_feeds_the_desired_path(ros2, tmp_path):
