@@ -10,7 +10,10 @@ The speed targets of sweeps, side by side with their baselines, in one process; 
    against the same Python loop with the core's compiled plant step;
 3. a sweep of ``--runs`` 60 s runs (Monte Carlo draws of the plant) on a local Dask cluster of
    one and of two workers: aggregate real-time factor per core (target 20,000x) and the
-   speed-up of two workers over one (target 1.8x);
+   speed-up of two workers over one (target 1.8x); beside them the host's own ceiling for
+   that speed-up, measured the same minute: the same runs in one plain process alone, and
+   in two plain processes started together (no Dask, no scheduling: what two workers could
+   at best be on this machine);
 4. memory: the RSS growth over 200 runs in chunks of 50 (as a worker runs them), after a
    first chunk, only metrics kept;
 5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s);
@@ -36,6 +39,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from asrc_ros.core import plant as plant_module  # noqa: E402
 from asrc_ros.core.experiment import Controller, run  # noqa: E402
+from asrc_ros.core.fastloop import LANES  # noqa: E402
 from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
 from asrc_ros.core.schema import defaults  # noqa: E402
 from asrc_ros.sweep.execute import Executor, chunks  # noqa: E402
@@ -75,6 +79,32 @@ def sweep_wall(runs: int, workers: int) -> float:
         return time.perf_counter() - t0
 
 
+def plain_runs(runs: int, start_at: float) -> float:
+    """Return the wall of ``runs`` of the sweep's runs in one process (no Dask) from ``start_at``.
+
+    The kernels are loaded and warm before; the clock starts at the wall time ``start_at``,
+    so that two such processes start their work together.
+    """
+    plan = SweepPlan(params_files=('asrc1',), draws=runs, perturb=PERTURB, seed=1)
+    with Executor(workers=0, chunk=6 * LANES, series=False) as ex:
+        ex.run(plan, plan.runs()[:LANES], lambda r: None)
+        time.sleep(max(0.0, start_at - time.time()))
+        t0 = time.perf_counter()
+        ex.run(plan, plan.runs(), lambda r: None)
+        return time.perf_counter() - t0
+
+
+def plain_processes(runs: int, n: int) -> list[float]:
+    """Return the walls of ``n`` processes each running :func:`plain_runs`, started together."""
+    start_at = time.time() + 8.0                  # after every process has loaded and warmed
+    procs = [subprocess.Popen([sys.executable, __file__, '--plain', str(runs), repr(start_at)],
+                              stdout=subprocess.PIPE, text=True) for _ in range(n)]
+    walls = [float(p.communicate()[0].split()[-1]) for p in procs]
+    if any(p.returncode for p in procs):
+        raise SystemExit('bench_sweep.py: a plain process failed')
+    return walls
+
+
 def numpy_lanes_plant_s(lanes: int, seconds: float = 60.0) -> float:
     """Return the wall time per lane of the plant's RK4 substeps with numpy across lanes."""
     import math
@@ -111,7 +141,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--runs', type=int, default=1000, help='runs of the Dask sweeps')
     ap.add_argument('--repeat', type=int, default=5, help='60 s runs timed (best of)')
+    ap.add_argument('--plain', nargs=2, metavar=('RUNS', 'START_AT'), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.plain:                                 # one of item 3's plain processes
+        print(f'{plain_runs(int(args.plain[0]), float(args.plain[1])):.6f}')
+        return
 
     py = best_run(args.repeat, python=True)
     jit = best_run(args.repeat, python=False)
@@ -140,6 +174,12 @@ def main() -> None:
           f'per core), 2 workers {two:.1f} s ({rt2:.0f}x per core); 2 over 1: {one / two:.2f}x'
           f'; targets 20000x per core ({"met" if rt2 >= 20000 else "NOT met"}), 1.8x '
           f'({"met" if one / two >= 1.8 else "NOT met"})')
+    alone, = plain_processes(args.runs, 1)
+    pair = plain_processes(args.runs, 2)
+    print(f'   the host\'s ceiling, the same minute: {args.runs} runs in one plain process '
+          f'{alone:.2f} s; in each of two side by side {pair[0]:.2f} / {pair[1]:.2f} s: two '
+          f'processes at best {2 * alone / max(pair):.2f}x one (Dask\'s two workers: '
+          f'{one / two:.2f}x)')
 
     plan = SweepPlan(params_files=('asrc1',), draws=250, perturb=PERTURB, seed=2)
     data, parts = plan.to_dict(), chunks(plan.runs(), 50)     # as a worker gets them

@@ -162,6 +162,20 @@ def test_chunks_are_whole_blocks_of_lanes_about_eight_a_worker():
     assert [row[0] for part in parts for row in part] == list(range(100))
 
 
+def test_in_this_process_the_runs_go_in_one_workers_chunks(monkeypatch):
+    from asrc_ros.sweep import execute
+    plan = SweepPlan(params_files=('asrc1',), draws=20, seed=0, duration=0.1,
+                     perturb=(Perturbation.parse('pioneer3.base_mass=20%'),))
+    sizes = []
+    monkeypatch.setattr(execute, 'run_chunk', lambda data, part, series, bound: sizes.append(
+        len(part)) or [({'run': r[0]}, None) for r in part])
+    done = []
+    with execute.Executor(workers=0) as ex:
+        ex.run(plan, plan.runs(), done.extend)
+    # side by side in the compiled loop as a worker runs them (before: one run a chunk)
+    assert sizes == [3] * 6 + [2] and [row['run'] for row, _ in done] == list(range(20))
+
+
 def test_a_chunk_runs_in_blocks_of_lanes_and_gives_each_runs_own_row(monkeypatch):
     from asrc_ros.core import experiment
     from asrc_ros.core.fastloop import LANES
@@ -315,8 +329,9 @@ def test_another_sweep_in_the_same_out_is_refused(reference, tmp_path):
 def test_ctrl_c_keeps_what_is_done_and_the_same_command_resumes(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / 'sweep'
-    err = _interrupt([str(BIN / 'asrc_sweep'), *SWEEP, '--workers', '0', '--out', str(out)],
-                     out, 3)
+    # a run a chunk, so that most of the sweep is still to come when the signal arrives
+    err = _interrupt([str(BIN / 'asrc_sweep'), *SWEEP, '--workers', '0', '--chunk', '1',
+                      '--out', str(out)], out, 3)
     first = _table(out)
     assert 3 <= len(first) < 12 and 'the same command resumes' in err
     stamps = {f.name: f.stat().st_mtime_ns for f in (out / 'parts').glob('*.parquet')}
@@ -324,6 +339,25 @@ def test_ctrl_c_keeps_what_is_done_and_the_same_command_resumes(reference, tmp_p
     assert done.returncode == 0, done.stderr
     for name, mtime in stamps.items():                   # finished chunks were not rerun
         assert (out / 'parts' / name).stat().st_mtime_ns == mtime
+    _same_rows(_table(out), _table(ref))
+
+
+def test_ctrl_c_while_the_table_is_written_is_one_line_and_the_command_finishes_it(
+        reference, tmp_path, monkeypatch, capsys):
+    from asrc_ros.cli import sweep
+    ref, _ = reference
+    out = tmp_path / 'sweep'
+    real = sweep.finish
+
+    def interrupted(*args, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(sweep, 'finish', interrupted)
+    assert sweep.main([*SWEEP, '--workers', '0', '--out', str(out)]) == 130
+    err = capsys.readouterr().err
+    assert err == f'asrc_sweep: interrupted while writing the table and the report: 12 of 12 ' \
+                  f'runs done in {out}; the same command resumes\n'
+    monkeypatch.setattr(sweep, 'finish', real)
+    assert sweep.main([*SWEEP, '--workers', '0', '--out', str(out), '--json']) == 0
     _same_rows(_table(out), _table(ref))
 
 

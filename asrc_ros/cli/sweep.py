@@ -239,6 +239,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                          tuning=tuning, title=args.title, command=command)
     except AsrcError as exc:
         return fail(PROG, str(exc))
+    except KeyboardInterrupt:            # the runs are kept in parts/; the files are atomic
+        print(f'{PROG}: interrupted while writing the table and the report: {len(store.done())}'
+              f' of {total} runs done in {out}; the same command resumes', file=sys.stderr)
+        return 130
     if interrupted:
         print(f'{PROG}: interrupted: {summary["done"]} of {total} runs done in {out}; '
               'the same command resumes', file=sys.stderr)

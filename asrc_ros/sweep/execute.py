@@ -136,8 +136,8 @@ class Executor:
         if not specs:
             return
         data = plan.to_dict()
-        if self.client is None:
-            for part in chunks(specs, self.chunk or 1):
+        if self.client is None:                        # this process: one worker's chunks
+            for part in chunks(specs, self.chunk or chunk_size(len(specs), 1)):
                 on_done(run_chunk(data, part, self.series, self.bound))
             return
         from dask.distributed import as_completed
