@@ -11,9 +11,9 @@ The speed targets of sweeps, side by side with their baselines, in one process; 
 3. a sweep of ``--runs`` 60 s runs (Monte Carlo draws of the plant) on a local Dask cluster of
    one and of two workers: aggregate real-time factor per core (target 20,000x) and the
    speed-up of two workers over one (target 1.8x); beside them the host's own ceiling for
-   that speed-up, measured the same minute: the same runs in one plain process alone, and
-   in two plain processes started together (no Dask, no scheduling: what two workers could
-   at best be on this machine);
+   that speed-up: the same runs in one plain process alone, and in two plain processes at
+   once (no Dask, no scheduling: what two workers could at best be on this machine). The
+   four take turns, ``--rounds`` times, every pool up throughout; medians and each round;
 4. memory: the RSS growth over 200 runs in chunks of 50 (as a worker runs them), after a
    first chunk, only metrics kept;
 5. a cold ``asrc_run`` of the 60 s run in a new process (target < 2 s);
@@ -21,7 +21,7 @@ The speed targets of sweeps, side by side with their baselines, in one process; 
    ``L`` lanes (the wheel dynamics and friction's saturated branch only, no law, no payload,
    no ground truth: a lower bound of that design's cost), per lane, beside the compiled run.
 
-Run: ``.venv/bin/python bench/bench_sweep.py [--runs 1000] [--repeat 5]``.
+Run: ``.venv/bin/python bench/bench_sweep.py [--runs 1000] [--repeat 5] [--rounds 3]``.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from statistics import median
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -70,38 +71,80 @@ def best_run(repeat: int, python: bool) -> float:
         kernel._fn = saved
 
 
-def sweep_wall(runs: int, workers: int) -> float:
-    plan = SweepPlan(params_files=('asrc1',), draws=runs, perturb=PERTURB, seed=1)
-    with Executor(workers=workers, series=False) as ex:
-        ex.run(plan, plan.runs()[:workers], lambda r: None)        # workers warm
-        t0 = time.perf_counter()
-        ex.run(plan, plan.runs(), lambda r: None)
-        return time.perf_counter() - t0
+def sweep_plan(runs: int) -> SweepPlan:
+    """Return item 3's sweep: ``runs`` Monte Carlo draws of the plant around ASRC1."""
+    return SweepPlan(params_files=('asrc1',), draws=runs, perturb=PERTURB, seed=1)
 
 
-def plain_runs(runs: int, start_at: float) -> float:
-    """Return the wall of ``runs`` of the sweep's runs in one process (no Dask) from ``start_at``.
+def timed(ex: Executor, plan: SweepPlan) -> float:
+    """Return the wall of ``plan``'s runs on ``ex``."""
+    t0 = time.perf_counter()
+    ex.run(plan, plan.runs(), lambda r: None)
+    return time.perf_counter() - t0
 
-    The kernels are loaded and warm before; the clock starts at the wall time ``start_at``,
-    so that two such processes start their work together.
-    """
-    plan = SweepPlan(params_files=('asrc1',), draws=runs, perturb=PERTURB, seed=1)
+
+def plain_worker(runs: int) -> None:
+    """Be one of :class:`PlainProcesses`: warm, say so, then run the sweep on each line read."""
+    plan = sweep_plan(runs)
     with Executor(workers=0, chunk=6 * LANES, series=False) as ex:
         ex.run(plan, plan.runs()[:LANES], lambda r: None)
-        time.sleep(max(0.0, start_at - time.time()))
-        t0 = time.perf_counter()
-        ex.run(plan, plan.runs(), lambda r: None)
-        return time.perf_counter() - t0
+        print('ready', flush=True)
+        for _ in sys.stdin:
+            print(f'{timed(ex, plan):.6f}', flush=True)
 
 
-def plain_processes(runs: int, n: int) -> list[float]:
-    """Return the walls of ``n`` processes each running :func:`plain_runs`, started together."""
-    start_at = time.time() + 8.0                  # after every process has loaded and warmed
-    procs = [subprocess.Popen([sys.executable, __file__, '--plain', str(runs), repr(start_at)],
-                              stdout=subprocess.PIPE, text=True) for _ in range(n)]
-    walls = [float(p.communicate()[0].split()[-1]) for p in procs]
-    if any(p.returncode for p in procs):
-        raise SystemExit('bench_sweep.py: a plain process failed')
+class PlainProcesses:
+    """
+    Two plain processes (no Dask, no scheduling), warm, that run item 3's sweep when told.
+
+    Told together, they start within microseconds of each other: what two workers could at
+    best be on this machine, beside the Dask workers in the same minute.
+    """
+
+    def __init__(self, runs: int) -> None:
+        self.procs = [subprocess.Popen([sys.executable, __file__, '--plain', str(runs)],
+                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       text=True) for _ in range(2)]
+        for proc in self.procs:
+            if proc.stdout.readline().strip() != 'ready':
+                raise SystemExit('bench_sweep.py: a plain process did not start')
+
+    def run(self, n: int) -> list[float]:
+        """Return the walls of the first ``n`` processes, each running the sweep, at once."""
+        for proc in self.procs[:n]:
+            proc.stdin.write('go\n')
+            proc.stdin.flush()
+        return [float(proc.stdout.readline()) for proc in self.procs[:n]]
+
+    def __enter__(self) -> 'PlainProcesses':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for proc in self.procs:
+            proc.stdin.close()
+            proc.wait(60)
+
+
+def sweep_scaling(runs: int, rounds: int) -> dict[str, list[float]]:
+    """
+    Return item 3's walls, ``rounds`` of each, the four kinds taking turns within a round.
+
+    One and two Dask workers and the plain processes stay up throughout (idle between their
+    turns), so that a round compares them within a few seconds of each other: this host's
+    speed drifts by a third from one minute to the next (the same sweep on one worker took
+    2.4 s and 3.4 s in consecutive runs).
+    """
+    plan = sweep_plan(runs)
+    walls: dict[str, list[float]] = {'one': [], 'two': [], 'alone': [], 'pair': []}
+    with Executor(workers=1, series=False) as ex1, Executor(workers=2, series=False) as ex2, \
+            PlainProcesses(runs) as plain:
+        for ex, n in ((ex1, 1), (ex2, 2)):
+            ex.run(plan, plan.runs()[:8 * n], lambda r: None)           # workers warm
+        for _ in range(rounds):
+            walls['one'].append(timed(ex1, plan))
+            walls['two'].append(timed(ex2, plan))
+            walls['alone'].append(plain.run(1)[0])
+            walls['pair'].append(max(plain.run(2)))
     return walls
 
 
@@ -141,11 +184,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--runs', type=int, default=1000, help='runs of the Dask sweeps')
     ap.add_argument('--repeat', type=int, default=5, help='60 s runs timed (best of)')
-    ap.add_argument('--plain', nargs=2, metavar=('RUNS', 'START_AT'), help=argparse.SUPPRESS)
+    ap.add_argument('--rounds', type=int, default=3,
+                    help='rounds of item 3, its sweeps taking turns in each (default 3)')
+    ap.add_argument('--plain', type=int, metavar='RUNS', help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.plain:                                 # one of item 3's plain processes
-        print(f'{plain_runs(int(args.plain[0]), float(args.plain[1])):.6f}')
+        plain_worker(args.plain)
         return
+    if args.runs < 1 or args.rounds < 1:
+        ap.error(f'--runs {args.runs} --rounds {args.rounds}: both must be >= 1')
 
     py = best_run(args.repeat, python=True)
     jit = best_run(args.repeat, python=False)
@@ -166,20 +213,21 @@ def main() -> None:
           f'{"met" if ivp / jit >= 20 else "NOT met"}); the same Python loop with the core\'s '
           f'compiled plant step {core:.3f} s: {ivp / core:.1f}x')
 
-    one = sweep_wall(args.runs, 1)
-    two = sweep_wall(args.runs, 2)
-    rt1 = args.runs * 60.0 / one
-    rt2 = args.runs * 60.0 / two / 2
-    print(f'3. sweep of {args.runs} runs of 60 s: 1 worker {one:.1f} s ({rt1:.0f}x real time '
-          f'per core), 2 workers {two:.1f} s ({rt2:.0f}x per core); 2 over 1: {one / two:.2f}x'
-          f'; targets 20000x per core ({"met" if rt2 >= 20000 else "NOT met"}), 1.8x '
-          f'({"met" if one / two >= 1.8 else "NOT met"})')
-    alone, = plain_processes(args.runs, 1)
-    pair = plain_processes(args.runs, 2)
-    print(f'   the host\'s ceiling, the same minute: {args.runs} runs in one plain process '
-          f'{alone:.2f} s; in each of two side by side {pair[0]:.2f} / {pair[1]:.2f} s: two '
-          f'processes at best {2 * alone / max(pair):.2f}x one (Dask\'s two workers: '
-          f'{one / two:.2f}x)')
+    walls = sweep_scaling(args.runs, args.rounds)
+    one, two = median(walls['one']), median(walls['two'])
+    rt1, rt2 = args.runs * 60.0 / one, args.runs * 60.0 / two / 2
+    speedup = [a / b for a, b in zip(walls['one'], walls['two'])]
+    ceiling = [2 * a / b for a, b in zip(walls['alone'], walls['pair'])]
+    per_core = [args.runs * 60.0 / b / 2 for b in walls['two']]
+    print(f'3. sweep of {args.runs} runs of 60 s, {args.rounds} rounds taking turns (medians): '
+          f'1 worker {one:.2f} s ({rt1:.0f}x real time per core), 2 workers {two:.2f} s '
+          f'({rt2:.0f}x per core; rounds {", ".join(f"{r:.0f}" for r in per_core)}); '
+          f'target 20000x per core ({"met" if rt2 >= 20000 else "NOT met"})')
+    print(f'   2 over 1: {median(speedup):.2f}x (rounds {", ".join(f"{r:.2f}" for r in speedup)})'
+          f'; target 1.8x ({"met" if median(speedup) >= 1.8 else "NOT met"}); the host\'s '
+          f'ceiling in the same rounds, two plain processes (no Dask) against one: '
+          f'{median(ceiling):.2f}x (rounds {", ".join(f"{r:.2f}" for r in ceiling)}; one '
+          f'alone {median(walls["alone"]):.2f} s)')
 
     plan = SweepPlan(params_files=('asrc1',), draws=250, perturb=PERTURB, seed=2)
     data, parts = plan.to_dict(), chunks(plan.runs(), 50)     # as a worker gets them
