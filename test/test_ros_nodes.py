@@ -371,8 +371,10 @@ def test_wall_clock_loop_holds_50_hz_and_the_simulator_times_out_a_dead_controll
                    DISCOVERY, 'the loop commanding')
     start = len(arrivals)
     ros.spin_for(2.0)
-    periods = np.diff(arrivals[start:])
-    assert len(periods) > 80
+    assert len(arrivals) - start > 80                      # heard here, 50 a second
+    # the simulator's periods by its own stamps (when it stepped): the arrivals here add this
+    # process's delays on a loaded machine (a p99 of 16.6 ms off once, the soak beside it)
+    periods = np.diff([t for t, _ in efforts[start:]])
     assert np.mean(periods) == pytest.approx(0.02, abs=0.002)
     assert np.percentile(np.abs(periods - 0.02), 99) < 0.015      # loose: a shared CI machine
     ctrl.send_signal(signal.SIGKILL)
