@@ -210,13 +210,27 @@ class Ros2:
                     proc.wait()
         CLOSED.append(self.domain)
         if self._daemon:
+            # `ros2 daemon stop` asks the daemon to shut down and returns; it exits a moment
+            # later (it was still there once when looked for at once)
             self.run('daemon', 'stop', check=False)
             self._daemon = False
-            for pid in daemons([self.domain]):   # a stop that did not reach it
-                try:
-                    os.kill(pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
+            if not _gone(self.domain, 5.0):
+                for pid in daemons([self.domain]):   # a stop that did not reach it
+                    try:
+                        os.kill(pid, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+                _gone(self.domain, 5.0)
+
+
+def _gone(domain: int, timeout: float) -> bool:
+    """Wait up to ``timeout`` s for no daemon of ``domain`` to be left; whether none is."""
+    deadline = time.monotonic() + timeout
+    while daemons([domain]):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
 
 
 def daemons(domains) -> list[int]:

@@ -181,16 +181,22 @@ def test_joint_states_faster_than_the_control_rate(ros):
     ros.spin_for(20.0)
     s1 = loop.states[-1][1]
     rate = sum(1 for t, _, _ in loop.joints if t >= t0) / 20.0
-    # at least 5x the control rate (a slow host's Python simulator reached 336 Hz of its 5 kHz
-    # once; 500 Hz was asked before)
-    assert rate > 5 * 50.0, f'the simulator published only {rate:.0f} Hz'
+    # a flood: more than twice the control rate, so that samples come closer than T/2 (how
+    # close depends on the host: its Python simulator reached 645 Hz when idle, 336 Hz in a
+    # slow hour, 228 Hz beside two CPU burners)
+    assert rate > 2 * 50.0, f'the simulator published only {rate:.0f} Hz'
     # the law integrates the true elapsed time: 20 s of adaptation in 20 s (not 830 s)
     wall = loop.states[-1][0] - loop.states[-len(loop.since(t0)) - 1][0]
     assert s1['t'] - s0['t'] == pytest.approx(wall, rel=0.1)
-    # at most one law step per half period; most samples skipped, not stepped (how many arrive
-    # depends on the machine's load: the simulator publishes at up to 5 kHz)
-    steps = len(loop.since(t0))
-    assert s1['skipped_samples'] - s0['skipped_samples'] > 2 * steps
+    # at most one law step per half period: the stamps it stepped on are >= T/2 = 10 ms apart,
+    # and the samples between them were skipped, not stepped. How many reach the controller's
+    # callback depends on the machine's load (1621 skipped beside 1249 steps on a slow host,
+    # twice as many skipped on a quiet one), so the count is only asked to be more than none.
+    after = loop.since(t0)
+    steps = len(after)
+    gaps = [b['_stamp'] - a['_stamp'] for a, b in zip(after, after[1:])]
+    assert min(gaps) >= 0.010 - 1e-6, sorted(gaps)[:5]
+    assert s1['skipped_samples'] - s0['skipped_samples'] > 0
     assert steps <= 2 * 50 * 20 * 1.1
     assert loop.rms_e(t0 + 10.0, t0 + 20.0) <= BOUND
     assert_healthy(loop)
