@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import pytest
@@ -35,41 +36,78 @@ def ros():
     session.close()
 
 
+def pytest_configure(config):
+    """One folder for the soak of this run, which the xdist workers inherit (they start later)."""
+    if 'ASRC_SOAK_DIR' not in os.environ:
+        os.environ['ASRC_SOAK_DIR'] = tempfile.mkdtemp(prefix='asrc_soak_')
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_collection_modifyitems(session, config, items):
-    """Start the soak now if it was selected, in its own domain, and judge it last."""
+    """
+    Start the soak now if it was selected, in its own domain, and judge it last.
+
+    Every xdist worker collects every test: the first to create ``started`` in the run's soak
+    folder starts the soak, and waits for it at its end; any worker may judge it.
+    """
     soak = [item for item in items if item.get_closest_marker('soak')]
     if not soak:
         return
     items[:] = [item for item in items if item not in soak] + soak
+    folder = Path(os.environ['ASRC_SOAK_DIR'])
+    _soak['out'] = out = folder / 'soak.json'
+    try:
+        os.close(os.open(folder / 'started', os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return                                   # another worker's
     from rosutil import RosSession
-    out = Path(tempfile.mkdtemp(prefix='asrc_soak_')) / 'soak.json'
     log = open(out.with_suffix('.log'), 'w')
     driver = Path(__file__).resolve().parent / 'soak_driver.py'
     _soak['proc'] = subprocess.Popen(
         [sys.executable, str(driver), '--domain', str(RosSession.next_domain()),
          '--duration', str(SOAK_SECONDS), '--out', str(out)],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
-    _soak['out'] = out
 
 
 @pytest.fixture
 def soak():
-    """Return the soak driver started at collection: its process and its result file."""
-    if 'proc' not in _soak:
+    """Return a wait for the soak started at collection, its result file and its length."""
+    if 'out' not in _soak:
         pytest.skip('the soak starts only when collected with the session')
-    return _soak['proc'], _soak['out'], SOAK_SECONDS
+    out, proc = _soak['out'], _soak.get('proc')
+
+    def wait(timeout: float) -> None:
+        if proc is not None:
+            proc.wait(timeout=timeout)
+            return
+        deadline = time.monotonic() + timeout   # started by another worker
+        while not out.exists():
+            assert time.monotonic() < deadline, f'no soak result in {out} after {timeout:g} s'
+            time.sleep(1.0)
+    return wait, out, SOAK_SECONDS
 
 
 def pytest_sessionfinish(session, exitstatus):
-    """No soak outlives the session (an interrupted run)."""
+    """
+    End the soak this process started: wait for it, or stop it if the run was interrupted.
+
+    (A worker whose share of the tests ends first must not take the soak with it.)
+    """
     proc = _soak.get('proc')
-    if proc is not None and proc.poll() is None:
-        proc.terminate()
+    if proc is None or proc.poll() is not None:
+        return
+    worker = hasattr(session.config, 'workerinput')     # the others may not be done
+    if worker and exitstatus != pytest.ExitCode.INTERRUPTED and not session.shouldfail:
         try:
-            proc.wait(30)
+            proc.wait(SOAK_SECONDS + 180)
+            return
         except subprocess.TimeoutExpired:
-            proc.kill()
+            pass
+    proc.terminate()
+    try:
+        proc.wait(30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import subprocess
@@ -15,18 +14,18 @@ import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 
-#: ROS_DOMAIN_IDs are handed out in blocks of BLOCK, one block per pytest process, claimed
-#: with an exclusive lock on a file so that two runs at once (two CI jobs, a developer's run
-#: beside CI) never share a domain; a test takes the next domain of its process's block
-BLOCK = 100
+#: ROS_DOMAIN_IDs are handed out in blocks of BLOCK, claimed by a pytest process (each xdist
+#: worker is one) with an exclusive lock on a file, so that two runs at once (two CI jobs, a
+#: developer's run beside CI) and the two workers of one never share a domain; a test takes
+#: the next domain of its process's block, and a process whose block is used up claims another
+BLOCK = 50
 _FIRST = 10                    # 0 .. 9 stay free for the user's own nodes
-_BLOCKS = 2                    # domains up to 209: Fast DDS ports stay below 65535
-_lock = None
+_BLOCKS = 4                    # domains up to 209: Fast DDS ports stay below 65535
+_locks: list = []
 
 
-def _claim_block() -> itertools.count:
+def _claim_block() -> range:
     import fcntl
-    global _lock
     folder = Path(tempfile.gettempdir()) / 'asrc_ros_domains'
     folder.mkdir(exist_ok=True)
     for block in range(_BLOCKS):
@@ -36,21 +35,21 @@ def _claim_block() -> itertools.count:
         except OSError:
             fh.close()
             continue
-        _lock = fh                              # held until this process ends
-        return itertools.count(_FIRST + block * BLOCK)
-    raise RuntimeError(f'all {_BLOCKS} blocks of ROS domain ids are in use by other test runs')
+        _locks.append(fh)                       # held until this process ends
+        return range(_FIRST + block * BLOCK, _FIRST + (block + 1) * BLOCK)
+    raise RuntimeError(f'all {_BLOCKS} blocks of {BLOCK} ROS domain ids are in use by other '
+                       f'test processes (this one has {len(_locks)})')
 
 
-_DOMAINS = None
+_DOMAINS = iter(())
 
 
 def _next() -> int:
     global _DOMAINS
-    if _DOMAINS is None:
-        _DOMAINS = _claim_block()
-    domain = next(_DOMAINS)
-    if (domain - _FIRST) % BLOCK == BLOCK - 1:
-        raise RuntimeError('this test run used up its block of ROS domain ids')
+    domain = next(_DOMAINS, None)
+    if domain is None:
+        _DOMAINS = iter(_claim_block())
+        domain = next(_DOMAINS)
     return domain
 
 

@@ -141,7 +141,9 @@ def main() -> int:
     except BaseException as exc:  # noqa: BLE001 - whatever happens, say it in the result
         result['problems'].append(f'{type(exc).__name__}: {exc}')
     finally:
-        args.out.write_text(json.dumps(result, indent=1))
+        part = args.out.with_suffix('.part')      # whole or not at all: another process
+        part.write_text(json.dumps(result, indent=1))   # may be waiting for it
+        part.replace(args.out)
         ros.close()
     return 0
 

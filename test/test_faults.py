@@ -158,11 +158,21 @@ def test_one_joint_state_stamped_far_in_the_future(ros):
     loop.start()
     pub = ros.node.create_publisher(JointState, 'joint_states', 10)
     ros.spin_until(lambda: pub.get_subscription_count() >= 2, 10.0, 'the controller')
-    last = loop.states[-1][1]
-    before = last['reanchors']              # a loaded machine may have paused the loop already
-    pub.publish(joint_state((2 ** 31 - 1) * 1_000_000_000, q=(last['q_r'], last['q_l']),
-                            w=(last['q_dot_r'], last['q_dot_l'])))
-    t_bad = time.monotonic()
+    far = 2 ** 31 - 1
+    # the controller keeps only the newest sample: one that a simulator's sample overwrote
+    # before the callback took it (a loaded machine, once) never reached the law; send the
+    # fault again until the controller has answered it (its stamp is in ~/state)
+    for attempt in range(5):
+        last = loop.states[-1][1]
+        before = last['reanchors']          # a loaded machine may have paused the loop already
+        pub.publish(joint_state(far * 1_000_000_000, q=(last['q_r'], last['q_l']),
+                                w=(last['q_dot_r'], last['q_dot_l'])))
+        t_bad = time.monotonic()
+        ros.spin_for(1.0)
+        if any(s['_stamp'] >= far for s in loop.since(t_bad)):
+            break
+    else:
+        raise AssertionError('the far-future stamp never reached the controller in 5 tries')
     assert_recovers(loop, t_bad)
     assert_healthy(loop)
     after = loop.since(t_bad)

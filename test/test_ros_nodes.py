@@ -552,8 +552,12 @@ def test_clock_and_a_timer_controller_on_sim_time(ros):
     assert stamps[0] < 5.0
     np.testing.assert_allclose(np.diff(stamps[:50]), 0.02, atol=1e-9)
     assert set(np.round(stamps[:50], 9)) <= set(np.round(clocks, 9))
-    # the timer-mode controller stamps with its node clock, which follows /clock
-    assert max(states) <= max(clocks) + 1e-9 and min(states) < 5.0
+    # the timer-mode controller stamps with its node clock, which follows /clock: each stamp
+    # is one of the clock's values (this node's /clock may lag the controller's by a tick:
+    # wait until it has the newest one stamped)
+    stamped = [t for t in states if t >= min(clocks)]
+    ros.spin_until(lambda: max(clocks) >= max(stamped), 5.0, 'the /clock the controller had')
+    assert set(np.round(stamped, 9)) <= set(np.round(clocks, 9)) and min(states) < 5.0
 
 
 def test_asrc_experiment_paper_records_every_run_replaces_old_bags_and_reports(tmp_path):
@@ -631,8 +635,15 @@ def test_monitoring_topics_decimate_and_the_simulator_reports_its_timeliness(ros
     ros.spin_for(3.0)
     n_js, n_state, n_odom, n_tau = (len(x) - n for x, n in zip((js, states, odom, torques), n0))
     assert n_js > 100 and n_tau > 100                   # the loop itself at 50 Hz
-    assert n_state == pytest.approx(n_js / 5, abs=3)    # every fifth sample
-    assert n_odom == pytest.approx(n_js / 5, abs=3)
+    assert n_state < n_js / 3 and n_odom < n_js / 3     # decimated (1/5), not every sample
+
+    def periods(msgs):
+        return np.diff([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in msgs])
+    # every fifth sample, by the samples' own stamps: how many arrive here in 3 s depends on
+    # this process's load (24 states beside 146 samples once, another test's loop beside it)
+    assert np.median(periods(js[n0[0]:])) == pytest.approx(0.02, rel=0.1)
+    assert np.median(periods(states[n0[1]:])) == pytest.approx(0.1, rel=0.1)
+    assert np.median(periods(odom[n0[2]:])) == pytest.approx(0.1, rel=0.1)
     values = {kv.key: int(kv.value) for kv in diags[-1].values}
     assert values['periods'] > 100
     assert values['answered_periods'] + values['late_periods'] > 100

@@ -17,8 +17,8 @@ from test_faults import BOUND
 @pytest.mark.soak
 @pytest.mark.timeout(0)
 def test_five_minutes_of_faults_without_growth_or_loss_of_control(soak):
-    proc, out, seconds = soak
-    proc.wait(timeout=seconds + 180)
+    wait, out, seconds = soak
+    wait(seconds + 180)
     result = json.loads(out.read_text())
     assert not result['problems'], result['problems']
     assert result['duration'] >= seconds
