@@ -504,6 +504,29 @@ def test_a_simulator_waiting_for_a_controller_waits_for_its_commands_too(ros):
     assert 'publisher has matched' not in first[0] and 'free-running' in first[0]
 
 
+def test_a_waiting_simulator_holds_its_first_sample_until_a_command_arrives(ros):
+    # a controller whose commands reach the simulator only 1.5 s after its samples reach the
+    # controller (a restarted simulator's command reader matched the controller's writer
+    # 2.6 s late once): the robot does not step, and the reference does not run, meanwhile
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
+    pub = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
+    samples = []
+    ros.node.create_subscription(JointState, 'joint_states', lambda m: samples.append(
+        (time.monotonic(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
+         list(m.position))), QOS)
+    ros.spin_until(lambda: samples, DISCOVERY, 'the first joint state')
+    ros.spin_for(1.5)
+    t_cmd = time.monotonic()
+    pub.publish(Float64MultiArray(data=[5.0, 5.0]))
+    ros.spin_until(lambda: len({s for _, s, _ in samples}) > 10, 5.0, 'the plant stepping')
+    held = [(stamp, q) for t, stamp, q in samples if t < t_cmd]
+    assert len(held) > 40                                # 1.5 s at 50 Hz: sent again ...
+    assert all(h == held[0] for h in held)              # ... unchanged: one sample
+    after = [stamp for t, stamp, _ in samples if t > t_cmd + 0.1]
+    assert after[0] > held[0][0] and np.all(np.diff(after) > 0)      # then it steps
+    assert 'the first command arrived' in Path(sim.log_path).read_text()
+
+
 def test_simulator_parameters_live(ros):
     ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 5}})
     client = AsyncParameterClient(ros.node, 'asrc_simulator')

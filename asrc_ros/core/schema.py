@@ -67,8 +67,9 @@ class SimulatorNodeParams:
                                 'nodes).', read_only=True)
     wait_for_subscribers: int = param(1, 'integer', 'Start stepping once joint_states has this '
                                       'many subscribers and, if any, a wheel_torques publisher '
-                                      'has matched (at most 5 s more).', lo=0, hi=1000,
-                                      read_only=True)
+                                      'has matched (at most 5 s more) and its first command '
+                                      'has arrived (the first sample sent again until then, '
+                                      'at most 5 s).', lo=0, hi=1000, read_only=True)
     duration: float = param(0.0, 'double', 'Stop stepping after this much simulated time; 0: '
                             'run until stopped.', lo=0.0, hi=1e7, unit='s', read_only=True)
     monitor_rate_hz: float = param(0.0, 'double', 'Rate of odom, ground_truth and ~/payload, '

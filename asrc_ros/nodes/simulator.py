@@ -27,7 +27,14 @@ Topic names are relative (:mod:`asrc_ros.contract`), so a namespace moves the wh
 Free-running (default): a timer at ``rate_hz`` on the node clock steps the plant with the last
 command, by the wall time elapsed since its last step, so the plant keeps the time its stamps
 (the node clock) show even when the timer is late or cannot keep up (with ``publish_clock`` it
-steps one period a tick and /clock tells the time). Lockstep (``lockstep: true``): after
+steps one period a tick and /clock tells the time). Waiting for a controller
+(``wait_for_subscribers``, wall-clock stamps), the first JointState is sent again, unchanged,
+every period until a command has arrived, and only then does the plant step: the controller's
+writer can match this node's command reader seconds after this node's readers and writers
+have matched its own (DDS discovery, one restart in six here: the robot stood 2.6 s while
+the reference ran on, and tracked 3.9 rad off 3 s later), and it answers a repeated sample
+again without advancing its law. After ``MATCH_WAIT`` (5 s) without one the plant steps
+anyway, with a warning. Lockstep (``lockstep: true``): after
 publishing the JointState of ``t_k`` the node waits for the command that answers it (matched on
 the stamp in the command's layout label), steps to ``t_k+1`` and publishes again, so a run is
 deterministic and as fast as the two processes allow. A JointState not answered within 0.2 s is
@@ -123,6 +130,9 @@ class AsrcSimulator(Node):
         self._started = False
         self._done = False
         self._tick_wall = 0.0                 # free-running: when the plant last stepped
+        # free-running, waiting for a controller: the first sample is held (sent again) until
+        # a command has arrived, from this wall time on
+        self._hold_since: float | None = None
         self._tick_at = 0.0                   # ... on the step timer's clock [s]
         self._tick_on_ros = False             # ... which was ROS time (a /clock)
         self._step_clock = self.get_clock()    # the timers' clock (use_sim_time switches it)
@@ -249,6 +259,9 @@ class AsrcSimulator(Node):
         self._start_timer.cancel()
         self._tick_wall = time.monotonic()
         self._tick_at, self._tick_on_ros = self._timer_now(self._tick_wall)
+        if self._config.wait_for_subscribers > 0 and not self._sim_stamps and \
+                self._cmd_sub.get_publisher_count() > 0:
+            self._hold_since = self._tick_wall  # a controller is there: its first command
         self._publish()
 
     def _on_command(self, msg: Float64MultiArray) -> None:
@@ -294,6 +307,8 @@ class AsrcSimulator(Node):
             self.overrun_periods += 1
             self._step_timer.reset()
         self._tick_at, self._tick_on_ros = at, on_ros
+        if self._hold_since is not None and self._holding(now):
+            return
         # stamped with the wall clock, the plant keeps real time: it steps by the time since
         # its last step (a late or slow timer does not slow the robot down; at most
         # command_timeout at once); with /clock it defines time itself, one period a tick
@@ -314,6 +329,27 @@ class AsrcSimulator(Node):
             else:
                 self.late_periods += 1
         self._advance(cmd, dt)
+
+    def _holding(self, now: float) -> bool:
+        """Whether the first sample is still held: no command yet (at most MATCH_WAIT)."""
+        waited = now - self._hold_since
+        if self._cmd_wall == -math.inf and waited < MATCH_WAIT:
+            self._send_js(self._js)               # the first sample again, unchanged
+            self.resent += 1
+            self._tick_wall = now
+            if waited > 1.0:
+                self.get_logger().warn('waiting for the first command on wheel_torques (its '
+                                       'writer has not matched this reader yet)',
+                                       throttle_duration_sec=5.0)
+            return True
+        if self._cmd_wall == -math.inf:
+            self.get_logger().warn(f'stepping although no command has arrived within '
+                                   f'{MATCH_WAIT:g} s')
+        elif waited > 2.5 * self._period:
+            self.get_logger().info(f'the first command arrived {waited:.2f} s after the first '
+                                   'sample: stepping from now')
+        self._hold_since = None
+        return False
 
     def _publish_diagnostics(self) -> None:
         """Publish the loop's timeliness on /diagnostics (rqt_robot_monitor, bench_ros.py).
