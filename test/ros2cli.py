@@ -52,18 +52,27 @@ NOT_YET = ('Node not found', 'Unable to find node', 'does not appear to be publi
 
 
 def find_ros2() -> tuple[Path | None, str]:
-    """Return the ``ros2`` executable to test with, and how it was found (or why there is none)."""
+    """
+    Return the ``ros2`` executable to test with, and how it was found (or why there is none).
+
+    The install holds a lock on a file of the environment: the two xdist workers (or two
+    runs) never install at once, nor take a half-installed ``ros2``.
+    """
+    import fcntl
     exe = BIN / 'ros2'
-    if exe.exists():
-        return exe, f'ros2 of {sys.prefix}'
     wheels = Path(os.environ.get('ASRC_ROS2CLI', ROOT.parent / 'shared' / 'ros2cli'))
     installer = wheels / 'install'
-    if installer.is_file():
-        proc = subprocess.run([str(installer), sys.prefix], capture_output=True, text=True,
-                              timeout=600, stdin=subprocess.DEVNULL)
-        if proc.returncode != 0 or not exe.exists():
-            raise RuntimeError(f'{installer} {sys.prefix} failed:\n{proc.stdout}{proc.stderr}')
-        return exe, f'installed from {wheels}'
+    with open(Path(sys.prefix) / '.asrc_ros2cli.lock', 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if exe.exists():
+            return exe, f'ros2 of {sys.prefix}'
+        if installer.is_file():
+            proc = subprocess.run([str(installer), sys.prefix], capture_output=True,
+                                  text=True, timeout=600, stdin=subprocess.DEVNULL)
+            if proc.returncode != 0 or not exe.exists():
+                raise RuntimeError(f'{installer} {sys.prefix} failed:\n{proc.stdout}'
+                                   f'{proc.stderr}')
+            return exe, f'installed from {wheels}'
     on_path = shutil.which('ros2')
     if on_path:
         return Path(on_path), f'ros2 on PATH ({on_path})'

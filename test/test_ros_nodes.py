@@ -470,9 +470,13 @@ def test_a_flat_name_of_0_1_is_taken_as_its_name_now_with_one_warning():
 
 
 def test_launch_file_compiles_and_builds_when_launch_is_installed():
+    import importlib
     import py_compile
     path = Path(__file__).resolve().parents[1] / 'launch' / 'asrc_sim.launch.py'
     py_compile.compile(str(path), doraise=True)
+    from ros2cli import find_ros2                      # installs launch_ros with ros2cli
+    find_ros2()                                        # (test_ros2cli.py may not have yet)
+    importlib.invalidate_caches()
     pytest.importorskip('launch_ros', reason='launch_ros is not pip-installable here')
     import importlib.util
     spec = importlib.util.spec_from_file_location('asrc_sim_launch', path)
