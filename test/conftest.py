@@ -37,9 +37,13 @@ def ros():
 
 
 def pytest_configure(config):
-    """One folder for the soak of this run, which the xdist workers inherit (they start later)."""
+    """Name one folder for the soak of this run; the xdist workers inherit it (they start later).
+
+    It is made only when the soak is collected.
+    """
     if 'ASRC_SOAK_DIR' not in os.environ:
-        os.environ['ASRC_SOAK_DIR'] = tempfile.mkdtemp(prefix='asrc_soak_')
+        os.environ['ASRC_SOAK_DIR'] = str(Path(tempfile.gettempdir()) /
+                                          f'asrc_soak_{os.getpid()}_{time.time_ns()}')
 
 
 @pytest.hookimpl(trylast=True)
@@ -55,6 +59,7 @@ def pytest_collection_modifyitems(session, config, items):
         return
     items[:] = [item for item in items if item not in soak] + soak
     folder = Path(os.environ['ASRC_SOAK_DIR'])
+    folder.mkdir(exist_ok=True)
     _soak['out'] = out = folder / 'soak.json'
     try:
         os.close(os.open(folder / 'started', os.O_CREAT | os.O_EXCL | os.O_WRONLY))
