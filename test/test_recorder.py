@@ -255,16 +255,21 @@ def test_a_live_parameter_change_is_in_the_bag_and_the_start_values_in_its_metad
     client = AsyncParameterClient(ros.node, 'asrc_controller')
     ros.spin_until(client.services_are_ready, 10.0, 'the controller')
     # a change made before the recorder matched the controller's writer would be lost: change
-    # until one is on disk (the recorder's /diagnostics count), the last one to 0.3
+    # until one is on disk (the recorder's /diagnostics count, at 1 Hz: 1.2 s after a change
+    # it has it), the last one to 0.3. At least one change: a node's start-up event (its
+    # parameters declared) may be on disk already (one was, once, before any change)
     values = iter([0.4, 0.3] * 20)
-    while written.get('/parameter_events', 0) < 1:
+    while True:
         value = next(values)
         assert ros.call(lambda: client.set_parameters(
             [Parameter('asrc.varpi', value=value)])).results[0].successful
-        ros.spin_for(0.6)
+        ros.spin_for(1.2)
+        if written.get('/parameter_events', 0) >= 1:
+            break
     if value != 0.3:
+        n = written['/parameter_events']
         ros.call(lambda: client.set_parameters([Parameter('asrc.varpi', value=0.3)]))
-        ros.spin_until(lambda: written.get('/parameter_events', 0) >= 2, 10.0, 'the last one')
+        ros.spin_until(lambda: written['/parameter_events'] > n, 10.0, 'the last one')
     rec.send_signal(signal.SIGINT)
     assert rec.wait(20) == 0
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
