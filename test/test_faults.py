@@ -162,7 +162,7 @@ def test_one_joint_state_stamped_far_in_the_future(ros):
     # the controller keeps only the newest sample: one that a simulator's sample overwrote
     # before the callback took it (a loaded machine, once) never reached the law; send the
     # fault again until the controller has answered it (its stamp is in ~/state)
-    for attempt in range(5):
+    for _ in range(5):
         last = loop.states[-1][1]
         before = last['reanchors']          # a loaded machine may have paused the loop already
         pub.publish(joint_state(far * 1_000_000_000, q=(last['q_r'], last['q_l']),
