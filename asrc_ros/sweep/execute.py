@@ -24,6 +24,9 @@ __all__ = ['default_workers', 'chunk_size', 'chunks', 'Executor', 'execute', 'WO
 
 OnDone = Callable[[list], None]
 
+#: where the local cluster listens, all of it
+LOOPBACK = '127.0.0.1'
+
 
 #: glibc's heap for our local workers. Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_`` to 64 KiB,
 #: which also fixes the mmap threshold at 128 KiB: every run's 1.4 MB table was then mapped
@@ -104,11 +107,15 @@ class Executor:
                     # lines of traceback on the terminal (seen once in CI)
                     # no dashboard; the scheduler's HTTP routes (health, metrics) on a free
                     # port, not on 8787: a second sweep at once warned "Port 8787 is already
-                    # in use" on the terminal (seen when a test ran beside another sweep)
+                    # in use" on the terminal (seen when a test ran beside another sweep).
+                    # Every socket on loopback: the comms, and those routes too (':0' put
+                    # them on 0.0.0.0, so any host could reach them; docs/security.md)
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                                processes=True, dashboard_address=None,
-                                                scheduler_kwargs={'dashboard': False,
-                                                                  'dashboard_address': ':0'},
+                                                processes=True, host=LOOPBACK,
+                                                dashboard_address=None,
+                                                scheduler_kwargs={
+                                                    'dashboard': False,
+                                                    'dashboard_address': f'{LOOPBACK}:0'},
                                                 silence_logs=logging.CRITICAL)
             finally:
                 if main:
