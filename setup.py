@@ -10,7 +10,7 @@ PACKAGE = 'asrc_ros'
 DATA_FILES = [
     ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
     (f'share/{PACKAGE}', ['package.xml']),
-    (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+    (f'share/{PACKAGE}/config', glob('config/*.yaml') + glob('config/*.xml')),
     (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
 ]
 # A wheel (pip) puts console scripts in bin/, where `ros2 run` does not look; ship small

@@ -31,6 +31,9 @@ import time
 
 import yaml
 
+# its import sets up DDS for this process and the nodes it starts: on loopback alone under
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, the package's default (asrc_ros/dds.py)
+import asrc_ros  # noqa: F401
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration

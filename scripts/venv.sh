@@ -59,3 +59,6 @@ for exe in "$ROOT"/resource/exec/*; do
 done
 PYTHON="$VENV/bin/python"
 export PATH="$VENV/bin:$PATH"
+# ... and on loopback alone: under LOCALHOST, the package's Fast DDS profile (asrc_ros/dds.py),
+# exported for the ros2 commands too (our own processes set it up by themselves)
+eval "$(PYTHONPATH="$ROOT${PYTHONPATH:+:$PYTHONPATH}" "$PYTHON" -c 'from asrc_ros.dds import main; main()')"

@@ -16,6 +16,10 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+# ... on loopback alone: the package's Fast DDS profile, for the ros2 commands too
+from asrc_ros.dds import localhost_profile  # noqa: E402
+
+localhost_profile(os.environ)
 # a suite started in the background of a non-interactive shell (``./scripts/test &``) inherits
 # SIGINT ignored, and so does every process it starts: ``ros2 launch`` then never stops on the
 # Ctrl-C the tests send (four launch tests failed so). Take it back, for us and our children

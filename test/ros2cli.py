@@ -28,6 +28,8 @@ import sys
 import time
 from pathlib import Path
 
+from asrc_ros.dds import localhost_profile
+
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 #: verbs that accept --no-daemon (the others never use the daemon)
@@ -98,6 +100,7 @@ class Ros2:
                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                         AMENT_PREFIX_PATH=os.pathsep.join(p for p in (sys.prefix, ament) if p),
                         PATH=f'{BIN}{os.pathsep}{os.environ.get("PATH", "")}')
+        localhost_profile(self.env)            # on loopback alone (asrc_ros/dds.py)
         self.procs: list[subprocess.Popen] = []
         #: whether the graph verbs use a daemon, and whether it was started
         self.use_daemon = daemon

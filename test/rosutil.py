@@ -14,6 +14,8 @@ import rclpy
 import yaml
 from rclpy.executors import SingleThreadedExecutor
 
+from asrc_ros.dds import localhost_profile
+
 #: ROS_DOMAIN_IDs are handed out in blocks of BLOCK, claimed by a pytest process (each xdist
 #: worker is one) with an exclusive lock on a file, so that two runs at once (two CI jobs, a
 #: developer's run beside CI) and the two workers of one never share a domain; a test takes
@@ -65,6 +67,7 @@ class RosSession:
         self.domain = self.next_domain() if domain is None else domain
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain),
                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        localhost_profile(self.env)            # on loopback alone (asrc_ros/dds.py)
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=self.domain)
         self.executor = SingleThreadedExecutor(context=self.context)

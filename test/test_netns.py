@@ -28,6 +28,8 @@ import pytest
 
 from rosutil import RosSession
 
+from asrc_ros.dds import localhost_profile
+
 pytestmark = pytest.mark.skipif(
     not hasattr(os, 'geteuid') or os.geteuid() != 0 or shutil.which('ip') is None,
     reason='needs root and iproute2 (ip netns, veth) to make the test hosts')
@@ -83,9 +85,11 @@ class Hosts:
         self._ip('-n', self.hub, 'link', 'set', self.hub_if[role], 'up' if up else 'down')
 
     def env(self, domain: int) -> dict:
-        return dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                    ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                    ROS_STATIC_PEERS=';'.join(self.addr.values()))
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
+                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                   ROS_STATIC_PEERS=';'.join(self.addr.values()))
+        localhost_profile(env)   # static peers: rmw's own LOCALHOST, not the loopback profile
+        return env
 
     def run(self, role: str, args: list[str], env: dict, log: Path) -> subprocess.Popen:
         proc = subprocess.Popen(['ip', 'netns', 'exec', self.ns[role], *args], env=env,
