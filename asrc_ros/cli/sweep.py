@@ -10,7 +10,8 @@ Examples
     asrc_sweep --params-file pioneer3 --compare asrc1,asmc,pid --monte-carlo 100 \\
                --perturb pioneer3.base_mass=20% --perturb pioneer3.coulomb_friction=50% \\
                --seed 1 --out sweeps/robustness
-    asrc_sweep ... --scheduler tcp://10.0.0.5:8786      # an existing Dask cluster
+    asrc_sweep ... --scheduler tls://10.0.0.5:8786 --tls-ca ca.pem \\
+               --tls-cert client.pem --tls-key client.key   # an existing Dask cluster, TLS
 
 Every run is ``asrc_run`` with its parameters (the same call, the same metrics); the table
 has one row per run: its number, law, grid point, draw and drawn values, every metric of
@@ -21,6 +22,7 @@ has one row per run: its number, law, grid point, draw and drawn values, every m
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shlex
 import sys
@@ -32,6 +34,7 @@ from ..core.errors import AsrcError
 from ..core.experiment import run
 from ..sweep.execute import Executor, default_workers
 from ..sweep.plan import Axis, Perturbation, Range, SweepPlan
+from ..sweep.remote import connection_security, parse_scheduler
 from ..sweep.runner import DEFAULT_BOUND_RAD, primary_metric
 from ..sweep.tune import SAMPLERS
 from ..sweep.store import SweepStore
@@ -81,7 +84,18 @@ def _parser() -> argparse.ArgumentParser:
                     help='local Dask worker processes (default: the cores, '
                          f'{default_workers()} here); 0 runs in this process')
     ap.add_argument('--scheduler', metavar='ADDRESS',
-                    help='run on this Dask scheduler (tcp://host:8786) instead')
+                    help='run on this Dask scheduler instead: tls://HOST:PORT with --tls-* (or '
+                         'the Dask configuration\'s TLS); tcp:// only on loopback, or with '
+                         '--insecure')
+    ap.add_argument('--tls-ca', metavar='PEM',
+                    help='the CA that signed the cluster\'s certificates (tls:// --scheduler)')
+    ap.add_argument('--tls-cert', metavar='PEM', help='this client\'s certificate, signed by '
+                                                      'a CA the cluster trusts')
+    ap.add_argument('--tls-key', metavar='PEM',
+                    help='its private key (unless the certificate file holds it)')
+    ap.add_argument('--insecure', action='store_true',
+                    help='allow a plain tcp:// --scheduler on another host (unauthenticated, '
+                         'unencrypted: anyone who reaches it can run code on its workers)')
     ap.add_argument('--scheduler-timeout', type=float, default=10.0, metavar='S',
                     help='seconds to wait for --scheduler to answer (default 10)')
     ap.add_argument('--chunk', type=int, default=None, metavar='N',
@@ -192,7 +206,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail(PROG, f'--bound {args.bound:g}: must be > 0')
     if not args.scheduler_timeout > 0.0:
         return fail(PROG, f'--scheduler-timeout {args.scheduler_timeout:g}: must be > 0')
+    security, scheduler = None, None
     try:
+        if args.scheduler is not None:
+            address = parse_scheduler(args.scheduler)
+            security, warning = connection_security(
+                address, ca=args.tls_ca, cert=args.tls_cert, key=args.tls_key,
+                insecure=args.insecure)
+            scheduler = address.url
+            if warning:
+                print(f'{PROG}: warning: {warning}', file=sys.stderr)
+        else:
+            tls = [o for o in ('tls_ca', 'tls_cert', 'tls_key') if getattr(args, o)]
+            if tls:
+                raise AsrcError(f'--{tls[0].replace("_", "-")}: only with --scheduler '
+                                'tls://HOST:PORT')
         plan = _plan(args)
         preflight(plan)
         specs = [] if plan.trials else plan.runs()
@@ -200,10 +228,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = Path(args.out) if args.out else \
             Path('sweeps') / time.strftime('%Y%m%d-%H%M%S')
         store = SweepStore(out)
+    except AsrcError as exc:
+        return fail(PROG, str(exc))
+    # the cluster first: a scheduler that is unreachable or refuses the certificate leaves no
+    # trace in --out
+    cluster = contextlib.ExitStack()
+    try:
+        ex = cluster.enter_context(Executor(
+            workers=workers, scheduler=scheduler, chunk=args.chunk, series=not args.no_series,
+            bound=args.bound, timeout=args.scheduler_timeout, security=security))
         store.open(plan)
         done = store.done()
     except AsrcError as exc:
+        cluster.close()
         return fail(PROG, str(exc))
+    except KeyboardInterrupt:
+        cluster.close()
+        print(f'{PROG}: interrupted before the first run; nothing written', file=sys.stderr)
+        return 130
     from tqdm import tqdm
     bar = tqdm(total=total, initial=len(done), unit='run', file=sys.stderr, desc=PROG,
                disable=args.json or not sys.stderr.isatty(), dynamic_ncols=True)
@@ -217,9 +259,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     code, interrupted, tuning = 0, False, None
     try:
-        with Executor(workers=workers, scheduler=args.scheduler, chunk=args.chunk,
-                      series=not args.no_series, bound=args.bound,
-                      timeout=args.scheduler_timeout) as ex:
+        with cluster:
             if plan.trials:
                 from ..sweep.tune import tune
                 tuning = tune(plan, store, lambda s: ex.run(plan, s, on_done),

@@ -66,15 +66,17 @@ class Executor:
     Where chunks run, kept open across calls (a tuning runs one generation per call).
 
     ``workers`` 0 runs in this process; N > 0 starts a local Dask cluster of N single-threaded
-    worker processes; ``scheduler`` (``tcp://host:8786``) uses a running cluster instead. Use
-    it as a context manager: the cluster it started stops on exit.
+    worker processes; ``scheduler`` (``tls://host:8786``, with ``security``, a
+    :class:`distributed.Security`; see :mod:`.remote`) uses a running cluster instead. Use it
+    as a context manager: the cluster it started stops on exit.
     """
 
     def __init__(self, *, workers: int = 0, scheduler: str | None = None,
                  chunk: int | None = None, series: bool = True,
-                 bound: float = DEFAULT_BOUND_RAD, timeout: float = 10.0) -> None:
+                 bound: float = DEFAULT_BOUND_RAD, timeout: float = 10.0,
+                 security=None) -> None:
         self.workers, self.scheduler, self.chunk = workers, scheduler, chunk
-        self.timeout = timeout
+        self.timeout, self.security = timeout, security
         self.series, self.bound = series, bound
         self.client = self.cluster = None
 
@@ -85,10 +87,12 @@ class Executor:
         from dask.distributed import Client, LocalCluster
         if self.scheduler:
             try:
-                self.client = Client(self.scheduler, timeout=f'{self.timeout}s')
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise AsrcError(f'--scheduler {self.scheduler}: cannot reach the Dask '
-                                f'scheduler ({exc})') from None
+                self.client = Client(self.scheduler, timeout=f'{self.timeout}s',
+                                     security=self.security)
+            except Exception as exc:
+                # every failure in one line: TLS refused, nothing there, and a peer that is no
+                # Dask scheduler (its answer read as a 3 EiB frame once: MemoryError)
+                raise AsrcError(_refused(self.scheduler, exc)) from None
         else:
             # Ctrl-C reaches the terminal's whole process group: the workers ignore it (they
             # inherit that from here) and the driver alone stops, closing the cluster
@@ -160,6 +164,17 @@ class Executor:
         except BaseException:
             self.client.cancel(futures)
             raise
+
+
+def _refused(address: str, exc: BaseException) -> str:
+    """Say in one line why the scheduler at ``address`` could not be used."""
+    from .remote import one_line
+    why = one_line(exc)
+    if address.startswith('tls://') and any(
+            word in why for word in ('SSL', 'TLS', 'certificate', 'handshake')):
+        return f'--scheduler {address}: the TLS handshake failed ({why}); the certificate ' \
+               'must be signed by the CA the cluster trusts, and --tls-ca must be that CA'
+    return f'--scheduler {address}: cannot reach the Dask scheduler ({why})'
 
 
 def execute(plan: SweepPlan, specs: Sequence[RunSpec], on_done: OnDone, **where) -> None:
