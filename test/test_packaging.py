@@ -29,6 +29,7 @@ def check_layout(prefix: Path):
     assert (prefix / 'share/asrc_ros/package.xml').is_file()
     for name in ('asrc1', 'asrc2', 'asmc', 'pid', 'pioneer3'):
         assert (prefix / f'share/asrc_ros/config/{name}.yaml').is_file()
+    assert (prefix / 'share/asrc_ros/config/fastdds_localhost.xml').is_file()   # dds.py's
 
 
 @pytest.mark.skipif(shutil.which('colcon', path=str(BIN)) is None, reason='colcon not installed')
