@@ -43,6 +43,8 @@ class QosSpec(NamedTuple):
     transient_local: bool = False
     lifespan: float = 0.0
     writer_depth: int = 0
+    #: a best-effort reader: it matches reliable and best-effort (sensor data) writers alike
+    best_effort: bool = False
 
 
 #: the recorded, non-control topics' samples live this long in the writer's history [s]: a
@@ -55,10 +57,13 @@ LIFESPAN = 1.0
 #: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
 #: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:
 #: after a pause the controller acts on the current state, never on a backlog), 'history'
-#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`)
+#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`), 'sensor' (the controller's
+#: joint_states and cmd_vel readers: best effort, the newest only, so any sensor's writer
+#: matches, a ros2_control joint_state_broadcaster's or a SensorDataQoS one)
 QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10, writer_depth=1000),
                                     'input': QosSpec(1),
-                                    'history': QosSpec(1000, True, LIFESPAN)}
+                                    'history': QosSpec(1000, True, LIFESPAN),
+                                    'sensor': QosSpec(1, best_effort=True)}
 
 
 class Topic(NamedTuple):

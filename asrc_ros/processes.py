@@ -262,9 +262,12 @@ class NodeRun:
         return ' | '.join(self.log.read().strip().splitlines()[-3:])
 
     def _check_alive(self, procs: Sequence[subprocess.Popen]) -> None:
-        """Raise, with the end of the nodes' log, if a child has exited."""
+        """Raise, with the end of the nodes' log, if a child has failed.
+
+        The simulator ends by itself (0) once its duration is simulated.
+        """
         for proc in procs:
-            if proc.poll() is not None:
+            if proc.poll() is not None and (proc.returncode != 0 or proc is not self.procs[0]):
                 raise AsrcError(f'{proc.args[2]} exited with {proc.returncode}: '
                                 + self._log_tail())
 

@@ -194,6 +194,9 @@ def test_param_set_accepts_refuses_with_the_reason_and_keeps_read_only(robot):
                  ('pid.kp', '[1.0e+308, 1.0]'): 'pid.kp = [1e+308, 1.0]: every entry must be in '
                                                 '[0, 100000]',
                  ('controller', 'asmc'): 'Trying to set a read-only parameter: controller',
+                 # an unknown name: the did-you-mean of start-up, not rclpy's empty list
+                 ('asrc.varpy', '0.3'): "asrc.varpy = 0.3: is not a parameter of "
+                                        "asrc_controller; did you mean 'asrc.varpi'?",
                  ('asrc.varpi', 'wide'): 'Wrong parameter type'}
         outs = cli.run_all([('param', 'set', '/asrc_controller', name, value)
                             for name, value in cases])
@@ -313,12 +316,10 @@ def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
     launch = ros2.start('launch', 'asrc_ros', 'asrc_sim.launch.py', 'config:=asmc',
                         'lockstep:=true', 'duration:=3.0', 'record:=true', f'bag:={bag}',
                         f'composed:={composed}', log=log)
-    wait_for(lambda: 'duration reached' in log.read_text(), 60.0, 'the lockstep run', [log])
-    assert ros2.run('param', 'get', '/asrc_controller', 'controller').stdout.strip() == \
-        'String value is: asmc'
-    time.sleep(0.5)
-    assert Ros2.interrupt(launch, group=False) == 0
+    # the launch ends by itself once the duration is simulated, every node cleanly
+    assert launch.wait(90) == 0, log.read_text()[-2000:]
     text = log.read_text()
+    assert 'duration reached' in text and 'asmc on ' in text, text
     # the recorder and the nodes: two processes, or one (asrc_composed)
     assert text.count('process has finished cleanly') == (2 if composed == 'true' else 3), text
     assert ('asrc_composed' in text) == (composed == 'true')
@@ -334,6 +335,33 @@ def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
         assert got.result.metrics[key] == pytest.approx(want[key], abs=1e-9), key
 
 
+@pytest.mark.parametrize('extra', [[], ['ros2_control:=true']])
+def test_a_launch_with_a_duration_ends_by_itself(ros2, tmp_path, extra):
+    log = tmp_path / 'launch.log'
+    launch = ros2.start('launch', 'asrc_ros', 'asrc_sim.launch.py', 'duration:=3.0', *extra,
+                        log=log)
+    assert launch.wait(60) == 0, log.read_text()[-2000:]
+    text = log.read_text()
+    assert 'duration reached' in text and text.count('process has finished cleanly') == 2, text
+    if extra:                                    # the ros2_control robot's topics
+        assert 'commands on /effort_controller/commands' in text, text
+        assert 'waiting for 1 subscriber(s) on /joint_states' in text, text
+
+
+def test_a_node_that_fails_ends_the_launch_with_its_one_error_line(ros2, tmp_path):
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**/asrc_controller:\n  ros__parameters:\n    asrc: {varpy: 0.3}\n')
+    log = tmp_path / 'launch.log'
+    launch = ros2.start('launch', 'asrc_ros', 'asrc_sim.launch.py', f'config:={typo}', log=log)
+    assert launch.wait(60) == 1, log.read_text()[-2000:]
+    text = log.read_text()
+    line = "asrc_controller: error: asrc.varpy = 0.3: is not a parameter of asrc_controller; " \
+        "did you mean 'asrc.varpi'?"
+    assert text.count(line) == 1, text
+    assert re.search(r'asrc_controller-\d exited with code 2', text), text
+    assert 'Traceback' not in text
+
+
 def test_two_robots_in_one_domain_each_from_the_shipped_files_recorded_and_analysed(
         ros2, tmp_path):
     launches = {}
@@ -343,22 +371,12 @@ def test_two_robots_in_one_domain_each_from_the_shipped_files_recorded_and_analy
                                   'config:=asmc', 'lockstep:=true', 'duration:=3.0',
                                   'record:=true', f'bag:={tmp_path / ns}',
                                   log=tmp_path / f'{ns}.log')
-    for ns in launches:
-        wait_for(lambda: 'duration reached' in (tmp_path / f'{ns}.log').read_text(), 90.0,
-                 f'the run of {ns}', [tmp_path / f'{ns}.log'])
-    seen: list[str] = []
-
-    def listed() -> bool:
-        seen[:] = ros2.run('topic', 'list').stdout.split()
-        return {'/robot1/asrc_controller/state', '/robot2/asrc_controller/state',
-                '/robot1/joint_states', '/robot2/joint_states'} <= set(seen)
-    wait_for(listed, 30.0, 'both robots\' topics')
-    assert '/clock' not in seen                      # lockstep robots do not fight over it
-    assert ros2.run('param', 'get', '/robot2/asrc_controller', 'controller').stdout.strip() \
-        == 'String value is: asmc'                   # the /**/ keys apply in a namespace
-    time.sleep(0.5)
-    for proc in launches.values():
-        assert Ros2.interrupt(proc, group=False) == 0
+    for ns, proc in launches.items():               # each ends once its duration is run
+        assert proc.wait(120) == 0, (tmp_path / f'{ns}.log').read_text()[-2000:]
+    text = (tmp_path / 'robot2.log').read_text()
+    # the /**/ keys apply in a namespace; lockstep robots do not fight over /clock
+    assert re.search(r'\[robot2\.asrc_controller\]: asmc on ', text), text
+    assert 'publishing /clock' not in text
     from asrc_ros.analysis.bag import read_run
     from asrc_ros.core.config import load_params
     from asrc_ros.core.experiment import run

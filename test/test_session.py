@@ -270,8 +270,8 @@ def test_session_parameters_are_checked_as_a_whole():
         ControlSession({'controller': 'pid', 'asrc.theta_hat0': [1e308]})
     with pytest.raises(ParameterError, match=r'asmc\.K0 = 0.05: must be > asmc\.beta = 0.1'):
         ControlSession({'asmc.K0': 0.05})
-    # the trajectory must fit the joints
-    with pytest.raises(ParameterError, match='trajectory.kind .* drives two wheels'):
+    # the trajectory must fit the joints: the wheels' trajectories need the wheels by side
+    with pytest.raises(ParameterError, match='trajectory.kind circle drives the wheels by side'):
         ControlSession({'joints': ['a', 'b', 'c'], 'joint_labels': ['1', '2', '3']})
 
 
@@ -341,7 +341,7 @@ def test_what_cannot_change_while_running_is_refused_by_name():
     from asrc_ros.core.session import ControllerConfig
     s = session()
     s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
-    for values in ({'rate_hz': 100.0}, {'joints': ['a', 'b'], 'joint_labels': ['a', 'b']},
+    for values in ({'rate_hz': 100.0}, {'joints': ['left_wheel_joint', 'right_wheel_joint']},
                    {'publish_on': 'timer'}):
         with pytest.raises(ParameterError) as info:
             s.check_update(ControllerConfig.from_values(values))

@@ -386,9 +386,11 @@ class _Job:
         self.sim = sim = validate('asrc_simulator', simulator)
         self.session = session = ControlSession(controller)
         self.plant = plant = make_plant(sim.plant)
-        if tuple(session.config.session.joints) != tuple(plant.joints):
-            raise ParameterError('joints', list(session.config.session.joints),
-                                 f"must be the {sim.kind} plant's joints {list(plant.joints)}")
+        joints = session.config.session.joints
+        if sorted(joints) != sorted(plant.joints):
+            raise ParameterError('joints', list(joints),
+                                 f"must be the {sim.kind} plant's joints {list(plant.joints)}, "
+                                 'in any order')
         self.n = n = max(1, int(round(duration / session.period)))
         limit = max_samples()
         if n > limit:
@@ -427,12 +429,20 @@ def _python_loop(session: ControlSession, plant, n: int, period: float, period_n
     """Return the table of ``n`` samples of the loop, every case handled (see :func:`run`)."""
     table = np.empty((n, width))
     n_ctrl = len(session.signal_names)
+    s = session.config.session
+    joints = tuple(plant.joints)
+    # the samples in the law's order, the commands (joints order) in the plant's, by name
+    to_law = [joints.index(j) for j in s.law_joints]
+    to_plant = [s.joints.index(j) for j in joints]
+    same = to_law == to_plant == list(range(len(joints)))
     for k in range(n):
         q, q_dot = plant.measure()
         table[k, n_ctrl:] = plant.signals()
+        if not same:
+            q, q_dot = [q[i] for i in to_law], [q_dot[i] for i in to_law]
         out = session.on_sample(k * period_ns, q, q_dot)
         if out.tau is None:
             raise AsrcError(f'sample {k} (t = {k * period:g} s) refused: {out.reason}')
-        plant.step(out.tau, period)
+        plant.step(out.tau if same else [out.tau[i] for i in to_plant], period)
         table[k, :n_ctrl] = session.record()
     return table

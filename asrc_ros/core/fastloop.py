@@ -389,7 +389,9 @@ def eligible(session, plant) -> bool:
     from .references import Reference
     ref = session.controller.reference
     return (LOOP.compiled and isinstance(plant, Pioneer3) and plant.t == 0.0
-            and session.law.kind in _LAW_CODE and len(session.config.session.joints) == 2
+            and session.law.kind in _LAW_CODE
+            and session.config.session.joints == session.config.session.law_joints
+            == tuple(plant.joints)
             and isinstance(ref, Reference) and ref.relative
             and not hasattr(ref.trajectory, 'start_at')
             and session.period_ns <= session._gap_ns and plant.q == [0.0, 0.0]

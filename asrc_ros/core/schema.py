@@ -82,6 +82,13 @@ class SimulatorNodeParams:
                              '(one per 0.1 s); 0: no paths.', lo=0, hi=100_000, read_only=True)
     base_frame: str = param('base_link', 'string', 'Mobile base: child frame of the odometry.',
                             read_only=True)
+    command_joints: tuple[str, ...] = param(
+        (), 'string_array', "The joints of a command's entries, in order (an effort "
+        "controller's joints); empty: the plant's joints, in its order.", read_only=True)
+    joint_state_names: tuple[str, ...] = param(
+        (), 'string_array', 'The joints joint_states lists, in order, as a '
+        "joint_state_broadcaster lists all of a robot's: every joint of the plant, and others "
+        "(a caster ...) at rest; empty: the plant's joints.", read_only=True)
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -109,6 +116,18 @@ class SimulatorConfig:
         return cls(from_values(SimulatorNodeParams, values),
                    {kind: from_values(p_cls, values, kind) for kind, (p_cls, _) in
                     PLANTS.items()})
+
+    def __post_init__(self) -> None:
+        joints = tuple(self.plant.joints)
+        command, listed = self.node.command_joints, self.node.joint_state_names
+        if command and sorted(command) != sorted(joints):
+            raise ParameterError('command_joints', list(command),
+                                 f"must be the plant's joints {list(joints)} in some order")
+        if listed and (len(set(listed)) != len(listed) or not set(joints) <= set(listed)
+                       or not all(listed)):
+            raise ParameterError('joint_state_names', list(listed),
+                                 f"must be different names including the plant's joints "
+                                 f'{list(joints)}')
 
     @property
     def kind(self) -> str:

@@ -63,7 +63,7 @@ from .laws import (COMMAND_UNITS_PER_NM, LAW_PARAMS, TORQUE_LIMIT_NM, Law,
                    make_law_from_params)
 from .references import (CmdVelParams, JointTrajectoryReference, Reference,
                          VelocityReference, quintic, wheel_rates)
-from .trajectories import TrajectoryParams, check_joints, make_trajectory
+from .trajectories import WHEEL_TRAJECTORIES, TrajectoryParams, check_joints, make_trajectory
 
 __all__ = ['SessionParams', 'ControllerConfig', 'Controller', 'ControlSession', 'Outcome',
            'JointSampler', 'Rejected', 'Reference', 'CONTROLLER_SIGNALS', 'SESSION_SIGNALS',
@@ -108,7 +108,8 @@ class SessionParams:
         hi=1e5)
     torque_limit: tuple[float, ...] = param(
         (TORQUE_LIMIT_NM,), 'double_array', 'Symmetric limit on each joint torque (1 value for '
-        'all, or one per joint); beyond it the command is clipped and counted.', lo=1e-3,
+        'all, or one per joint in joints order); beyond it the command is clipped and '
+        'counted.', lo=1e-3,
         hi=1e4, unit='N m')
     wheel_radius: float = param(0.097, 'double', 'Wheel radius (cmd_vel to wheel rates, the '
                                 "lawn mower's turns; diff_drive_controller's name).", lo=0.01,
@@ -125,10 +126,19 @@ class SessionParams:
                                   'its rates explain is a restarted source: re-anchor.',
                                   lo=1e-3, hi=1e3, unit='rad')
     joints: tuple[str, ...] = param(('right_wheel_joint', 'left_wheel_joint'), 'string_array',
-                                    'JointState names of the controlled joints, in order.',
-                                    read_only=True)
+                                    'The controlled joints, read from JointState by name, in '
+                                    "the order of the command's entries (an effort "
+                                    "controller's joints).", read_only=True)
+    right_wheel_names: tuple[str, ...] = param(
+        ('right_wheel_joint',), 'string_array', "Differential drive: the right wheel's joint "
+        "(diff_drive_controller's name). When joints are the two wheels, in either order, the "
+        'sides decide cmd_vel, the wheel trajectories and the signals r, l.', read_only=True)
+    left_wheel_names: tuple[str, ...] = param(
+        ('left_wheel_joint',), 'string_array', "Differential drive: the left wheel's joint.",
+        read_only=True)
     joint_labels: tuple[str, ...] = param(('r', 'l'), 'string_array', 'The suffixes of their '
-                                          'signals in ~/state (q_r, tau_l ...).',
+                                          'signals in ~/state (q_r, tau_l ...): right, left '
+                                          'for a differential drive, else in joints order.',
                                           read_only=True)
     monitor_rate_hz: float = param(0.0, 'double', 'Rate of ~/state and desired_joint_states, '
                                    'which the loop does not need; 0: every sample. About 50 '
@@ -148,6 +158,7 @@ class SessionParams:
             raise ParameterError('sensor_timeout', self.sensor_timeout,
                                  f'must be >= one period, 1 / rate_hz = {self.period:g} s')
         joint_names('joints', self.joints)
+        self._check_sides()
         labels = self.joint_labels
         if len(labels) != len(self.joints) or len(set(labels)) != len(labels) or \
                 not all(re.fullmatch(r'[A-Za-z0-9_]+', label) for label in labels):
@@ -162,6 +173,38 @@ class SessionParams:
         """The nominal sample period ``1 / rate_hz`` [s]."""
         return 1.0 / self.rate_hz
 
+    def _check_sides(self) -> None:
+        """Joints that name a wheel are exactly the two wheels, one per side."""
+        right, left = self.right_wheel_names, self.left_wheel_names
+        if not set(self.joints) & {*right, *left}:
+            return                                  # not a differential drive: any joints
+        if len(right) != 1 or len(left) != 1 or right == left:
+            raise ParameterError('right_wheel_names', list(right),
+                                 f'a differential drive has one wheel per side, different '
+                                 f'from left_wheel_names = {list(left)}')
+        if sorted(self.joints) != sorted((*right, *left)):
+            raise ParameterError('joints', list(self.joints),
+                                 f'must be the wheels right_wheel_names {list(right)} and '
+                                 f"left_wheel_names {list(left)}, in the command's order (or "
+                                 'name no wheel)')
+
+    @property
+    def diff_drive(self) -> bool:
+        """Whether the joints are a differential drive's two wheels (named by side)."""
+        return bool(set(self.joints) & {*self.right_wheel_names, *self.left_wheel_names})
+
+    @property
+    def law_joints(self) -> tuple[str, ...]:
+        """The joints in the law's order: (right, left) for a differential drive, else joints."""
+        if self.diff_drive:
+            return (self.right_wheel_names[0], self.left_wheel_names[0])
+        return self.joints
+
+    @property
+    def command_order(self) -> tuple[int, ...]:
+        """For each entry of the command (``joints``), its index in :attr:`law_joints`."""
+        return tuple(self.law_joints.index(j) for j in self.joints)
+
     @property
     def n(self) -> int:
         """Degrees of freedom: the number of joints."""
@@ -169,8 +212,10 @@ class SessionParams:
 
     @property
     def limits(self) -> tuple[float, ...]:
-        """``torque_limit`` per joint [N m]."""
-        return self.torque_limit * self.n if len(self.torque_limit) == 1 else self.torque_limit
+        """``torque_limit`` per joint in the law's order (given in ``joints`` order) [N m]."""
+        if len(self.torque_limit) == 1:
+            return self.torque_limit * self.n
+        return tuple(self.torque_limit[self.joints.index(j)] for j in self.law_joints)
 
 
 @dataclass(frozen=True)
@@ -267,10 +312,15 @@ class Controller:
     @staticmethod
     def _trajectory(config: ControllerConfig):
         s, p = config.session, config.trajectory
+        wheels = s.reference == 'cmd_vel' or (s.reference == 'internal' and
+                                              p.kind in WHEEL_TRAJECTORIES)
+        if wheels and not s.diff_drive:
+            what = 'cmd_vel' if s.reference == 'cmd_vel' else f'trajectory.kind {p.kind}'
+            raise ParameterError('joints', list(s.joints),
+                                 f'{what} drives the wheels by side: joints must be '
+                                 f'right_wheel_names {list(s.right_wheel_names)} and '
+                                 f'left_wheel_names {list(s.left_wheel_names)}')
         if s.reference == 'cmd_vel':
-            if s.n != 2:
-                raise ParameterError('reference', s.reference, 'cmd_vel drives two wheels; '
-                                     f'this controller has {s.n} joints')
             return VelocityReference(config.cmd_vel.max_wheel_acceleration)
         if s.reference == 'joint_trajectory':
             return JointTrajectoryReference(s.n)
@@ -399,7 +449,10 @@ class ControlSession:
     def __init__(self, config: ControllerConfig | dict) -> None:
         self.controller = Controller(config)
         s = self.config.session
-        self.sampler = JointSampler(s.joints)
+        self.sampler = JointSampler(s.law_joints)
+        # the command's entries (joints order) from the law's (right, left or joints order)
+        order = s.command_order
+        self._to_command = None if order == tuple(range(s.n)) else order
         self.period = s.period
         self.period_ns = int(round(1e9 / s.rate_hz))
         self.enabled = True
@@ -587,6 +640,8 @@ class ControlSession:
             return self._refuse(f'non-finite torque {tau}: zero instead')
         if self.controller.saturated:
             self.saturated += 1
+        if self._to_command is not None:
+            tau = [tau[i] for i in self._to_command]
         return Outcome('command', tuple(tau))
 
     @property

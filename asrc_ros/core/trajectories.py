@@ -31,7 +31,7 @@ from .checks import vector
 from .errors import ParameterError
 
 __all__ = ['Circle', 'Straight', 'LawnMower', 'Sinusoid', 'Trajectory', 'TrajectoryParams',
-           'make_trajectory', 'check_joints']
+           'make_trajectory', 'check_joints', 'WHEEL_TRAJECTORIES']
 
 Sample = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
@@ -164,6 +164,8 @@ Trajectory = Union[Circle, Straight, LawnMower, 'Sinusoid']
 
 #: the group of the trajectory's parameters: ``trajectory.kind``, ``trajectory.offset`` ...
 GROUP = 'trajectory'
+#: the kinds that drive a differential drive's wheels, (right, left)
+WHEEL_TRAJECTORIES = ('circle', 'lawnmower', 'straight')
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 's
            'reject', 'accept', 'merge_parameters', 'parameter_value', 'descriptor',
            'validated', 'HISTORY_QOS', 'CONTROL_QOS', 'INPUT_QOS', 'QOS', 'WRITER_QOS',
            'msg_class',
-           'unmatched', 'monitor_every', 'MATCH_WAIT']
+           'unmatched', 'monitor_every', 'MATCH_WAIT', 'SchemaNames']
 
 
 def _profile(spec: QosSpec, writer: bool = False) -> QoSProfile:
@@ -34,7 +34,8 @@ def _profile(spec: QosSpec, writer: bool = False) -> QoSProfile:
     # reader's own lifespan would expire, in Fast DDS, the samples it has not taken yet: a
     # reader more than a second behind (a loaded machine) lost them (asrc_experiment's
     # driver once lost 45 states and reported a stall)
-    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT
+                      if spec.best_effort and not writer else ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                       else DurabilityPolicy.VOLATILE,
                       **({'lifespan': Duration(nanoseconds=int(spec.lifespan * 1e9))}
@@ -150,7 +151,21 @@ def declare_schema(node: Node, schema: str) -> None:
                 raise ParameterError(spec.name, legacy[spec.name],
                                      str(exc).split(': ', 1)[-1]) from None
         try:
-            node.declare_parameter(spec.name, default, descriptor(spec))
+            if spec.kind == 'string_array' and not default:
+                # rclpy types an empty list as a byte array: declare the type, set the empty
+                # value, then make it read-only
+                final = descriptor(spec)
+                writable = descriptor(spec)
+                writable.read_only = False
+                declared = node.declare_parameter(spec.name, Parameter.Type.STRING_ARRAY,
+                                                  writable)
+                if declared.type_ == Parameter.Type.NOT_SET:
+                    node.set_parameters([Parameter(spec.name, Parameter.Type.STRING_ARRAY,
+                                                   [])])
+                final.type = Parameter.Type.STRING_ARRAY.value
+                node.set_descriptor(spec.name, final)
+            else:
+                node.declare_parameter(spec.name, default, descriptor(spec))
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
             given_p = overrides.get(spec.name)
             value = given_p.value if given_p is not None else default
@@ -164,6 +179,26 @@ def declare_schema(node: Node, schema: str) -> None:
                 raise ParameterError(spec.name, value, f'must be in [{spec.lo:g}, '
                                                        f'{spec.hi:g}]') from None
             raise ParameterError(spec.name, value, str(exc)) from None
+
+
+class SchemaNames:
+    """A node mix-in: a live change of an unknown name is refused as start-up refuses it.
+
+    ``ros2 param set /asrc_controller asrc.varpy 0.3`` answers with the closest name, not
+    rclpy's ``Invalid access to undeclared parameter(s)``. ``SCHEMA`` is the node's schema.
+    """
+
+    SCHEMA = ''
+
+    def set_parameters_atomically(self, parameter_list):
+        """Refuse a name the node does not have, with a did-you-mean; else as rclpy does."""
+        from ..core.config import unknown_name
+        from ..core.errors import ParameterError
+        for param in parameter_list:
+            if not self.has_parameter(param.name):
+                return reject(str(ParameterError(param.name, param.value,
+                                                 unknown_name(self.SCHEMA, param.name))))
+        return super().set_parameters_atomically(parameter_list)
 
 
 def schema_values(node: Node, schema: str) -> dict[str, Any]:
@@ -334,6 +369,9 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
                 if rclpy.ok() and not stop:
                     raise
                 break                       # the context went down under us: a normal stop
+            done = [n for n in nodes if getattr(n, 'exit_code', None) is not None]
+            if done:
+                return _finish(name, nodes, done[0])
         return 0
     finally:
         for node in reversed(nodes):
@@ -341,6 +379,21 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
         if link is not None:
             link.close()
         rclpy.try_shutdown()
+
+
+def _finish(name: str, nodes: Sequence[Node], node: Node) -> int:
+    """Return the exit code a node asked for, its last messages acknowledged (at most 1 s).
+
+    A node that cannot go on says why in ``exit_reason`` (one line on stderr).
+    """
+    deadline = Duration(seconds=1.0)
+    for each in nodes:
+        for pub in each.publishers:
+            pub.wait_for_all_acked(deadline)
+    reason = getattr(node, 'exit_reason', '')
+    if reason:
+        print(f'{name}: error: {reason}', file=sys.stderr)
+    return node.exit_code
 
 
 def parameter_value(param: Parameter) -> Any:

@@ -56,18 +56,28 @@ from ..contract import stamp_label, stamp_ns
 from ..core.errors import AsrcError
 from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
-from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
-                     monitor_every, reject, schema_values, spin_node, unmatched, validated)
+from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
+                     merge_parameters, monitor_every, reject, schema_values, spin_node,
+                     unmatched, validated)
+from .guard import CommandGuard
 from .intra import forget, sender, subscription
 
 __all__ = ['AsrcController', 'main']
 
 
-class AsrcController(LifecycleNode):
+#: wall seconds between two 'waiting for joint_states' lines
+WAITING_SAID = 10.0
+
+
+class AsrcController(SchemaNames, LifecycleNode):
     """The controller node; see the module docstring."""
+
+    SCHEMA = 'asrc_controller'
 
     def __init__(self, **kwargs) -> None:
         super().__init__('asrc_controller', **kwargs)     # kwargs: Node's (context, overrides)
+        self.exit_code: int | None = None                 # set: the process ends
+        self.exit_reason = ''
         declare_schema(self, 'asrc_controller')
         self._specs = {s.name: s for s in CONTROLLER}
         self._values = schema_values(self, 'asrc_controller')
@@ -107,6 +117,11 @@ class AsrcController(LifecycleNode):
         self._last_valid = self.get_clock().now()
         self._cmd_vel_at = None               # when the last velocity command came
         self._cmd_vel = (0.0, 0.0)
+        self._active_since = time.monotonic()
+        self._waiting_said = 0.0              # when 'waiting for joint_states' was said
+        self._first_command = 0.0             # when this node first commanded (0: not yet)
+        self._other_said = False              # a second command writer was said
+        self._wrong_types: set = set()        # cmd_vel publishers of another type, said
 
         def pub(msg_type, topic):
             p = self.create_publisher(msg_type, topic.name, WRITER_QOS[topic.qos])
@@ -114,17 +129,23 @@ class AsrcController(LifecycleNode):
             return p
         self._torque_pub = pub(Float64MultiArray, c.WHEEL_TORQUES)
         self._send_torque = sender(self, self._torque_pub)     # linked in asrc_composed
+        self._guard = CommandGuard(self, self._torque_pub, QOS[c.WHEEL_TORQUES.qos])
         self._state_pub = pub(JointState, c.STATE)
         self._desired_pub = pub(JointState, c.DESIRED)
+        # best effort: answers a reliable and a sensor-data (best-effort) writer alike
         self._entities.append(subscription(
-            self, JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['input'],
+            self, JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['sensor'],
             raw=True))
+        self._js_topic = self.resolve_topic_name(c.JOINT_STATES.name)
         reference = session.config.session.reference
+        self._cmd_vel_type = None
         if reference == 'cmd_vel':
             from geometry_msgs.msg import Twist, TwistStamped
             kind = TwistStamped if session.config.cmd_vel.stamped else Twist
+            self._cmd_vel_type = 'geometry_msgs/msg/' + kind.__name__
             self._entities.append(self.create_subscription(
-                kind, c.CMD_VEL.name, self._on_cmd_vel, QOS['input']))
+                kind, c.CMD_VEL.name, self._on_cmd_vel, QOS['sensor']))
+            self._cmd_vel_topic = self.resolve_topic_name(c.CMD_VEL.name)
         elif reference == 'joint_trajectory':
             from trajectory_msgs.msg import JointTrajectory
             self._entities.append(self.create_subscription(
@@ -144,6 +165,7 @@ class AsrcController(LifecycleNode):
         # the watchdog: every period, but not more often than 200 Hz (a 1 kHz loop need not
         # wake it 1000 times a second to notice sensor_timeout, 0.1 s by default)
         self._entities.append(self.create_timer(max(period, 0.005), self._on_watchdog))
+        self._entities.append(self.create_timer(0.5, self._on_graph))
         limits = ', '.join(f'{x:g}' for x in session.config.session.limits)
         self.get_logger().info(
             f"{session.law.kind} on {', '.join(map(repr, joints))}, {1.0 / period:g} Hz, "
@@ -153,6 +175,8 @@ class AsrcController(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True
+        self._active_since = time.monotonic()
+        self._waiting_said = 0.0
         self._session.set_enabled(False)      # the loop was open: re-anchor at the next sample
         self._session.set_enabled(True)
         self.get_logger().info('active: commanding')
@@ -214,6 +238,11 @@ class AsrcController(LifecycleNode):
             return True
         now = time.monotonic()
         self._matched_since = self._matched_since or now
+        if self._guard.poll() and now - self._guard.since < self._guard_window():
+            return False                        # another writer? listen first
+        if self._guard.foreign:
+            self._refuse_to_command()
+            return False
         missing = unmatched(self, (self._torque_pub, self._state_pub, self._desired_pub))
         if missing and now - self._matched_since < MATCH_WAIT:
             return False                        # not answered: lockstep sends it again
@@ -222,6 +251,66 @@ class AsrcController(LifecycleNode):
                                    f'every reader within {MATCH_WAIT:g} s')
         self._matched_since = -1.0
         return True
+
+    def _guard_window(self) -> float:
+        """Return how long to listen to a second publisher before the first command [s].
+
+        Ten periods, at least 0.3 s: a controller at work publishes every period.
+        """
+        return max(0.3, 10.0 * self._session.period)
+
+    def _refuse_to_command(self) -> None:
+        topic = self._guard.topic
+        self.exit_reason = f'{self._guard.describe()} already commands on {topic}: refusing ' \
+                           'to command too (stop it, or run this controller in another ' \
+                           'namespace)'
+        self.get_logger().error(self.exit_reason)
+        self._active = False
+        self.exit_code = 1
+
+    def _on_graph(self) -> None:
+        """Twice a second: another writer on the command topic, silence, a wrong type."""
+        if self.exit_code is not None or self._session is None:
+            return
+        now = time.monotonic()
+        status = self._guard.poll()
+        if status == 'active':
+            if not self._first_command or now - self._first_command < MATCH_WAIT:
+                self._refuse_to_command()       # the newcomer gives way
+                return
+            if not self._other_said:
+                self._other_said = True
+                self.get_logger().warn(
+                    f'another publisher on {self._guard.topic}: {self._guard.describe()}; two '
+                    'writers now drive the robot (this controller goes on)')
+        elif not status and self._other_said:
+            self._other_said = False
+            self.get_logger().info(f'{self._guard.topic}: this controller is its only '
+                                   'publisher again')
+        if self._active and not self._seen_any and \
+                now - self._active_since >= 1.0 and now - self._waiting_said >= WAITING_SAID:
+            self._waiting_said = now
+            infos = self.get_publishers_info_by_topic(self._js_topic)
+            if not infos:
+                what = 'no publisher'
+            else:
+                nodes = ', '.join(sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                                          for i in infos}))
+                refused = f' (refused: {self._session.reason})' if self._session.rejected \
+                    else ''
+                what = f'{len(infos)} publisher(s) ({nodes}), no valid sample yet{refused}'
+            self.get_logger().info(f'waiting for joint_states on {self._js_topic}: {what}')
+        if self._cmd_vel_type is not None:
+            for info in self.get_publishers_info_by_topic(self._cmd_vel_topic):
+                key = (info.node_namespace, info.node_name, info.topic_type)
+                if info.topic_type != self._cmd_vel_type and key not in self._wrong_types:
+                    self._wrong_types.add(key)
+                    other = 'false' if info.topic_type.endswith('/Twist') else 'true'
+                    self.get_logger().warn(
+                        f"ignoring {info.topic_type} on {self._cmd_vel_topic} from "
+                        f"{info.node_namespace.rstrip('/')}/{info.node_name}: this controller "
+                        f'takes {self._cmd_vel_type} (cmd_vel.stamped: {other} takes the '
+                        'other)')
 
     def _apply_cmd_vel(self) -> None:
         """With reference cmd_vel: the latest command, or rest once older than the timeout."""
@@ -362,14 +451,17 @@ class AsrcController(LifecycleNode):
             self._publish_torque((0.0,) * self._session.config.session.n)
 
     def _publish_torque(self, tau, answers=None) -> None:
-        if self._session is None:
-            return                               # unconfigured: no publisher
+        if self._session is None or self.exit_code is not None:
+            return                               # unconfigured (no publisher), or refused
         # layout.dim[0].label names the JointState stamp this command answers ('wheel' alone
         # for a zero command of the watchdog or while not commanding); lockstep matches on it
         self._torque_msg.layout.dim[0].label = 'wheel' if answers is None else \
             stamp_label(answers)
         self._torque_msg.data = [float(x) for x in tau]
         self._send_torque(self._torque_msg)
+        self._guard.sent(self._torque_msg)
+        if answers is not None and not self._first_command:
+            self._first_command = time.monotonic()
 
     # -- services -------------------------------------------------------------------------
 

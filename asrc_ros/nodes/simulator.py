@@ -73,15 +73,16 @@ from ..core.odometry import Odometry as WheelOdometry
 from ..core.plant import PlantFault, PlantParams
 from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
-from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
-                     monitor_every, reject, schema_values, sec_to_stamp, spin_node, unmatched,
-                     validated)
+from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
+                     merge_parameters, monitor_every, reject, schema_values, sec_to_stamp,
+                     spin_node, unmatched, validated)
 from .intra import sender, subscription
 from .paths import SerializedPath
 
 __all__ = ['AsrcSimulator', 'main']
 
 LOCKSTEP_RESEND = 0.2      # wall seconds before an unanswered JointState is sent again
+WAITING_SAID = 10.0        # wall seconds between two 'waiting for subscribers' lines
 
 
 def _yaw_quaternion(msg, phi: float) -> None:
@@ -89,8 +90,10 @@ def _yaw_quaternion(msg, phi: float) -> None:
     msg.z, msg.w = math.sin(phi / 2.0), math.cos(phi / 2.0)
 
 
-class AsrcSimulator(Node):
+class AsrcSimulator(SchemaNames, Node):
     """The simulator node; see the module docstring."""
+
+    SCHEMA = 'asrc_simulator'
 
     def __init__(self, **kwargs) -> None:
         super().__init__('asrc_simulator', **kwargs)     # kwargs: Node's (context, overrides)
@@ -102,6 +105,17 @@ class AsrcSimulator(Node):
         self._plant = plant = make_plant(config.plant)
         self._n = n = len(plant.joints)
         self._zero = (0.0,) * n
+        # the wire's joint orders (a ros2_control robot's): the JointState's names, each the
+        # plant's joint or another at rest, and the command's entries
+        listed = config.node.joint_state_names or plant.joints
+        self._js_slots = None if tuple(listed) == tuple(plant.joints) else \
+            [plant.joints.index(j) if j in plant.joints else None for j in listed]
+        command = config.node.command_joints
+        self._from_command = None if not command or tuple(command) == tuple(plant.joints) \
+            else [command.index(j) for j in plant.joints]
+        self._silent = False                  # commands stopped (said once per silence)
+        self._waiting_said = 0.0              # when waiting for subscribers was last said
+        self.exit_code: int | None = None     # set: the process ends (duration reached)
         # odometry, ground truth and paths are a mobile base's (the Pioneer's)
         self._mobile = isinstance(config.plant, PlantParams)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -160,7 +174,7 @@ class AsrcSimulator(Node):
         self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
         self.create_timer(1.0, self._publish_diagnostics)
 
-        self._js = JointState(name=list(plant.joints))
+        self._js = JointState(name=list(listed))
         self._payload_msg = JointState(name=['payload_on', 'payload_mass', 'payload_x'])
         self._odom_msg = Odometry()
         self._truth_msg = Odometry()
@@ -186,8 +200,9 @@ class AsrcSimulator(Node):
         self.get_logger().info(
             f"{config.kind} at {v['rate_hz']:g} Hz, "
             f"{'lockstep' if self._lockstep else 'free-running'}, joints "
-            f"{', '.join(plant.joints)}, waiting for {v['wait_for_subscribers']} "
-            'subscriber(s) on joint_states')
+            f"{', '.join(plant.joints)}, commands on {self._cmd_sub.topic_name}"
+            f"{', publishing /clock' if v['publish_clock'] else ''}, waiting for "
+            f"{v['wait_for_subscribers']} subscriber(s) on {self._js_pub.topic_name}")
 
     # -- parameters ---------------------------------------------------------------------
 
@@ -235,7 +250,15 @@ class AsrcSimulator(Node):
     def _maybe_start(self) -> None:
         if self._started:
             return
-        if self._js_pub.get_subscription_count() < self._config.wait_for_subscribers:
+        count = self._js_pub.get_subscription_count()
+        if count < self._config.wait_for_subscribers:
+            now = time.monotonic()
+            self._waiting_said = self._waiting_said or now
+            if now - self._waiting_said >= WAITING_SAID:
+                self._waiting_said = now
+                self.get_logger().info(
+                    f'waiting for {self._config.wait_for_subscribers} subscriber(s) on '
+                    f'{self._js_pub.topic_name}: {count} so far')
             return
         if self._lockstep and self._cmd_sub.get_publisher_count() < 1:
             return                              # the first command must not be lost
@@ -267,9 +290,11 @@ class AsrcSimulator(Node):
     def _on_command(self, msg: Float64MultiArray) -> None:
         data = tuple(msg.data)
         if len(data) != self._n or not all(math.isfinite(x) for x in data):
-            self.get_logger().warn(f'ignoring wheel_torques {list(data)}: need {self._n} '
-                                   'finite numbers', throttle_duration_sec=2.0)
+            self.get_logger().warn(f'ignoring {self._cmd_sub.topic_name} {list(data)}: need '
+                                   f'{self._n} finite numbers', throttle_duration_sec=2.0)
             return
+        if self._from_command is not None:
+            data = tuple(data[i] for i in self._from_command)     # to the plant's order
         if self._lockstep:
             label = msg.layout.dim[0].label if msg.layout.dim else ''
             if self._awaiting is None or label != self._awaiting:
@@ -316,12 +341,16 @@ class AsrcSimulator(Node):
             min(max(now - self._tick_wall, 1e-6), self._config.command_timeout)
         self._tick_wall = now
         if time.monotonic() - self._cmd_wall > self._config.command_timeout:
-            if self._cmd_wall > -math.inf:
+            if self._cmd_wall > -math.inf and not self._silent:
+                self._silent = True              # said once per silence
                 self.get_logger().warn(
-                    f"no wheel_torques for {self._config.command_timeout:g} s: zero torque",
-                    throttle_duration_sec=2.0)
+                    f'no command on {self._cmd_sub.topic_name} for '
+                    f'{self._config.command_timeout:g} s: zero torque until one comes')
             cmd = self._zero
         else:
+            if self._silent:
+                self._silent = False
+                self.get_logger().info(f'commands back on {self._cmd_sub.topic_name}')
             cmd = self._cmd
         if self._cmd_wall > -math.inf:       # the controller is there: was it in time?
             if self._cmd_label == self._js_label:
@@ -412,6 +441,7 @@ class AsrcSimulator(Node):
                                         plant.t >= self._n_max * self._period - 1e-9):
             self._done = True
             self.get_logger().info(f'duration reached: {self._k} periods simulated')
+            self.exit_code = 0
             return
         self._publish()
 
@@ -432,9 +462,14 @@ class AsrcSimulator(Node):
         q, w = plant.measure()
         js = self._js
         js.header.stamp = stamp
-        js.position = list(q)
-        js.velocity = list(w)
-        js.effort = list(plant.tau_applied)
+        slots = self._js_slots
+        if slots is None:
+            js.position, js.velocity, js.effort = list(q), list(w), list(plant.tau_applied)
+        else:
+            tau = plant.tau_applied
+            js.position = [0.0 if i is None else q[i] for i in slots]
+            js.velocity = [0.0 if i is None else w[i] for i in slots]
+            js.effort = [0.0 if i is None else tau[i] for i in slots]
         if self._lockstep:
             self._awaiting = stamp_label(stamp)
             self._published_wall = self._sent_wall = time.monotonic()
