@@ -250,3 +250,19 @@ def test_a_group_built_again_from_the_same_values_is_the_checked_one_and_types_s
     for i in range(checks._BUILT_MAX + 10):
         checks.from_values(cls, {'asrc.varpi': 1.0 + i / 1000}, 'asrc', n=2)
     assert len(checks._BUILT) == checks._BUILT_MAX
+
+
+def test_the_simulators_wire_orders_are_checked_against_the_plant():
+    from asrc_ros.core.schema import validate
+    ok = validate('asrc_simulator', {'command_joints': ['left_wheel_joint', 'right_wheel_joint'],
+                                     'joint_state_names': ['caster', 'left_wheel_joint',
+                                                           'right_wheel_joint']})
+    assert ok.node.command_joints == ('left_wheel_joint', 'right_wheel_joint')
+    with pytest.raises(ParameterError, match=r"command_joints = \['left_wheel_joint'\]: must "
+                                             r"be the plant's joints"):
+        validate('asrc_simulator', {'command_joints': ['left_wheel_joint']})
+    with pytest.raises(ParameterError, match='joint_state_names .* including the plant'):
+        validate('asrc_simulator', {'joint_state_names': ['caster', 'left_wheel_joint']})
+    with pytest.raises(ParameterError, match='joint_state_names .* different names'):
+        validate('asrc_simulator', {'joint_state_names': ['left_wheel_joint', 'x', 'x',
+                                                          'right_wheel_joint']})

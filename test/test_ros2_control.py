@@ -111,3 +111,82 @@ def test_a_best_effort_joint_state_publisher_is_answered(ros):
     # at rest behind the paper's circle (right 4, left 3 rad/s): the right wheel pushes harder
     left, right = answers[-1].data
     assert right > left > 0.0
+
+
+def _log(proc) -> str:
+    return Path(proc.log_path).read_text()
+
+
+def test_a_second_controller_of_the_same_name_gives_way_and_says_who(ros):
+    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {}})
+    first = ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {}})
+    commands = []
+    ros.node.create_subscription(Float64MultiArray, '/wheel_torques', commands.append,
+                                 QOS['control'])
+    ros.spin_until(lambda: len(commands) > 10, DISCOVERY, 'the first controller commanding')
+    ros.spin_for(5.5)                            # commanding for longer than MATCH_WAIT
+    second = ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {}})
+    ros.spin_until(lambda: second.poll() is not None, 20.0, 'the second controller to stop')
+    assert second.returncode == 1
+    line = ('/asrc_controller already commands on /wheel_torques: refusing to command too '
+            '(stop it, or run this controller in another namespace)')
+    assert _log(second).count(f'asrc_controller: error: {line}') == 1, _log(second)
+    ros.spin_for(1.0)
+    assert first.poll() is None                  # the first goes on, and says it saw one
+    text = _log(first)
+    assert text.count('another publisher on /wheel_torques: /asrc_controller') <= 1, text
+    n = len(commands)
+    ros.spin_for(0.5)
+    assert len(commands) > n
+    # a second writer while it commands: said once, with its node, and it goes on
+    rogue = ros.node.create_publisher(Float64MultiArray, '/wheel_torques', QOS['control'])
+    said = f'another publisher on /wheel_torques: /{ros.node.get_name()}'
+    for _ in range(150):
+        rogue.publish(Float64MultiArray(data=[0.0, 0.0]))
+        ros.spin_for(0.02)
+        if said in _log(first):
+            break
+    ros.spin_for(1.0)
+    assert _log(first).count(said) == 1, _log(first)
+    assert first.poll() is None
+
+
+def test_a_controller_alone_says_what_it_waits_for_and_names_a_wrong_type(ros):
+    from geometry_msgs.msg import Twist
+    ctrl = ros.launch('asrc_ros.nodes.controller', {'asrc_controller': {
+        'reference': 'cmd_vel'}})
+    plain = ros.node.create_publisher(Twist, '/asrc_controller/cmd_vel', 10)
+    ros.spin_until(lambda: 'waiting for joint_states' in _log(ctrl), DISCOVERY,
+                   'the waiting line')
+    ros.spin_until(lambda: 'ignoring geometry_msgs/msg/Twist' in _log(ctrl), DISCOVERY,
+                   'the wrong type named')
+    for _ in range(20):
+        plain.publish(Twist())
+        ros.spin_for(0.1)
+    text = _log(ctrl)
+    assert text.count('waiting for joint_states on /joint_states: no publisher') == 1, text
+    want = (f'ignoring geometry_msgs/msg/Twist on /asrc_controller/cmd_vel from '
+            f'/{ros.node.get_name()}: this controller takes geometry_msgs/msg/TwistStamped '
+            '(cmd_vel.stamped: false takes the other)')
+    assert text.count(want) == 1, text
+    assert text.count('WARN') == 1, text
+
+
+def test_the_simulator_says_no_command_once_per_silence(ros):
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
+        'wait_for_subscribers': 0}})
+    pub = ros.node.create_publisher(Float64MultiArray, '/wheel_torques', QOS['control'])
+    ros.spin_until(lambda: pub.get_subscription_count(), DISCOVERY, 'the simulator')
+
+    def command(seconds: float) -> None:
+        for _ in range(int(seconds / 0.02)):
+            pub.publish(Float64MultiArray(data=[0.0, 0.0]))
+            ros.spin_for(0.02)
+    silence = 'no command on /wheel_torques for 0.2 s: zero torque until one comes'
+    command(1.0)
+    ros.spin_for(1.5)                            # seven command timeouts: said once
+    assert _log(sim).count(silence) == 1, _log(sim)
+    command(0.5)
+    ros.spin_for(0.6)
+    text = _log(sim)
+    assert text.count('commands back on /wheel_torques') == 1 and text.count(silence) == 2, text

@@ -374,3 +374,43 @@ def test_a_joint_trajectory_with_velocities_and_a_delay_maps_by_name():
     r = s.record()
     assert r[0] == pytest.approx(0.6)
     assert r[1:3] == pytest.approx([4.0, 3.0]) and r[3:5] == pytest.approx([2.0, 1.0])
+
+
+# ----------------------------------------------------------------------------- wheels by side
+
+def test_a_left_first_command_order_is_the_same_law_with_its_entries_swapped():
+    """joints in an effort controller's order (left first): the sides decide, not the order."""
+    right, left = session(), session(joints=['left_wheel_joint', 'right_wheel_joint'],
+                                     torque_limit=[3.0, 0.5])
+    assert left.sampler.joints == ('right_wheel_joint', 'left_wheel_joint')
+    assert left.config.session.limits == (0.5, 3.0)             # given in joints order
+    q, w = (0.3, 0.1), (2.0, 1.0)
+    for k in range(4):
+        a = right.on_message(msg(k * T_NS, q, w))
+        # the same wheels, listed left first with a caster between, as a broadcaster may
+        b = left.on_message(msg(k * T_NS, (q[1], 0.0, q[0]), (w[1], 0.0, w[0]),
+                                names=('left_wheel_joint', 'caster', 'right_wheel_joint')))
+        assert b.tau == (a.tau[1], a.tau[0])
+        assert right.record() == left.record()                # signals r, l alike
+
+
+@pytest.mark.parametrize('values, match', [
+    ({'joints': ['left_wheel_joint', 'x']}, r"joints = \['left_wheel_joint', 'x'\]: must be "
+                                            r"the wheels right_wheel_names"),
+    ({'right_wheel_names': ['left_wheel_joint']}, 'one wheel per side, different from'),
+    ({'right_wheel_names': ['a', 'b']}, 'one wheel per side'),
+    ({'joints': ['a', 'b'], 'reference': 'cmd_vel'}, 'cmd_vel drives the wheels by side'),
+    ({'joints': ['a', 'b'], 'trajectory.kind': 'lawnmower'},
+     'trajectory.kind lawnmower drives the wheels by side'),
+])
+def test_an_inconsistent_set_of_wheels_is_refused_in_one_line(values, match):
+    with pytest.raises(ParameterError, match=match) as info:
+        session(**values)
+    assert '\n' not in str(info.value)
+
+
+def test_joints_that_name_no_wheel_run_in_their_own_order():
+    s = session(joints=['shoulder', 'elbow'], joint_labels=['1', '2'],
+                **{'trajectory.kind': 'sinusoid'})
+    assert s.sampler.joints == ('shoulder', 'elbow') and not s.config.session.diff_drive
+    assert s.on_sample(0, (0.0, 0.0), (0.0, 0.0)).kind == 'command'
