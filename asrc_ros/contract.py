@@ -20,7 +20,8 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'WHEEL_TORQUES', 'DESIRED', 'STATE', 'ODOM',
-           'GROUND_TRUTH', 'PAYLOAD', 'PATHS', 'CMD_VEL', 'JOINT_TRAJECTORY', 'CLOCK',
+           'GROUND_TRUTH', 'PAYLOAD', 'JOINT_TORQUES', 'command_topic', 'label_of', 'PATHS',
+           'CMD_VEL', 'JOINT_TRAJECTORY', 'CLOCK',
            'PARAMETER_EVENTS', 'DIAGNOSTICS', 'RUN_TOPICS', 'PARAMETERS_KEY', 'WHATIF_KEY',
            'CONTROLLER_NODE', 'SIMULATOR_NODE', 'stamp_ns', 'stamp_label', 'node_topic',
            'STATE_SUFFIX', 'QosSpec', 'QOS_PROFILES', 'LIFESPAN']
@@ -79,10 +80,13 @@ class Topic(NamedTuple):
 JOINT_STATES = Topic('joint_states', 'sensor_msgs/msg/JointState', 'control',
                      'simulator: encoder angles [rad], rates [rad/s], applied torques [N m]')
 WHEEL_TORQUES = Topic('wheel_torques', 'std_msgs/msg/Float64MultiArray', 'control',
-                      'controller: one torque per joint [N m] ([tau_r, tau_l] for the robot); '
-                      'layout.dim[0].label names the '
+                      'controller: one torque per wheel [N m] (joints order: [tau_r, tau_l] '
+                      'for the robot); layout.dim[0].label names the '
                       'JointState stamp it answers ("wheel <sec>.<nanosec>", "wheel" alone '
                       'for a zero of the watchdog or while not commanding)')
+JOINT_TORQUES = Topic('joint_torques', 'std_msgs/msg/Float64MultiArray', 'control',
+                      "controller: one torque per joint [N m] of a plant that is no mobile "
+                      'base (the arm); its label "joint <sec>.<nanosec>", "joint" alone')
 DESIRED = Topic('desired_joint_states', 'sensor_msgs/msg/JointState', 'history',
                 "controller: the reference q^d [rad], q_dot^d [rad/s] per joint")
 STATE = Topic('~/state', 'sensor_msgs/msg/JointState', 'history',
@@ -107,7 +111,8 @@ PARAMETER_EVENTS = Topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'control',
                     "recorder: messages written per topic; simulator: the loop's timeliness")
 
-TOPICS: tuple[Topic, ...] = (JOINT_STATES, WHEEL_TORQUES, DESIRED, STATE, ODOM, GROUND_TRUTH,
+TOPICS: tuple[Topic, ...] = (JOINT_STATES, WHEEL_TORQUES, JOINT_TORQUES, DESIRED, STATE, ODOM,
+                             GROUND_TRUTH,
                              PAYLOAD, *PATHS, CMD_VEL, JOINT_TRAJECTORY, CLOCK,
                              PARAMETER_EVENTS, DIAGNOSTICS)
 
@@ -124,6 +129,7 @@ def node_topic(node: str, topic: Topic) -> str:
 RUN_TOPICS: dict[str, str] = {
     node_topic(node, t): t.type for node, t in (
         (SIMULATOR_NODE, JOINT_STATES), (CONTROLLER_NODE, WHEEL_TORQUES),
+        (CONTROLLER_NODE, JOINT_TORQUES),
         (CONTROLLER_NODE, STATE), (CONTROLLER_NODE, DESIRED), (SIMULATOR_NODE, ODOM),
         (SIMULATOR_NODE, GROUND_TRUTH), (SIMULATOR_NODE, PAYLOAD),
         (CONTROLLER_NODE, PARAMETER_EVENTS))}
@@ -138,6 +144,16 @@ def stamp_ns(stamp: Any) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def stamp_label(stamp: Any) -> str:
+def command_topic(wheels: bool) -> Topic:
+    """Return the command topic: a mobile base's wheels', or a manipulator's joints'."""
+    return WHEEL_TORQUES if wheels else JOINT_TORQUES
+
+
+def label_of(topic: Topic) -> str:
+    """Return the command label's word on ``topic``: ``wheel`` or ``joint``."""
+    return topic.name.split('_')[0]
+
+
+def stamp_label(stamp: Any, word: str = 'wheel') -> str:
     """Return the layout label of a command answering the sample stamped ``stamp``."""
-    return f'wheel {stamp.sec}.{stamp.nanosec:09d}'
+    return f'{word} {stamp.sec}.{stamp.nanosec:09d}'

@@ -628,6 +628,15 @@ def test_the_arm_through_every_tool(tmp_path):
         assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
                             else value), key
     bag, = tmp_path.glob('arm2-*')
+    # the arm's commands are a manipulator's: joint_torques, labelled 'joint <stamp>'
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    with Reader(bag) as reader:
+        assert '/wheel_torques' not in {conn.topic for conn in reader.connections}
+        conns = [conn for conn in reader.connections if conn.topic == '/joint_torques']
+        _, _, raw = next(reader.messages(connections=conns))
+        msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(raw, conns[0].msgtype)
+    assert msg.layout.dim[0].label.startswith('joint ')
     recorded = read_run(bag)
     assert recorded.result.metrics.plant == 'arm2' and recorded.kind == 'asrc'
     assert recorded.result.metrics['rms_e_rad'] == pytest.approx(want['rms_e_rad'], abs=1e-9)

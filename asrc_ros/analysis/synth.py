@@ -64,7 +64,9 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
         return writer.add_connection(name, msgtype, typestore=ts)
     c_state = topic(STATE_TOPIC, c.STATE.type)
     c_js = topic('/' + c.JOINT_STATES.name, c.JOINT_STATES.type)
-    c_tau = topic('/' + c.WHEEL_TORQUES.name, c.WHEEL_TORQUES.type)
+    command = c.command_topic(mobile)
+    word = c.label_of(command)
+    c_tau = topic('/' + command.name, command.type)
     c_des = topic('/' + c.DESIRED.name, c.DESIRED.type)
     c_pay = topic('/' + c.node_topic(c.SIMULATOR_NODE, c.PAYLOAD), c.PAYLOAD.type)
     if mobile:
@@ -90,7 +92,7 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
                                                 else 0.0, 0.0, 0.0]),
                              velocity=empty, effort=empty)
             writer.write(c_pay, log + 5000, ts.serialize_cdr(pay, JointState.__msgtype__))
-            tau = F64Array(layout=Layout(dim=[Dim(label=stamp_label(header.stamp),
+            tau = F64Array(layout=Layout(dim=[Dim(label=stamp_label(header.stamp, word),
                                                   size=len(labels), stride=len(labels))],
                                          data_offset=0),
                            data=per_joint('tau', k))

@@ -60,10 +60,14 @@ PROG = 'asrc_whatif'
 class Topics:
     """The run's topics in the namespace of the bag's joint_states (``/robot1/...``)."""
 
-    def __init__(self, joint_topic: str) -> None:
+    def __init__(self, joint_topic: str, topics=()) -> None:
         ns = joint_topic[:-len(c.JOINT_STATES.name)].rstrip('/')
         self.joints = joint_topic
-        self.torque = f'{ns}/{c.WHEEL_TORQUES.name}'
+        # a mobile base's wheel_torques, or a manipulator's joint_torques
+        command = c.JOINT_TORQUES if f'{ns}/{c.JOINT_TORQUES.name}' in topics else \
+            c.WHEEL_TORQUES
+        self.torque = f'{ns}/{command.name}'
+        self.word = c.label_of(command)
         self.state = f'{ns}/{c.node_topic(c.CONTROLLER_NODE, c.STATE)}'
         self.desired = f'{ns}/{c.DESIRED.name}'
         self.truth = f'{ns}/{c.GROUND_TRUTH.name}'
@@ -76,7 +80,12 @@ class Topics:
         if len(found) != 1:
             raise WhatIfError(f'need one .../{c.JOINT_STATES.name} topic, the bag has '
                               f'{found or "none"} (topics: {" ".join(sorted(topics))})')
-        return cls(found[0])
+        return cls(found[0], topics)
+
+
+def _key(stamp) -> str:
+    """Return a sample's key: its stamp as a command's label writes it, ``sec.nanosec``."""
+    return stamp_label(stamp).partition(' ')[2]
 
 
 def tau_columns(names: Sequence[str]) -> list[int]:
@@ -113,14 +122,15 @@ class Summary:
         watchdog zero; N m on the wire, times ``units_per_nm``).
         """
         if kind == 'state':
-            label = stamp_label(msg.header.stamp)
+            label = _key(msg.header.stamp)
             at = tau_columns(msg.name)
             if not at or len(msg.position) != len(msg.name):
                 return
             tau = tuple(float(msg.position[i]) for i in at)
         else:
             label = msg.layout.dim[0].label if len(msg.layout.dim) else ''
-            if not label.startswith('wheel ') or not len(msg.data):
+            word, _, label = label.partition(' ')
+            if word not in ('wheel', 'joint') or not label or not len(msg.data):
                 return
             tau = tuple(float(x) * units_per_nm for x in msg.data)
         self._recorded.setdefault(kind, {}).setdefault(label, tau)
@@ -173,6 +183,7 @@ class _Out:
             return add(name, of.type, typestore=self.ts,
                        offered_qos_profiles=[rosbags_qos(of.qos)])
         self.torque = topic(topics.torque, c.WHEEL_TORQUES)
+        self.word = topics.word
         self.state = topic(topics.state, c.STATE)
         self.desired = topic(topics.desired, c.DESIRED)
 
@@ -188,8 +199,8 @@ class _Out:
         write, ser = self.writer.write, self.ts.serialize_cdr
         n = len(tau)
         layout = T['std_msgs/msg/MultiArrayLayout'](
-            dim=[T['std_msgs/msg/MultiArrayDimension'](label=stamp_label(header.stamp),
-                                                       size=n, stride=n)],
+            dim=[T['std_msgs/msg/MultiArrayDimension'](
+                label=stamp_label(header.stamp, self.word), size=n, stride=n)],
             data_offset=0)
         torque = T['std_msgs/msg/Float64MultiArray'](layout=layout,
                                                      data=np.array(tau, dtype=float))
@@ -294,8 +305,7 @@ def _replay(reader, session: ControlSession, topics: Topics, out: Path,
                 record = session.record()
                 bag.write_answer(t_ns, msg.header, out.tau, record, joints)
                 summary.samples += 1
-                summary._whatif[stamp_label(msg.header.stamp)] = tuple(record[i]
-                                                                       for i in tau_at)
+                summary._whatif[_key(msg.header.stamp)] = tuple(record[i] for i in tau_at)
     except ReaderError as exc:
         raise WhatIfError(f'{reader.paths[0]}: truncated or damaged ({exc}); '
                           'try asrc_recover') from None

@@ -1,12 +1,14 @@
 """
 ``asrc_controller``: the ASRC / ASMC / PID law as a managed (lifecycle) ROS 2 node.
 
-Subscribes ``joint_states`` (sensor_msgs/JointState; wheels read by exact joint *name*; only
-the newest sample is kept, so a pause never leaves a backlog), publishes ``wheel_torques``
-(std_msgs/Float64MultiArray, ``[tau_r, tau_l]`` in N m, within ``torque_limit``: the law
-commands in the paper's units and the node divides by ``command_units_per_nm``; the label of
-the one layout dimension, ``wheel <sec>.<nanosec>``, names the JointState stamp the command
-answers, ``wheel`` alone for a zero of the watchdog or while not commanding) once per arriving
+Subscribes ``joint_states`` (sensor_msgs/JointState; joints read by exact *name*; best
+effort, the newest sample only, so any sensor matches and a pause never leaves a backlog),
+publishes ``wheel_torques`` (``joint_torques`` when the joints are not a differential drive's
+wheels; std_msgs/Float64MultiArray, one torque per joint in ``joints`` order, N m, within
+``torque_limit``: the law commands in the paper's units and the node divides by
+``command_units_per_nm``; the label of the one layout dimension, ``wheel <sec>.<nanosec>``
+(``joint ...``), names the JointState stamp the command answers, ``wheel`` alone for a zero
+of the watchdog or while not commanding) once per arriving
 JointState (``publish_on: joint_state``, the default) or from a timer at ``rate_hz`` on the
 node clock (``publish_on: timer``). Every gain is a ROS parameter with its range in the
 descriptor; a change is validated by the core as a whole set (the same check as at start-up)
@@ -127,9 +129,12 @@ class AsrcController(SchemaNames, LifecycleNode):
             p = self.create_publisher(msg_type, topic.name, WRITER_QOS[topic.qos])
             self._entities.append(p)
             return p
-        self._torque_pub = pub(Float64MultiArray, c.WHEEL_TORQUES)
+        # a differential drive's wheels, or a manipulator's joints
+        command = c.command_topic(session.config.session.diff_drive)
+        self._word = c.label_of(command)
+        self._torque_pub = pub(Float64MultiArray, command)
         self._send_torque = sender(self, self._torque_pub)     # linked in asrc_composed
-        self._guard = CommandGuard(self, self._torque_pub, QOS[c.WHEEL_TORQUES.qos])
+        self._guard = CommandGuard(self, self._torque_pub, QOS[command.qos])
         self._state_pub = pub(JointState, c.STATE)
         self._desired_pub = pub(JointState, c.DESIRED)
         # best effort: answers a reliable and a sensor-data (best-effort) writer alike
@@ -153,7 +158,7 @@ class AsrcController(SchemaNames, LifecycleNode):
                 QOS['control']))
         self._torque_msg = Float64MultiArray()
         n = len(joints)
-        self._torque_msg.layout.dim = [MultiArrayDimension(label='wheel', size=n, stride=n)]
+        self._torque_msg.layout.dim = [MultiArrayDimension(label=self._word, size=n, stride=n)]
         self._state_msg = JointState(name=list(session.signal_names))
         self._desired_msg = JointState(name=list(joints))
         period = session.period
@@ -455,8 +460,8 @@ class AsrcController(SchemaNames, LifecycleNode):
             return                               # unconfigured (no publisher), or refused
         # layout.dim[0].label names the JointState stamp this command answers ('wheel' alone
         # for a zero command of the watchdog or while not commanding); lockstep matches on it
-        self._torque_msg.layout.dim[0].label = 'wheel' if answers is None else \
-            stamp_label(answers)
+        self._torque_msg.layout.dim[0].label = self._word if answers is None else \
+            stamp_label(answers, self._word)
         self._torque_msg.data = [float(x) for x in tau]
         self._send_torque(self._torque_msg)
         self._guard.sent(self._torque_msg)

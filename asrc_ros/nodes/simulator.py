@@ -168,8 +168,10 @@ class AsrcSimulator(SchemaNames, Node):
         # /clock only when asked: it is the one time source of a domain (two lockstep robots
         # must not both publish it)
         self._clock_pub = pub(Clock, c.CLOCK) if v['publish_clock'] else None
-        self._cmd_sub = subscription(self, Float64MultiArray, c.WHEEL_TORQUES.name,
-                                     self._on_command, QOS[c.WHEEL_TORQUES.qos])
+        command = c.command_topic(self._mobile)       # a mobile base's wheels, or joints
+        self._word = c.label_of(command)
+        self._cmd_sub = subscription(self, Float64MultiArray, command.name,
+                                     self._on_command, QOS[command.qos])
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -367,8 +369,9 @@ class AsrcSimulator(SchemaNames, Node):
             self.resent += 1
             self._tick_wall = now
             if waited > 1.0:
-                self.get_logger().warn('waiting for the first command on wheel_torques (its '
-                                       'writer has not matched this reader yet)',
+                self.get_logger().warn(f'waiting for the first command on '
+                                       f'{self._cmd_sub.topic_name} (its writer has not '
+                                       'matched this reader yet)',
                                        throttle_duration_sec=5.0)
             return True
         if self._cmd_wall == -math.inf:
@@ -414,10 +417,12 @@ class AsrcSimulator(SchemaNames, Node):
                 self.resent += 1
                 if not self._answered and now - self._published_wall > 2.0:
                     self.get_logger().warn('lockstep: waiting for the first command on '
-                                           'wheel_torques', throttle_duration_sec=5.0)
+                                           f'{self._cmd_sub.topic_name}',
+                                           throttle_duration_sec=5.0)
             return
         self.missed_commands += 1
-        self.get_logger().warn(f'lockstep: no command for t = {self._awaiting[6:]} s '
+        at = self._awaiting.partition(' ')[2]
+        self.get_logger().warn(f'lockstep: no command for t = {at} s '
                                f'within {self._config.lockstep_timeout:g} s: zero torque',
                                throttle_duration_sec=2.0)
         self._advance(self._zero)
@@ -471,10 +476,10 @@ class AsrcSimulator(SchemaNames, Node):
             js.velocity = [0.0 if i is None else w[i] for i in slots]
             js.effort = [0.0 if i is None else tau[i] for i in slots]
         if self._lockstep:
-            self._awaiting = stamp_label(stamp)
+            self._awaiting = stamp_label(stamp, self._word)
             self._published_wall = self._sent_wall = time.monotonic()
         else:
-            self._js_label = stamp_label(stamp)
+            self._js_label = stamp_label(stamp, self._word)
         self._send_js(js)
         pose_odo = self._odo_step(q) if self._mobile else None     # every period, in order
         if self._k % self._monitor_every:
