@@ -31,7 +31,7 @@ from . import contract as c
 from .core.errors import AsrcError
 from .core.experiment import ExperimentResult, result_from_arrays, settling_band
 from .core.odometry import yaw_from_quaternion
-from .core.plant import PlantParams
+from .core.plants import is_mobile
 
 __all__ = ['run_ros', 'NodeRun', 'STATE', 'TRUTH']
 
@@ -103,7 +103,7 @@ class NodeRun:
                               duration=self.n / rate, wait_for_subscribers=3 if bag else 2)
         self.plant = validate('asrc_simulator', self.simulator).plant
         validate('asrc_controller', self.controller)
-        self.mobile = isinstance(self.plant, PlantParams)   # a robot: its ground truth too
+        self.mobile = is_mobile(self.plant)   # a robot: its ground truth too
         self.stall_timeout = stall_timeout
         self.bag, self.compression = bag, compression
         self.states: dict[int, list[float]] = {}

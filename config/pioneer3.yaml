@@ -81,3 +81,7 @@
 
       # Fixed-step RK4; the command is held for each 20 ms control period.
       integration_rate_hz: 1000.0
+
+      # The paper's C_R = 0 (false), or the exact reduced dynamics of a CM off the axle, with
+      # C_R(q_dot) in m d phi_dot (Fierro and Lewis; true: the Python loop, docs/calibration.md).
+      velocity_coupling: false

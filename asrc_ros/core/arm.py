@@ -138,6 +138,8 @@ class Arm2:
     """The simulated arm: dynamics, payload schedule, encoders, motor limits (see above)."""
 
     kind = 'arm2'
+    MOBILE = False
+    METRIC = 'rms_e_rad'             # the joint-error norm ||e||
     labels = ('1', '2')
     #: the plant's own signals, recorded beside the controller's
     SIGNALS = ('q_true_1', 'q_true_2', 'q_dot_true_1', 'q_dot_true_2', 'x_tip', 'y_tip',

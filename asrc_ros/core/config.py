@@ -55,7 +55,7 @@ _RENAMED = {('asmc', 'beta'): 'asmc_beta', ('trajectory', 'kind'): 'trajectory',
             ('cmd_vel', 'timeout'): 'cmd_vel_timeout',
             ('cmd_vel', 'stamped'): 'cmd_vel_stamped'}
 #: groups that did not exist in 0.1 (no flat names to read)
-_NEW_GROUPS = ('arm2',)
+_NEW_GROUPS = ('arm2', 'pioneer3_mujoco', 'arm2_mujoco')
 #: the 0.1 names of the two wheels' JointState names, now one list
 _WHEELS = ('right_wheel_joint', 'left_wheel_joint')
 _JOINTS = {'asrc_controller': 'joints', 'asrc_simulator': 'pioneer3.joints'}

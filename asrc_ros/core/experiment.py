@@ -28,8 +28,7 @@ import numpy as np
 
 from . import odometry
 from .errors import AsrcError, ParameterError
-from .plant import PlantParams
-from .plants import make_plant
+from .plants import is_mobile, make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
 
 __all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
@@ -161,7 +160,7 @@ def result_from_arrays(stamps: np.ndarray, names: Sequence[str], table: np.ndarr
     idx = _last_of_each(np.asarray(stamps))[:n]
     table = np.asarray(table, dtype=float).reshape(-1, len(names))[idx]
     signals = {name: table[:, i].copy() for i, name in enumerate(names)}
-    if isinstance(plant, PlantParams):
+    if is_mobile(plant):
         st = np.asarray(stamps)[idx]
         pose = np.full((len(st), 3), math.nan)
         if truth_stamps is not None and len(truth_stamps):
@@ -204,7 +203,7 @@ def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> fl
     return float(t[last + 1]) if last + 1 < len(t) else None
 
 
-def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
+def _base_metrics(signals: Mapping[str, np.ndarray], plant) -> \
         tuple[BaseMetrics, dict[str, np.ndarray]]:
     """Return the wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
     ser = odometry.ep_series(signals['qd_r'], signals['qd_l'], signals['q_r'], signals['q_l'],
@@ -246,7 +245,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
     ripple, RMS sample-to-sample change of ``tau`` over RMS ``||tau||``; the last value of
     each adaptive gain the record has.
 
-    For the wheeled robot (``plant`` a :class:`~asrc_ros.core.plant.PlantParams`), the
+    For a mobile base (``plant`` the parameters of one, ``is_mobile``: the robot), the
     paper's metrics as Section III defines them (``base``): ``E_p``, the distance of the
     desired and actual ``(x_c, y_c)``, both through eq. (S) from the start pose where the
     wheels read 0: the desired pose from ``q^d`` (its rates, after the initial offset
@@ -268,7 +267,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
         sign = np.sign(x[x != 0.0])
         crossings += int(np.count_nonzero(sign[1:] != sign[:-1]))
         ripple += float(np.mean(np.square(np.diff(x)))) if x.size > 1 else 0.0
-    base, derived = _base_metrics(signals, plant) if isinstance(plant, PlantParams) else \
+    base, derived = _base_metrics(signals, plant) if is_mobile(plant) else \
         (None, {})
     metrics = Metrics(
         controller=controller, plant=_plant_kind(plant), samples=int(len(t)),
@@ -287,7 +286,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
 def _plant_kind(plant) -> str:
     from .plants import PLANTS
     for kind, (p_cls, _) in PLANTS.items():
-        if isinstance(plant, p_cls):
+        if type(plant) is p_cls:
             return kind
     return ''
 

@@ -388,7 +388,8 @@ def eligible(session, plant) -> bool:
     """Whether :func:`run_fast` can run this loop: the robot, a relative trajectory, numba."""
     from .references import Reference
     ref = session.controller.reference
-    return (LOOP.compiled and isinstance(plant, Pioneer3) and plant.t == 0.0
+    return (LOOP.compiled and type(plant) is Pioneer3 and plant.t == 0.0
+            and not plant.params.velocity_coupling
             and session.law.kind in _LAW_CODE and len(session.config.session.joints) == 2
             and isinstance(ref, Reference) and ref.relative
             and not hasattr(ref.trajectory, 'start_at')

@@ -25,6 +25,10 @@ with ``M_R = [[k1, k2], [k2, k1]]`` from ``(m, I_bar, I_w, r_w, b, d)`` exactly 
   behind ``gear_ratio``; velocities are count differences over the latest ``velocity_window``
   (the last sample period at 50 Hz), as the robot's controller reports them.
 - Motors: a wheel torque beyond ``torque_limit_nm`` is clipped to it.
+- ``velocity_coupling`` (default off): the exact reduced dynamics of a CM ``d`` ahead of the
+  axle (Fierro and Lewis 1997; Dhaouadi and Abu Hatab 2013), ``M_R q_R_ddot + C_R(q_R_dot)
+  q_R_dot + f + d_s = tau`` with ``C_R = (m d r_w^2 / b) phi_dot [[0, 1], [-1, 0]]``,
+  ``phi_dot = r_w (w_r - w_l) / b``: skew-symmetric, so ``M_R_dot - 2 C_R`` is too.
 
 The wheel rates are integrated by classical Runge-Kutta at a fixed step (``integration_rate_hz``,
 at least 1 kHz) with the command held over the control period (zero-order hold); ``d_s`` and
@@ -51,7 +55,7 @@ from .kernels import Kernel
 from .odometry import _SERIES_HALF, Pose, _half_turn, _half_turn_series  # noqa: F401
 
 __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix',
-           'PlantFault']
+           'coupling', 'PlantFault']
 
 #: a payload further than this from the axle midpoint is off the Pioneer's deck [m]
 DECK_HALF_LENGTH = 0.3
@@ -140,6 +144,10 @@ class PlantParams:
                               read_only=True)
     integration_rate_hz: float = param(1000.0, 'double', 'Fixed integration rate, >= 1000.',
                                        lo=1000.0, hi=1e6, unit='Hz', read_only=True)
+    velocity_coupling: bool = param(False, 'bool', 'The exact reduced dynamics: C_R(q_dot) '
+                                    'q_dot, the terms in m d phi_dot of a CM off the axle '
+                                    '(Fierro and Lewis), instead of the paper\'s C_R = 0 '
+                                    '(the Python loop).', read_only=True)
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -193,6 +201,11 @@ def mass_matrix(m: float, I_bar: float, I_w: float, r: float, b: float,
     k1 = I_w + (I_bar + m * (b * b / 4 - d * d)) * rb2                 # eq. (new m)
     k2 = (m * (b * b / 4 + d * d) - I_bar) * rb2                       # eq. (new m)
     return k1, k2
+
+
+def coupling(m: float, r: float, b: float, d: float) -> float:
+    """``m d r^2 / b``: ``C_R(q_dot) = that phi_dot [[0, 1], [-1, 0]]`` (Fierro and Lewis)."""
+    return m * d * r * r / b
 
 
 def _friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
@@ -325,6 +338,60 @@ INTEGRATE = Kernel(_integrate, helpers=(_friction, _saturated_friction, _wheel_f
                    warm=(0, 0) + (1.0,) * 29)
 
 
+def _accel_coupled(wr, wl, pr, pl, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, c_rb, r_b):
+    """``w_dot = M_R^-1 (u - d_s - f(w) - C_R(w) w)``: eq. (sys w2) with eq. (sys w4)'s C_R."""
+    dphi = r_b * (wr - wl)                                 # phi_dot, eq. (S)
+    # C_R(q_dot) q_dot = m d r^2 / b phi_dot [w_l, -w_r] (Fierro and Lewis; C_R = 0 at d = 0)
+    return _accel(wr, wl, pr - c_rb * dphi * wl, pl + c_rb * dphi * wr, m11, m12, cv, fc, fs,
+                  inv_vs, inv_ve, sat, _wheel_friction)
+
+
+def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
+                       ql: float, x: float, y: float, phi: float, u_r: float, u_l: float,
+                       a_r: float, a_l: float, om_r: float, om_l: float, m11: float,
+                       m12: float, cv: float, fc: float, fs: float, inv_vs: float,
+                       inv_ve: float, sat: float, gr: float, gl: float, r: float, b: float,
+                       c_rb: float):
+    """
+    :func:`_integrate` with the exact reduced dynamics (``velocity_coupling``), in Python.
+
+    Classical RK4 on the wheel rates with ``C_R(q_dot) q_dot`` (:func:`_accel_coupled`), ``d_s``
+    at the stage times; the ground truth on exact arcs as :func:`_integrate`'s.
+    """
+    r_b = r / b
+    c_phi, s_phi = math.cos(phi), math.sin(phi)
+    h2, h6 = 0.5 * h, h / 6.0
+    for i in range(i0, i1):
+        t = t0 + i * h
+        p1 = u_r - a_r * math.sin(om_r * t), u_l - a_l * math.cos(om_l * t)
+        p2 = u_r - a_r * math.sin(om_r * (t + h2)), u_l - a_l * math.cos(om_l * (t + h2))
+        p4 = u_r - a_r * math.sin(om_r * (t + h)), u_l - a_l * math.cos(om_l * (t + h))
+        acc = (m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, c_rb, r_b)
+        ar1, al1 = _accel_coupled(wr, wl, *p1, *acc)
+        wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
+        ar2, al2 = _accel_coupled(wr2, wl2, *p2, *acc)
+        wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
+        ar3, al3 = _accel_coupled(wr3, wl3, *p2, *acc)
+        wr4, wl4 = wr + h * ar3, wl + h * al3
+        ar4, al4 = _accel_coupled(wr4, wl4, *p4, *acc)
+        dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
+        dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
+        wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
+        wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
+        gqr, gql = gr * dqr, gl * dql                      # the contact: (1 - slip) of it
+        dphi = r_b * (gqr - gql)
+        c_half, s_half, sinc = _half_turn(0.5 * dphi)
+        chord = 0.5 * r * (gqr + gql) * sinc
+        c_mid = c_phi * c_half - s_phi * s_half
+        s_mid = s_phi * c_half + c_phi * s_half
+        x += chord * c_mid
+        y += chord * s_mid
+        c_phi = c_mid * c_half - s_mid * s_half
+        s_phi = s_mid * c_half + c_mid * s_half
+        qr, ql, phi = qr + dqr, ql + dql, phi + dphi
+    return wr, wl, qr, ql, x, y, phi
+
+
 class Pioneer3:
     """
     The simulated robot: wheel dynamics, slip, payload schedule, encoders, ground-truth pose.
@@ -342,6 +409,8 @@ class Pioneer3:
     """
 
     kind = 'pioneer3'
+    MOBILE = True                    # a mobile base (plants.MobileBase)
+    METRIC = 'rms_ep_m'              # the paper's E_p
     labels = ('r', 'l')
     #: the plant's own signals, recorded beside the controller's
     SIGNALS = ('q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
@@ -358,6 +427,10 @@ class Pioneer3:
     def joints(self) -> tuple[str, ...]:
         """The JointState names of the wheels."""
         return self.params.joints
+
+    wheel_radius = property(lambda self: self.params.wheel_radius, doc='r_w [m].')
+    track_width = property(lambda self: self.params.track_width, doc='b [m].')
+    cm_offset = property(lambda self: self.params.cm_offset, doc='d [m], bare robot.')
 
     def signals(self) -> list[float]:
         """Return the values of :data:`SIGNALS` now (the slip: of the last step)."""
@@ -437,6 +510,7 @@ class Pioneer3:
         self.k1, self.k2 = k1, k2
         det = k1 * k1 - k2 * k2
         self._minv = (k1 / det, -k2 / det)
+        self._c_rb = coupling(self.mass.m, p.wheel_radius, p.track_width, self.mass.d)
         self._coulomb = fc = p.coulomb_friction * self.mass.m / p.base_mass
         # Beyond _w_sat the friction is exactly c_v w +- F_c in IEEE doubles: tanh(x) == 1.0
         # for x >= 19.07, and F_c + F_s exp(-(w/v_s)^2) == F_c once the Stribeck term is below
@@ -567,7 +641,12 @@ class Pioneer3:
                 k = i
                 while t0 + k * h < self._next_switch - 1e-9:
                     k += 1
-            if k > i:
+            if k > i and p.velocity_coupling:                 # the exact reduced model
+                wr, wl, qr, ql, x, y, phi = _integrate_coupled(
+                    i, k, t0, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, a_r, a_l, om_r, om_l,
+                    self._minv[0], self._minv[1], self._cv, self._coulomb, self._fs,
+                    self._inv_vs, self._inv_ve, self._w_sat, gr, gl, r, b, self._c_rb)
+            elif k > i:
                 wr, wl, qr, ql, x, y, phi, pr1, pl1 = integrate(
                     i, k, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l,
                     om_r, om_l, self._minv[0], self._minv[1], self._cv, self._coulomb,

@@ -9,6 +9,13 @@ the records without touching them.
 
 - ``pioneer3``: the paper's wheeled robot, :class:`asrc_ros.core.plant.Pioneer3` (C = 0).
 - ``arm2``: a planar two-link arm, :class:`asrc_ros.core.arm.Arm2` (C != 0, gravity).
+- ``pioneer3_mujoco``, ``arm2_mujoco``: the same two in MuJoCo (contact physics; the wheels in
+  frictional contact with a floor), :mod:`asrc_ros.core.mujoco_plants`; ``mujoco`` is
+  imported when one is built, not before.
+
+A plant describes itself: ``MOBILE`` (a mobile base, :class:`MobileBase`: odometry, ground
+truth and the paper's E_p) and ``METRIC`` (the tracking metric of its runs), so the nodes,
+the analysis and the sweeps ask the plant, never its name or type.
 """
 
 from __future__ import annotations
@@ -17,9 +24,12 @@ from typing import Any, Protocol, Sequence, runtime_checkable
 
 from .arm import Arm2, Arm2Params
 from .errors import ParameterError
+from .mujoco_plants import Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco, Pioneer3MujocoParams
+from .odometry import Pose
 from .plant import Pioneer3, PlantParams
 
-__all__ = ['Plant', 'PLANTS', 'plant_params', 'make_plant', 'plant_kind']
+__all__ = ['Plant', 'MobileBase', 'PLANTS', 'plant_params', 'make_plant', 'plant_kind',
+           'plant_class', 'is_mobile']
 
 
 @runtime_checkable
@@ -27,6 +37,8 @@ class Plant(Protocol):
     """A simulated plant, as the loop drives it."""
 
     kind: str
+    MOBILE: bool                     # a mobile base (MobileBase): odometry, truth, E_p
+    METRIC: str                      # the tracking metric of its runs ('rms_ep_m' ...)
     labels: tuple[str, ...]          # the suffixes of its per-joint signals ('r', 'l')
     SIGNALS: tuple[str, ...]         # the names of signals()
     params: Any
@@ -50,9 +62,29 @@ class Plant(Protocol):
     def set_params(self, params) -> None: ...
 
 
+@runtime_checkable
+class MobileBase(Plant, Protocol):
+    """
+    A differential-drive base (``MOBILE``): what odometry, ground truth and E_p read.
+
+    Its parameters have ``wheel_radius``, ``track_width`` and ``cm_offset`` too (the metrics
+    read them from the parameters alone, as a recorded run has no plant).
+    """
+
+    wheel_radius: float              # r_w [m]
+    track_width: float               # b [m]
+    cm_offset: float                 # d [m], the reference point ahead of the axle
+    w: list[float]                   # true wheel rates [rad/s]
+
+    @property
+    def pose(self) -> Pose: ...      # ground truth of the reference point
+
+
 #: kind -> (its parameter dataclass, its class)
 PLANTS: dict[str, tuple[type, type]] = {'pioneer3': (PlantParams, Pioneer3),
-                                        'arm2': (Arm2Params, Arm2)}
+                                        'arm2': (Arm2Params, Arm2),
+                                        'pioneer3_mujoco': (Pioneer3MujocoParams, Pioneer3Mujoco),
+                                        'arm2_mujoco': (Arm2MujocoParams, Arm2Mujoco)}
 
 
 def plant_kind(values: dict) -> str:
@@ -73,7 +105,18 @@ def make_plant(params) -> Plant:
     if isinstance(params, str):
         kind = plant_kind({'plant': params})
         return PLANTS[kind][1](PLANTS[kind][0]())
+    return plant_class(params)(params)
+
+
+def plant_class(params) -> type:
+    """Return the plant class that takes validated parameters ``params`` (their exact type)."""
     for p_cls, cls in PLANTS.values():
-        if isinstance(params, p_cls):
-            return cls(params)
+        if type(params) is p_cls:
+            return cls
     raise TypeError(f'no plant takes {type(params).__name__}')
+
+
+def is_mobile(params) -> bool:
+    """Whether the plant of parameters ``params`` is a mobile base (``MOBILE``; None: no)."""
+    cls = next((cls for p_cls, cls in PLANTS.values() if type(params) is p_cls), None)
+    return cls is not None and cls.MOBILE

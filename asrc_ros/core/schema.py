@@ -49,7 +49,8 @@ class SimulatorNodeParams:
     """The simulator node's own parameters (the plant, timing, lockstep, frames)."""
 
     plant: str = param('pioneer3', 'string', 'The simulated plant: pioneer3 (the paper\'s '
-                       'wheeled robot, pioneer3.*) or arm2 (a planar two-link arm, arm2.*).',
+                       'wheeled robot, pioneer3.*), arm2 (a planar two-link arm, arm2.*), or '
+                       'either in MuJoCo (pioneer3_mujoco.*, arm2_mujoco.*).',
                        choices=tuple(PLANTS), read_only=True)
     rate_hz: float = param(50.0, 'double', 'JointState rate and plant step.', lo=1.0,
                            hi=10000.0, unit='Hz', read_only=True)

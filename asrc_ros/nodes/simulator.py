@@ -70,7 +70,7 @@ from .. import contract as c
 from ..contract import stamp_label
 from ..core.errors import AsrcError
 from ..core.odometry import Odometry as WheelOdometry
-from ..core.plant import PlantFault, PlantParams
+from ..core.plant import PlantFault
 from ..core.plants import make_plant
 from ..core.schema import SIMULATOR
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, accept, declare_schema, merge_parameters,
@@ -103,7 +103,7 @@ class AsrcSimulator(Node):
         self._n = n = len(plant.joints)
         self._zero = (0.0,) * n
         # odometry, ground truth and paths are a mobile base's (the Pioneer's)
-        self._mobile = isinstance(config.plant, PlantParams)
+        self._mobile = plant.MOBILE
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._faulted = False                 # the last step was undone (logged once)
         self._reset_paths()

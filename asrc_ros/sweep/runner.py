@@ -20,6 +20,7 @@ import numpy as np
 from ..core import experiment
 from ..core.errors import AsrcError
 from ..core.fastloop import LANES
+from ..core.plants import PLANTS
 from .plan import RunSpec, SweepPlan
 
 __all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_many', 'run_chunk',
@@ -36,7 +37,7 @@ DEFAULT_BOUND_RAD = 50.0
 
 def primary_metric(plant: str) -> str:
     """Return the tracking metric of a sweep: the paper's E_p on the robot, ``||e||`` else."""
-    return 'rms_ep_m' if plant == 'pioneer3' else 'rms_e_rad'
+    return PLANTS[plant][1].METRIC if plant in PLANTS else 'rms_e_rad'
 
 
 def run_one(plan: SweepPlan, spec: RunSpec, series: bool = True,
