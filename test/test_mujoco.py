@@ -20,7 +20,8 @@ from asrc_ros.core.experiment import run
 from asrc_ros.core.mujoco_plants import (Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco,
                                          Pioneer3MujocoParams)
 from asrc_ros.core.plant import Pioneer3, PlantFault, PlantParams, mass_matrix, mass_properties
-from asrc_ros.core.plants import PLANTS, is_mobile, make_plant, plant_params
+from asrc_ros.core.plants import (PLANTS, MobileBase, Plant, is_mobile, make_plant,
+                                  plant_params)
 from asrc_ros.sweep.runner import primary_metric
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
@@ -62,6 +63,8 @@ def test_plants_describe_themselves_for_the_nodes_the_metrics_and_sweeps():
         assert cls.kind == kind and cls.METRIC in ('rms_ep_m', 'rms_e_rad')
         assert is_mobile(p_cls()) is cls.MOBILE is (cls.METRIC == 'rms_ep_m')
         assert primary_metric(kind) == cls.METRIC
+        plant = make_plant(kind)
+        assert isinstance(plant, Plant) and isinstance(plant, MobileBase) is cls.MOBILE
         if cls.MOBILE:
             assert {'wheel_radius', 'track_width', 'cm_offset'} <= {f.name for f in fields(p_cls)}
     assert is_mobile(None) is False
