@@ -152,7 +152,8 @@ def test_a_torque_sequence_gives_the_same_states_bit_for_bit(robot):
     assert states() == first and first[0] > 1.0
 
 
-def test_a_step_that_is_not_finite_is_a_plant_fault_and_the_robot_stays(monkeypatch):
+def test_a_step_that_is_not_finite_is_a_plant_fault_and_the_robot_stays(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)                  # MuJoCo logs its warning to MUJOCO_LOG.TXT
     plant = Pioneer3Mujoco()
     for k in range(10):
         plant.step((0.3, 0.2), 0.02)
@@ -162,6 +163,7 @@ def test_a_step_that_is_not_finite_is_a_plant_fault_and_the_robot_stays(monkeypa
         plant.step((0.3, 0.2), 0.02)
     assert plant.q == pytest.approx(q, abs=1e-12) and plant.w == [0.0, 0.0]
     assert plant.faults == 1 and all(map(math.isfinite, plant.signals()[:7]))
+    assert 'unstable' in (tmp_path / 'MUJOCO_LOG.TXT').read_text()
 
 
 # -- arm2 in MuJoCo is arm2 ---------------------------------------------------------------------

@@ -400,14 +400,6 @@ class Pioneer3Mujoco(_MujocoPlant):
     def _mjcf(self) -> str:
         return pioneer3_mjcf(self.params)
 
-    @property
-    def _wheel_ids(self) -> tuple[int, int]:
-        ids = self.__dict__.get('_wheels')
-        if ids is None:
-            ids = self.__dict__['_wheels'] = (self.model.body('wheel_right').id,
-                                              self.model.body('wheel_left').id)
-        return ids
-
     def _counts_per_turn(self) -> float:
         return self.params.counts_per_rev
 
@@ -480,14 +472,12 @@ class Pioneer3Mujoco(_MujocoPlant):
         last = getattr(self, '_phi', 0.0) if self.t > 0.0 else 0.0
         self._phi = last + math.remainder(yaw - last, 2.0 * math.pi)    # unwrapped heading
         self._xy = (x, y)
-        c, s = math.cos(self._phi), math.sin(self._phi)
+        # the wheel centres' speeds along the heading: v_i = v - wz y_i, y_i = -+ b / 2
+        v = float(data.qvel[0]) * math.cos(self._phi) + float(data.qvel[1]) * math.sin(self._phi)
+        half = 0.5 * self.params.track_width * float(data.qvel[5])     # yaw rate (body z)
         r = self.params.wheel_radius
-        slip = []
-        for body, w in zip(self._wheel_ids, self.w):
-            vel = _point_velocity(data, data.xpos[body], x, y)     # the wheel centre's
-            rw = r * w
-            slip.append(1.0 - (vel[0] * c + vel[1] * s) / rw if abs(rw) > 1e-3 else 0.0)
-        self.slip = slip
+        self.slip = [1.0 - vi / (r * w) if abs(r * w) > 1e-3 else 0.0
+                     for vi, w in zip((v + half, v - half), self.w)]
 
     @property
     def pose(self) -> Pose:
@@ -509,14 +499,6 @@ class Pioneer3Mujoco(_MujocoPlant):
         x = self.payload_x
         return self.payload_on, self.mass - self.params.base_mass, \
             x if x is not None else math.nan
-
-
-def _point_velocity(data, point, x: float, y: float) -> tuple[float, float]:
-    """Return the world ``(v_x, v_y)`` of a point of the chassis (free joint: qvel[0:6])."""
-    vx, vy = float(data.qvel[0]), float(data.qvel[1])       # the chassis origin, world frame
-    wz = float(data.qvel[5])                                # yaw rate (local frame ~ world)
-    rx, ry = float(point[0]) - x, float(point[1]) - y
-    return vx - wz * ry, vy + wz * rx
 
 
 @dataclass(frozen=True)
