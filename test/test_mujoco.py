@@ -163,6 +163,9 @@ def test_a_step_that_is_not_finite_is_a_plant_fault_and_the_robot_stays(monkeypa
         plant.step((0.3, 0.2), 0.02)
     assert plant.q == pytest.approx(q, abs=1e-12) and plant.w == [0.0, 0.0]
     assert plant.faults == 1 and all(map(math.isfinite, plant.signals()[:7]))
+    with pytest.raises(PlantFault):              # again: MuJoCo's own reset is no escape
+        plant.step((0.3, 0.2), 0.02)
+    assert plant.q == pytest.approx(q, abs=1e-12) and plant.faults == 2
     assert 'unstable' in (tmp_path / 'MUJOCO_LOG.TXT').read_text()
 
 

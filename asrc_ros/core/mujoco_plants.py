@@ -345,7 +345,8 @@ class _MujocoPlant:
         qpos0, t0 = data.qpos.copy(), self.t
         bad = [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                mujoco.mjtWarning.mjWARN_BADQACC]
-        warned = sum(data.warning[i].number for i in bad)
+        for i in bad:                    # MuJoCo resets the state on one, and counts it
+            data.warning[i].number = 0
         r_adr, l_adr = self._dadr
         for i in range(n_sub):
             t = t0 + i * h
@@ -357,7 +358,7 @@ class _MujocoPlant:
         while self.t >= self._next_switch - 1e-9:     # a change due now shows from now on
             self._switch_payload()
         finite = all(map(math.isfinite, data.qpos)) and all(map(math.isfinite, data.qvel))
-        if not finite or sum(data.warning[i].number for i in bad) != warned:
+        if not finite or any(data.warning[i].number for i in bad):
             data.qpos[:] = qpos0
             data.qvel[:] = 0.0
             data.qacc_warmstart[:] = 0.0
