@@ -180,6 +180,10 @@ def test_the_arm_without_friction_is_arm2_to_the_integrators_accuracy():
         tau = (20.0 * math.sin(2.0 * t) + 5.0, 2.0 * math.cos(3.0 * t))
         arm.step(tau, 1e-3)
         mj.step(tau, 1e-3)
+        if k == 1500:                           # a live change of the links, on both
+            arm.set_params(replace(arm.params, link_masses=(7.0, 2.5)))
+            mj.set_params(replace(mj.params, link_masses=(7.0, 2.5), com_distances=(0.1, 0.03)))
+            arm.set_params(replace(arm.params, com_distances=(0.1, 0.03)))
     assert abs(arm.q[0]) > 0.3 and abs(arm.q[1]) > 0.3
     np.testing.assert_allclose(mj.q, arm.q, rtol=0, atol=1e-9)
     np.testing.assert_allclose(mj.w, arm.w, rtol=0, atol=1e-8)

@@ -556,16 +556,20 @@ class Arm2Mujoco(_MujocoPlant):
         return self.params.encoder_counts
 
     def set_params(self, params: Arm2MujocoParams) -> None:
-        """Take a new profile from now on, keeping the state; the geometry stays fixed."""
-        self._check_fixed(params, ('joints', 'link_lengths', 'link_masses', 'com_distances',
-                                   'link_inertias', 'encoder_counts', 'integration_rate_hz'))
+        """Take a new profile from now on, keeping the state; the link lengths stay fixed."""
+        self._check_fixed(params, ('joints', 'link_lengths', 'encoder_counts',
+                                   'integration_rate_hz'))
         self.params = params
         self._write_model()
 
     def _write_model(self) -> None:
-        p, pid = self.params, self._payload_id
-        self.model.body_mass[pid] = p.payload_mass if self.payload_on else 0.0
-        self._mj.mj_setConst(self.model, self._scratch)
+        p, model = self.params, self.model
+        for name, m, lc, i in zip(('link1', 'link2'), p.link_masses, p.com_distances,
+                                  p.link_inertias):
+            b = model.body(name).id
+            model.body_mass[b], model.body_ipos[b], model.body_inertia[b] = m, (0, 0, -lc), i
+        model.body_mass[self._payload_id] = p.payload_mass if self.payload_on else 0.0
+        self._mj.mj_setConst(model, self._scratch)
 
     def _forces(self, t: float, u: Sequence[float]) -> tuple[float, float]:
         p = self.params
