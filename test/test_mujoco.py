@@ -142,6 +142,18 @@ def test_the_payload_switches_on_pioneer3s_timer_and_motors_saturate():
         plant.step((math.nan, 0.0), 0.02)
 
 
+def test_live_changes_reach_the_model_and_its_shape_stays(robot):
+    p = robot.params
+    robot.set_params(replace(p, base_mass=10.0, floor_friction=0.5))
+    masses = [robot.model.body(n).id for n in ('chassis', 'wheel_right', 'wheel_left')]
+    assert sum(robot.model.body_mass[b] for b in masses) == pytest.approx(10.0)
+    assert set(robot.model.geom_friction[robot.model.geom_condim == 3, 0]) == {0.5}
+    with pytest.raises(ParameterError, match='^wheel_radius = .*cannot change while running'):
+        robot.set_params(replace(p, wheel_radius=0.1))
+    robot.set_params(p)
+    assert sum(robot.model.body_mass[b] for b in masses) == pytest.approx(9.0)
+
+
 def test_a_torque_sequence_gives_the_same_states_bit_for_bit(robot):
     def states():
         robot.reset()
