@@ -50,7 +50,7 @@ PLANTS = (('reduced (C_R = 0)', 'pioneer3', ()),
 CLAIMS = (
     ('C1', 'ASRC tracks better than ASMC (RMS E_p, Fig. 2)'),
     ('C2', 'Table 3: smaller ϖ, smaller RMS E_p'),
-    ('C3', 'Table 3: smaller varpi, smaller RMS ‖τ‖'),
+    ('C3', 'Table 3: smaller ϖ, smaller RMS ‖τ‖'),
     ('C4', 'ASMC overestimation, then underestimation while ‖s‖ < ε (Fig. 3)'),
     ('C5', 'ASRC gains fall while ‖e‖ falls, hold inside B_ϖ (Fig. 4; settling of ϖ = 0.5)'),
     ('C6', 'ASRC2 reaches ASRC1\'s accuracy (last 30 s within 20 %, Figs. 7-8)'),
@@ -252,7 +252,11 @@ def report(out: Path, div: dict, closed: dict, verdicts: dict, wall: float, cmd:
         f'{mj["ASMC"].metrics["rms_ep_m"]:.4f} against {red["ASMC"].metrics["rms_ep_m"]:.4f}; '
         f'the E_p order of Table 3 widens (ϖ = 0.1: {mj[a1].metrics["rms_ep_m"]:.4f} against '
         f'{red[a1].metrics["rms_ep_m"]:.4f}), and the exact reduced model gives MuJoCo\'s '
-        f'RMS E_p to {gap:.1e} m on every run.',
+        f'RMS E_p to {gap:.1e} m on every run. Against the ground truth MuJoCo\'s robot '
+        f'stays closer (RMS {mj[a5].metrics["rms_ep_truth_m"]:.4f} m for ASRC1, against '
+        f'{red[a5].metrics["rms_ep_truth_m"]:.4f}): the reduced model\'s slip model slips '
+        f'{div["slip"]["reduced (C_R = 0), slip model"] / div["slip"]["MuJoCo"]:.0f} times '
+        'more than the contact, and drifts its pose away from the encoders\'.',
         f'- The claims that hold on MuJoCo: {", ".join(held)} '
         f'({"the same as" if same else "not the same as"} on the reduced model). C3 (RMS '
         '‖τ‖ falling with ϖ) fails on all three: the torque is set by the drivetrain '
