@@ -376,7 +376,7 @@ def test_whatif_refuses_bad_input_in_one_line(tmp_path, bag100, capsys):
         ([bag, '--params-file', 'asrc1', '--out', str(tmp_path)],
          f'--out {tmp_path}: exists already, not overwriting'),
         ([bag, '--params-file', 'asrc1', '--set', 'joints=[r, left_wheel_joint]',
-          '--out', str(tmp_path / 'o')],
+          '--set', 'right_wheel_names=[r]', '--out', str(tmp_path / 'o')],
          f"{bag}: no usable /joint_states sample (100 refused; the last: missing joint: need "
          "['r', 'left_wheel_joint'], got ['right_wheel_joint', 'left_wheel_joint'])"),
     ]

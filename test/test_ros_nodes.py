@@ -483,7 +483,7 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     # an argument declared for each of ARGUMENTS, and the function that makes the nodes
-    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 9
+    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 10
 
 
 def test_a_simulator_waiting_for_a_controller_waits_for_its_commands_too(ros):
