@@ -194,14 +194,56 @@ def test_bad_bags_get_one_line_each_and_the_good_one_is_still_analysed(runs, tmp
     shutil.copytree(runs['asrc1'][0], truncated)
     mcap = truncated / 'asrc1.mcap'
     mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
-    proc = _analyze(tmp_path / 'nope', empty, truncated, good, tmp_path / 'nope.txt')
+    unfinished = tmp_path / 'unfinished'
+    unfinished.mkdir()
+    shutil.copy(mcap, unfinished / 'run.mcap')
+    proc = _analyze(tmp_path / 'nope', empty, truncated, good, tmp_path / 'nope.txt', unfinished)
     assert proc.returncode == 1
     errors = proc.stderr.strip().splitlines()
-    assert errors[0] == f'asrc_analyze: error: {tmp_path / "nope"}: no such bag'
-    assert errors[1] == f'asrc_analyze: error: {empty}: no metadata.yaml, not a finished bag'
+    assert errors[0] == (f'asrc_analyze: note: {empty}: not a bag (a directory with no '
+                         'metadata.yaml, .mcap or bag in it), skipped')
+    assert errors[1] == f'asrc_analyze: error: {tmp_path / "nope"}: no such bag'
     assert errors[2].startswith(f'asrc_analyze: error: {truncated}: ')
-    assert 'Traceback' not in proc.stderr and len(errors) == 4
+    assert errors[3] == f'asrc_analyze: error: {tmp_path / "nope.txt"}: no such bag'
+    assert errors[4] == (f'asrc_analyze: error: {unfinished}: no metadata.yaml, not a finished '
+                         'bag; its recorder was killed? try asrc_recover')
+    assert 'Traceback' not in proc.stderr and len(errors) == 5
     assert 'asmc' in proc.stdout and proc.stdout.count('\n') == 3     # head, rule, one row
+
+
+def test_over_a_folder_or_a_glob_what_is_no_bag_is_skipped_with_a_note(runs, tmp_path):
+    """The layout of bags/paper/: two bags, live_metrics.json and report/."""
+    import shutil
+    folder = tmp_path / 'paper'
+    for name in ('asrc1', 'asmc'):
+        shutil.copytree(runs[name][0], folder / name)
+    (folder / 'live_metrics.json').write_text('{}')
+    (folder / 'report').mkdir()
+    (folder / 'report' / 'fig1.png').write_bytes(PNG)
+    (folder / '.hidden').write_text('')
+    notes = [f'asrc_analyze: note: {folder / "live_metrics.json"}: not a bag (a file, not a '
+             'bag directory), skipped',
+             f'asrc_analyze: note: {folder / "report"}: not a bag (a directory with no '
+             'metadata.yaml, .mcap or bag in it), skipped']
+    rows = [f'{name:<28s} {name[:4]:<5s} {runs[name][2].metrics["rms_ep_m"]:11.4f}'
+            for name in ('asmc', 'asrc1')]
+    glob = sorted(p for p in folder.iterdir() if not p.name.startswith('.'))  # sh: paper/*
+    for args in (glob, [folder]):
+        proc = _analyze(*args)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stderr.splitlines() == notes
+        lines = proc.stdout.splitlines()
+        assert [line[:46] for line in lines[2:4]] == rows, lines
+    # nothing to analyse at all: one error line, no table
+    proc = _analyze(folder / 'live_metrics.json', folder / 'report')
+    assert (proc.returncode, proc.stdout) == (1, '')
+    assert proc.stderr == (f'asrc_analyze: error: no bag among {folder / "live_metrics.json"}, '
+                           f'{folder / "report"} (a rosbag2 bag is a directory with '
+                           'metadata.yaml and an .mcap)\n')
+    proc = _analyze(folder / 'report')
+    assert (proc.returncode, proc.stdout) == (1, '')
+    assert proc.stderr == (f'asrc_analyze: error: {folder / "report"}: not a bag (a directory '
+                           'with no metadata.yaml, .mcap or bag in it)\n')
 
 
 def test_a_bag_of_another_robot_names_what_it_has(tmp_path):

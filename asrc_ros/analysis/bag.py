@@ -36,7 +36,8 @@ from ..core.plant import PlantParams
 from ..core.schema import NODES, validate
 
 __all__ = ['BagError', 'RecordedRun', 'read_run', 'read_metadata', 'recorded_params',
-           'require_finished', 'STATE_TOPIC', 'TRUTH_TOPIC', 'PARAMETERS_KEY', 'find_topics']
+           'require_finished', 'STATE_TOPIC', 'TRUTH_TOPIC', 'PARAMETERS_KEY', 'find_topics',
+           'not_a_bag', 'find_bags']
 
 #: the signals every controller state has (the rest are the law's and the session's)
 _REQUIRED = ('t', 'norm_e', 'norm_e_f', 'norm_tau')
@@ -90,6 +91,55 @@ class RecordedRun:
             if name in s and np.isfinite(s[name]).any():
                 return kind
         return 'pid' if len(s.get('t', ())) else 'unknown'
+
+
+#: a file named so is taken for a bag (a ROS 1 bag, a bag's storage file): read_run says why not
+BAG_SUFFIXES = ('.bag', '.mcap', '.db3')
+
+
+def not_a_bag(path: Path) -> str | None:
+    """
+    Return why ``path`` is no bag at all, or None if it is one or looks like one.
+
+    A missing path, a directory with metadata.yaml or a storage file (.mcap, .db3: maybe an
+    unfinished bag) and a file named like a bag are taken for bags, so that :func:`read_run`
+    reports what is wrong with them; anything else (a JSON file, a report's folder) is not one.
+    """
+    if not path.exists():
+        return None
+    if path.is_dir():
+        if (path / 'metadata.yaml').is_file() or \
+                any(p.suffix in BAG_SUFFIXES for p in path.iterdir()):
+            return None
+        return 'a directory with no metadata.yaml, .mcap or bag in it'
+    if path.suffix in BAG_SUFFIXES:
+        return None
+    return 'a file, not a bag directory'
+
+
+def find_bags(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
+    """
+    Return the bags among ``paths`` and the other paths, each with why it is no bag.
+
+    A directory that is no bag but holds bags stands for its entries (one level, sorted, hidden
+    ones left out, as a shell's ``DIR/*`` gives them).
+    """
+    bags: list[Path] = []
+    others: list[tuple[Path, str]] = []
+    for path in map(Path, paths):
+        why = not_a_bag(path)
+        if why is None:
+            bags.append(path)
+            continue
+        if path.is_dir():
+            inner = [(p, not_a_bag(p)) for p in sorted(path.iterdir())
+                     if not p.name.startswith('.')]
+            if any(w is None for _, w in inner):
+                bags += [p for p, w in inner if w is None]
+                others += [(p, w) for p, w in inner if w is not None]
+                continue
+        others.append((path, why))
+    return bags, others
 
 
 def read_metadata(bag: Path) -> dict:

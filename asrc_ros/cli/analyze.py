@@ -10,7 +10,10 @@ gains and the chattering index (sign changes of tau per second), as a table or `
 ``--format html``) with the figures, Table 3 and the paper's values side by side.
 
 A bag that cannot be read is reported in one line and the others are still analysed; the
-exit code is then 1.
+exit code is then 1. A path that is no bag at all (a file such as ``live_metrics.json``, a
+directory without metadata.yaml or .mcap such as ``report/``) is skipped with one note line;
+a directory holding bags stands for them (``asrc_analyze bags/paper``). Nothing to analyse at
+all is one error line, exit 1.
 
 Examples
 --------
@@ -30,7 +33,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ..analysis.bag import BagError, RecordedRun, read_run
+from ..analysis.bag import BagError, RecordedRun, find_bags, read_run
 from ..core.experiment import ExperimentResult
 from .common import fail
 
@@ -71,7 +74,8 @@ def table(runs: Sequence[RecordedRun]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``asrc_analyze``."""
     ap = argparse.ArgumentParser(prog='asrc_analyze', description=__doc__.splitlines()[1])
-    ap.add_argument('bags', nargs='+', type=Path, metavar='BAG')
+    ap.add_argument('bags', nargs='+', type=Path, metavar='BAG',
+                    help='a bag directory, or a directory of bags; what is no bag is skipped')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--out', type=Path, metavar='DIR',
                     help='write metrics.json, the figures (PNG) and the report into DIR')
@@ -80,9 +84,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.format and not args.out:
         return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
+    bags, others = find_bags(args.bags)
+    if not bags:
+        if len(others) == 1:
+            return fail('asrc_analyze', f'{others[0][0]}: not a bag ({others[0][1]})', 1)
+        return fail('asrc_analyze', f'no bag among {", ".join(str(p) for p, _ in others)} (a '
+                    'rosbag2 bag is a directory with metadata.yaml and an .mcap)', 1)
+    for path, why in others:
+        print(f'asrc_analyze: note: {path}: not a bag ({why}), skipped', file=sys.stderr)
     runs: list[RecordedRun] = []
     failed = False
-    for bag in args.bags:
+    for bag in bags:
         try:
             runs.append(read_run(bag))
         except BagError as exc:
