@@ -123,3 +123,108 @@ def test_result_from_arrays_rebuilds_a_runs_metrics(config):
     numbers = {k: v for k, v in want.as_dict().items() if isinstance(v, float)}
     assert {k: got[k] for k in numbers} == pytest.approx(numbers, rel=1e-12)
     assert (got.controller, got.settling_s) == (want.controller, want.settling_s)
+
+
+# --------------------------------------------------------------------------- every example shown
+
+#: the commands whose --set examples must run, by their module in asrc_ros.cli
+EXAMPLE_PROGS = {'asrc_run': 'run', 'asrc_experiment': 'experiment', 'asrc_sweep': 'sweep',
+                 'asrc_whatif': 'whatif'}
+#: a concrete NAME=VALUE in a help text (the metavars, NAME=VALUE, are upper case)
+ASSIGNMENT = r'\b([a-z][\w.]*=[^\s,;)\]]+)'
+
+
+def _cli(prog: str):
+    import importlib
+    return importlib.import_module(f'asrc_ros.cli.{EXAMPLE_PROGS[prog]}')
+
+
+def help_examples() -> list[tuple[str, str]]:
+    """Every NAME=VALUE example of each command's --help, as a command line of that command."""
+    import re
+    lines = []
+    for prog in EXAMPLE_PROGS:
+        text = ' '.join(_cli(prog)._parser().format_help().split())
+        for example in re.findall(ASSIGNMENT, text):
+            bag = ' BAG --out NEWBAG' if prog == 'asrc_whatif' else ''
+            lines.append((f'{prog} --help', f'{prog} --params-file asrc1 --set {example}{bag}'))
+    return lines
+
+
+def shown_command_lines() -> list[tuple[str, str]]:
+    """
+    Every command line of the four commands in their module docstrings and the docs' code.
+
+    The docs' code blocks and inline code with --set; synopses ([...], ...) left out.
+    """
+    import re
+    texts = [(f'asrc_ros/cli/{module}.py', _cli(prog).__doc__, False)
+             for prog, module in EXAMPLE_PROGS.items()]
+    texts += [(str(f.relative_to(ROOT)), f.read_text(), True)
+              for f in (ROOT / 'README.md', *sorted((ROOT / 'docs').glob('*.md')))]
+    lines = []
+    for where, text, markdown in texts:
+        text = re.sub(r'\\{1,2}\n\s*', ' ', text)              # continued lines
+        found = [line.strip() for line in text.splitlines()]
+        if markdown:
+            found += [span for span in re.findall(r'`([^`\n]+)`', text) if '--set' in span]
+        lines += [(where, line) for line in found
+                  if line.split(' ', 1)[0] in EXAMPLE_PROGS and ' --' in line and
+                  '...' not in line and '[' not in line]
+    return lines
+
+
+def refusal(line: str) -> str | None:
+    """
+    Why the command ``line`` is refused (its parser, its files, --set, --compare ...); None if not.
+
+    Parsed by the command's own parser, then validated as the command validates it: a sweep's
+    plan and preflight (one 0.1 s run per law), anything else as asrc_run's 0.1 s run of the
+    same files and overrides (asrc1 when it names none: the paper bags' what-if default).
+    """
+    import contextlib
+    import io
+    import shlex
+    from asrc_ros.core.errors import AsrcError
+    words = shlex.split(line, comments=True)
+    cli, err = _cli(words[0]), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            args = cli._parser().parse_args(words[1:])
+        except SystemExit:
+            return err.getvalue().strip().splitlines()[-1]
+        if words[0] == 'asrc_sweep':
+            try:
+                cli.preflight(cli._plan(args))
+            except AsrcError as exc:
+                return str(exc)
+            return None
+        paper = getattr(args, 'paper', False)
+        argv = [a for f in (args.params_file or ([] if paper else ['asrc1']))
+                for a in ('--params-file', f)]
+        argv += [a for text in args.overrides for a in ('--set', text)]
+        argv += ['--paper'] * paper + ['--duration', '0.1', '--json']
+        if main(argv) != 0:
+            return err.getvalue().strip()
+    return None
+
+
+def test_every_set_example_the_help_texts_and_docs_show_is_accepted(monkeypatch):
+    monkeypatch.chdir(ROOT)                       # the docs name config/ relatively
+    examples = help_examples()
+    shown = shown_command_lines()
+    assert {line.split()[0] for _, line in examples} == set(EXAMPLE_PROGS)
+    assert len(examples) >= 6 and len(shown) >= 20
+    assert sum('--set' in line for _, line in shown) >= 6
+    refused = [f'{where}: {line}: {why}' for where, line in examples + shown
+               if (why := refusal(line)) is not None]
+    assert refused == []
+
+
+def test_the_example_check_refuses_a_refused_form():
+    """The check would have caught asrc_run --help's old example, and a wrong option."""
+    assert 'now asrc.varpi' in refusal('asrc_run --params-file asrc1 --set varpi=0.3')
+    assert "did you mean 'asrc.varpi'" in refusal(
+        'asrc_sweep --params-file pioneer3 --compare asrc1@asrc.varpy=0.1')
+    assert 'unrecognized arguments: --rate' in refusal('asrc_whatif BAG --out X --rate 2')
+    assert refusal('asrc_experiment --params-file arm2 --set asmc.epsilon=0.5') is None

@@ -49,8 +49,9 @@ def add_run_arguments(ap) -> None:
     ap.add_argument('--duration', type=float, default=60.0, metavar='S',
                     help='simulated seconds (default 60, the paper\'s run)')
     ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE', dest='overrides',
-                    help='override one parameter (repeatable), e.g. varpi=0.3 or '
-                         'asrc_simulator.payload_mass=0.0')
+                    help='override one parameter by its nested name (repeatable), e.g. '
+                         'asrc.varpi=0.3 or pioneer3.payload_mass=0.0; NODE.NAME=VALUE for a '
+                         'name of both nodes, e.g. asrc_simulator.rate_hz=100.0')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--out', metavar='DIR',
                     help='write timeseries.csv (every signal) and metrics.json into DIR')
