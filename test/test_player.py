@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -49,13 +50,22 @@ def joint_state(ts, stamp_ns: int, q, q_dot=None, names=('right_wheel_joint',
     return bytes(ts.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
 
 
-def write_bag(path: Path, topics: dict[str, tuple[QoSProfile, list[tuple[int, bytes]]]]):
-    """A bag of JointState topics: topic -> (offered QoS, [(log time ns, raw)])."""
+def write_bag(path: Path, topics: dict[str, tuple[QoSProfile, list[tuple[int, bytes]]]],
+              simulator: dict | None = None):
+    """A bag of JointState topics: topic -> (offered QoS, [(log time ns, raw)]).
+
+    With ``simulator``, these recorded asrc_simulator parameters in metadata.yaml.
+    """
+    import yaml
     from rosbags.rosbag2 import StoragePlugin, Writer
 
+    from asrc_ros.contract import PARAMETERS_KEY
     from asrc_ros.nodes.recorder import to_rosbags_qos
     ts = _typestore()
     writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    if simulator is not None:
+        writer.set_custom_data(PARAMETERS_KEY, yaml.safe_dump(
+            {'asrc_simulator': {'ros__parameters': simulator}}))
     writer.open()
     conns = {topic: writer.add_connection(topic, 'sensor_msgs/msg/JointState', typestore=ts,
                                           offered_qos_profiles=[to_rosbags_qos(qos)])
@@ -73,6 +83,25 @@ def ramp(n: int, hz_period_ns: int = PERIOD_NS, start_ns: int = T0_NS):
     return [(start_ns + k * hz_period_ns,
              joint_state(ts, start_ns + k * hz_period_ns, [0.01 * k, -0.01 * k], [0.5, -0.5]))
             for k in range(n)]
+
+
+T_WALL_NS = 1_797_338_439 * 10 ** 9    # a lockstep bag's log times: the recorder's wall clock
+LOCKSTEP_LOG_NS = 3_000_000             # a 20 ms sample every 3 ms of wall time: faster than real
+
+
+def lockstep(path: Path, n: int = 50, simulator: dict | None = None):
+    """A lockstep run as recorded: stamps k * 20 ms from 0, log times 3 ms apart at T_WALL_NS.
+
+    /joint_states, and /asrc_controller/state 1 ms after each.
+    """
+    ts = _typestore()
+    js = [(T_WALL_NS + k * LOCKSTEP_LOG_NS, joint_state(ts, k * PERIOD_NS, [0.01 * k, 0.0]))
+          for k in range(n)]
+    state = [(t + 1_000_000, joint_state(ts, k * PERIOD_NS, [1.0, 2.0], names=('t', 'e')))
+             for k, (t, _) in enumerate(js)]
+    write_bag(path, {'/joint_states': (VOLATILE, js), '/asrc_controller/state': (LATCHED, state)},
+              simulator)
+    return path, js, state
 
 
 @pytest.fixture
@@ -198,6 +227,74 @@ def test_a_use_sim_time_controller_follows_the_players_clock(ros, tmp_path):
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in states]
     assert all(1000.0 <= s <= 1008.0 for s in stamps), stamps[:5]
     assert ctrl.poll() is None
+
+
+def test_a_lockstep_bag_plays_on_its_stamps_and_a_use_sim_time_node_sees_their_times(
+        ros, tmp_path):
+    """/clock from the stamps (0 .. 0.98 s), not the log times (1.797e9 s), and on their pace."""
+    from rclpy.parameter import Parameter
+    bag, _, _ = lockstep(tmp_path / 'lockstep',
+                         simulator={'lockstep': True, 'publish_clock': False})
+    clocks = listen(ros, '/clock', KEEP_ALL, Clock, raw=False)
+    got_js = listen(ros, '/joint_states')
+    node = rclpy.create_node('sim_time_reader', context=ros.context, parameter_overrides=[
+        Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+    ros.executor.add_node(node)
+    seen: list[tuple[int, int]] = []            # (the node's time, the message's stamp) [ns]
+
+    def on_message(m):
+        seen.append((node.get_clock().now().nanoseconds,
+                     m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec))
+    for topic in ('/joint_states', '/asrc_controller/state'):
+        node.create_subscription(JointState, topic, on_message, KEEP_ALL)
+    try:
+        # ros.node: /clock, /joint_states; node: both topics and its time source's /clock
+        proc = launch_player(ros, bag, '--wait-for-subscribers', 5)
+        out = finish(ros, proc, lambda: len(got_js) == 50 and len(seen) == 100)
+        ros.spin_until(lambda: clocks and clock_ns(clocks)[-1] == 49 * PERIOD_NS, 10.0,
+                       'the last /clock')
+    finally:
+        ros.executor.remove_node(node)
+        node.destroy_node()
+    t = clock_ns(clocks)
+    assert t[0] == 0 and t[-1] == 49 * PERIOD_NS                          # the stamps' time
+    assert all(b > a for a, b in zip(t, t[1:]))
+    assert {k * PERIOD_NS for k in range(50)} <= set(t)                   # each stamp's own
+    span = got_js[-1][0] - got_js[0][0]
+    assert 0.7 * 0.98 < span < 2.0 * 0.98         # on the stamps' pace, not the log's 0.147 s
+    lag = sorted(abs(now - stamp) for now, stamp in seen)
+    assert lag[len(lag) // 2] <= 10_000_000 and lag[-1] < 100_000_000, lag[-5:]
+    assert 'bag time and /clock: the stamps of /joint_states (recorded simulator parameters)' \
+        in out
+    assert 'asrc_player: 100 messages on 2 topics and ' in out and '0.980 s of bag' in out
+
+
+def test_the_bag_time_is_told_by_the_parameters_else_by_the_stamps(tmp_path, bag100, capsys):
+    from rosbags.highlevel import AnyReader
+    from asrc_ros.cli.player import main, timeline_of
+
+    def timeline(bag):
+        with AnyReader([bag]) as reader:
+            return timeline_of(reader, bag)
+    told = timeline(lockstep(tmp_path / 'no_params')[0])          # stamps 1.8e9 s from the log
+    assert told.stamps and 'stamps far from the log times' in told.source
+    assert [told.play_ns(T_WALL_NS + k * LOCKSTEP_LOG_NS) for k in (0, 1, 49)] == \
+        [0, PERIOD_NS, 49 * PERIOD_NS]
+    assert told.play_ns(T_WALL_NS + LOCKSTEP_LOG_NS // 2) == PERIOD_NS // 2   # interpolated
+    assert told.play_ns(T_WALL_NS - 10 ** 9) == 0                             # held
+    assert told.play_ns(T_WALL_NS + 10 ** 9) == 49 * PERIOD_NS
+    assert not timeline(bag100[0]).stamps                         # wall stamps: the log time
+    free = lockstep(tmp_path / 'free', simulator={'lockstep': False, 'publish_clock': False})
+    assert not timeline(free[0]).stamps                           # the parameters say wall
+    # --start-offset is bag time: the stamps' 0.98 s, not the 0.15 s of log
+    from asrc_ros.cli.player import _parser, _prepare
+    with AnyReader([tmp_path / 'no_params']) as reader:
+        _, opts = _prepare(_parser().parse_args([str(tmp_path / 'no_params'),
+                                                 '--start-offset', '0.5']), reader)
+    assert opts.start_offset_ns == 500_000_000 and opts.timeline.stamps
+    assert main([str(tmp_path / 'no_params'), '--start-offset', '1']) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == \
+        "asrc_player: error: --start-offset 1: must be <= the bag's length, 0.980 s"
 
 
 @pytest.mark.parametrize('args, message', [

@@ -1,8 +1,10 @@
 """
 The ``asrc_player`` node.
 
-Publishes a bag's raw CDR messages on their recorded timing, with ``/clock``. The command line
-(options, checks, the summary line) is :mod:`asrc_ros.cli.player`; this is the node it runs.
+Publishes a bag's raw CDR messages on their recorded timing, with ``/clock``, both on the
+bag time the command line found (the log time, or the stamps' time of a simulated run). The
+command line (options, checks, the bag time, the summary line) is :mod:`asrc_ros.cli.player`;
+this is the node it runs.
 """
 
 from __future__ import annotations
@@ -59,7 +61,10 @@ class AsrcPlayer(Node):
         self._clock_msg = Clock()
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self)
-        self.start_ns = reader.start_time + opts.start_offset_ns
+        self._timeline = opts.timeline
+        self.start_ns = self._timeline.play_ns(reader.start_time) + opts.start_offset_ns
+        if self._timeline.stamps:
+            self.get_logger().info(f'bag time and /clock: {self._timeline.source}')
         self.published = 0
         self.clocks = 0
         self.passes = 0
@@ -126,8 +131,12 @@ class AsrcPlayer(Node):
 
         tick = self.start_ns
         last = self.start_ns
-        for conn, t_ns, raw in self._reader.messages(connections=self._conns,
-                                                     start=self.start_ns):
+        play_ns = self._timeline.play_ns
+        first = self._timeline.first_log_ns(self.start_ns, self._reader.start_time)
+        for conn, log_ns, raw in self._reader.messages(connections=self._conns, start=first):
+            t_ns = play_ns(log_ns)
+            if t_ns < self.start_ns:
+                continue
             while opts.clock and tick < t_ns:
                 if not self._sleep_until(wall(tick)):
                     return False
