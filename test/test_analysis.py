@@ -211,9 +211,15 @@ def test_bad_bags_get_one_line_each_and_the_good_one_is_still_analysed(runs, tmp
     assert 'asmc' in proc.stdout and proc.stdout.count('\n') == 3     # head, rule, one row
 
 
-def test_over_a_folder_or_a_glob_what_is_no_bag_is_skipped_with_a_note(runs, tmp_path):
+def test_over_a_folder_or_a_glob_what_is_no_bag_is_skipped_with_a_note(runs, tmp_path, capsys):
     """The layout of bags/paper/: two bags, live_metrics.json and report/."""
     import shutil
+    from asrc_ros.cli.analyze import main
+
+    def analyze(*args):
+        code = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return code, out, err
     folder = tmp_path / 'paper'
     for name in ('asrc1', 'asmc'):
         shutil.copytree(runs[name][0], folder / name)
@@ -229,21 +235,32 @@ def test_over_a_folder_or_a_glob_what_is_no_bag_is_skipped_with_a_note(runs, tmp
             for name in ('asmc', 'asrc1')]
     glob = sorted(p for p in folder.iterdir() if not p.name.startswith('.'))  # sh: paper/*
     for args in (glob, [folder]):
-        proc = _analyze(*args)
-        assert proc.returncode == 0, proc.stderr
-        assert proc.stderr.splitlines() == notes
-        lines = proc.stdout.splitlines()
+        code, out, err = analyze(*args)
+        assert code == 0, err
+        assert err.splitlines() == notes
+        lines = out.splitlines()
         assert [line[:46] for line in lines[2:4]] == rows, lines
     # nothing to analyse at all: one error line, no table
-    proc = _analyze(folder / 'live_metrics.json', folder / 'report')
-    assert (proc.returncode, proc.stdout) == (1, '')
-    assert proc.stderr == (f'asrc_analyze: error: no bag among {folder / "live_metrics.json"}, '
-                           f'{folder / "report"} (a rosbag2 bag is a directory with '
-                           'metadata.yaml and an .mcap)\n')
-    proc = _analyze(folder / 'report')
-    assert (proc.returncode, proc.stdout) == (1, '')
-    assert proc.stderr == (f'asrc_analyze: error: {folder / "report"}: not a bag (a directory '
-                           'with no metadata.yaml, .mcap or bag in it)\n')
+    code, out, err = analyze(folder / 'live_metrics.json', folder / 'report')
+    assert (code, out) == (1, '')
+    assert err == (f'asrc_analyze: error: no bag among {folder / "live_metrics.json"}, '
+                   f'{folder / "report"} (a rosbag2 bag is a directory with metadata.yaml and '
+                   'an .mcap)\n')
+    code, out, err = analyze(folder / 'report')
+    assert (code, out) == (1, '')
+    assert err == (f'asrc_analyze: error: {folder / "report"}: not a bag (a directory with '
+                   'no metadata.yaml, .mcap or bag in it)\n')
+
+
+def test_the_readmes_glob_of_the_committed_bags_finds_the_five_bags():
+    """asrc_analyze bags/paper/*: the five runs; live_metrics.json and report/ are no bags."""
+    from asrc_ros.analysis.bag import find_bags
+    bags, others = find_bags(sorted(PAPER_BAGS.iterdir()))
+    assert [b.name for b in bags] == ['asmc', 'asrc1_varpi0.1', 'asrc1_varpi0.3',
+                                      'asrc1_varpi0.5', 'asrc2']
+    assert [(p.name, why) for p, why in others] == [
+        ('live_metrics.json', 'a file, not a bag directory'),
+        ('report', 'a directory with no metadata.yaml, .mcap or bag in it')]
 
 
 def test_a_bag_of_another_robot_names_what_it_has(tmp_path):
