@@ -69,6 +69,8 @@ __all__ = ['AsrcController', 'main']
 
 #: wall seconds between two 'waiting for joint_states' lines
 WAITING_SAID = 10.0
+#: the graph's node name of an endpoint whose node is not discovered yet
+UNKNOWN = '_NODE_NAME_UNKNOWN_'
 
 
 class AsrcController(SchemaNames, LifecycleNode):
@@ -308,6 +310,8 @@ class AsrcController(SchemaNames, LifecycleNode):
         if self._cmd_vel_type is not None:
             for info in self.get_publishers_info_by_topic(self._cmd_vel_topic):
                 key = (info.node_namespace, info.node_name, info.topic_type)
+                if info.node_name == UNKNOWN:
+                    continue                    # its node's name not discovered yet
                 if info.topic_type != self._cmd_vel_type and key not in self._wrong_types:
                     self._wrong_types.add(key)
                     other = 'false' if info.topic_type.endswith('/Twist') else 'true'

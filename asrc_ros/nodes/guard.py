@@ -62,7 +62,8 @@ class CommandGuard:
         me = (node.get_name(), node.get_namespace())
         mine = [i for i in infos if (i.node_name, i.node_namespace) == me]
         others = [i for i in infos if (i.node_name, i.node_namespace) != me] + mine[1:]
-        self.others = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in others})
+        self.others = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in others
+                              if i.node_name != '_NODE_NAME_UNKNOWN_'})   # not known yet
         if self._sub is None:
             from std_msgs.msg import Float64MultiArray
             self._mine.clear()
@@ -74,4 +75,4 @@ class CommandGuard:
 
     def describe(self) -> str:
         """Return the other publishers, for a log line."""
-        return ', '.join(self.others) or 'a node that has left the graph'
+        return ', '.join(self.others) or 'a node not named in the graph (yet)'
