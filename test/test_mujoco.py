@@ -258,16 +258,24 @@ def test_the_papers_run_on_mujoco_has_the_robots_metrics():
     assert make_plant('pioneer3_mujoco').SIGNALS == Pioneer3.SIGNALS
 
 
-def test_lockstep_over_dds_reproduces_asrc_run_on_mujoco(monkeypatch):
+@pytest.mark.parametrize('law', ['asrc1', 'asmc'])
+def test_lockstep_over_dds_reproduces_asrc_run_on_mujoco_recorded_and_analysed(
+        monkeypatch, tmp_path, law):
+    from asrc_ros.analysis.bag import read_run
     from asrc_ros.processes import run_ros
     from rosutil import RosSession
     session = RosSession()
     session.close()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(session.domain))
-    params = load_params([CONFIG / 'pioneer3_mujoco.yaml', CONFIG / 'asrc1.yaml'])
-    ros_result = run_ros(params, 5.0)
-    ref = run(params['asrc_controller'], params['asrc_simulator'], 5.0)
-    assert len(ros_result.signals['t']) == len(ref.signals['t']) == 250
+    params = load_params([CONFIG / 'pioneer3_mujoco.yaml', CONFIG / f'{law}.yaml'])
+    bag = tmp_path / law
+    ros_result = run_ros(params, 4.0, bag=bag)
+    ref = run(params['asrc_controller'], params['asrc_simulator'], 4.0)
+    assert len(ros_result.signals['t']) == len(ref.signals['t']) == 200
+    recorded = read_run(bag)                     # the bag analyses to the same metrics
+    assert recorded.result.metrics.plant == 'pioneer3_mujoco'
+    for key in ('rms_ep_m', 'rms_tau_nm', 'samples'):
+        assert recorded.result.metrics[key] == pytest.approx(ref.metrics[key], abs=1e-9), key
     for name in (*ref.state_names, 'x_truth', 'y_truth'):
         np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,
                                    atol=1e-9, err_msg=name)

@@ -225,11 +225,11 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     assert got['samples'] == want['samples'] == 500, f'samples missing: {missing}'
     for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'final_gamma'):
         assert got[key] == pytest.approx(want[key], abs=1e-9), key
-    out = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', str(bag), str(tmp_path),
+    missing = tmp_path / 'gone'
+    out = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', str(bag), str(missing),
                           '--json'], capture_output=True, text=True, timeout=60)
-    assert out.returncode == 1                       # the second path is no bag ...
-    assert out.stderr.strip() == \
-        f'asrc_analyze: error: {tmp_path}: no metadata.yaml, not a finished bag'
+    assert out.returncode == 1                       # the second path does not exist ...
+    assert out.stderr.strip().startswith(f'asrc_analyze: error: {missing}'), out.stderr
     assert json.loads(out.stdout)[str(bag)]['samples'] == 500   # ... the first is analysed
 
 

@@ -35,11 +35,16 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rcl_interfaces.msg import ParameterDescriptor
 
 from .. import contract as c
+from .. import contract as c
 from ..contract import DIAGNOSTICS, JOINT_STATES, PARAMETERS_KEY, RUN_TOPICS
 from ..core.errors import ParameterError
 from .common import QOS, WRITER_QOS, msg_class, spin_node
 
 __all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos']
+
+#: a run commands on one of these (a mobile base's wheels, a manipulator's joints)
+COMMAND_TOPICS = tuple(c.node_topic(c.CONTROLLER_NODE, t)
+                       for t in (c.WHEEL_TORQUES, c.JOINT_TORQUES))
 
 #: the run topics' QoS names in the contract, by the names the recorder knows them under
 _RUN_QOS = {c.node_topic(node, t): t.qos for node in (c.CONTROLLER_NODE, c.SIMULATOR_NODE)
@@ -162,8 +167,11 @@ class AsrcRecorder(Node):
         """
         self._params.poll()
         if self._gate in self._wanted and self._gate not in self._subs:
-            early = [sub for topic, sub in self._subs.items()]
-            if all(sub.get_publisher_count() > 0 for sub in early) or \
+            # every run topic matched, of the two command topics the one the run has
+            matched = {self._wanted[topic]: sub.get_publisher_count() > 0
+                       for topic, sub in self._subs.items()}
+            commands = [matched.pop(t) for t in COMMAND_TOPICS if t in matched]
+            if (all(matched.values()) and (any(commands) or not commands)) or \
                     time.monotonic() - self._started > GATE_WAIT:
                 self._subscribe_early(self._gate, RUN_TOPICS[JOINT_STATES.name])
         for topic, given in self._wanted.items():
