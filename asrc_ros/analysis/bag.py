@@ -32,6 +32,7 @@ from ..contract import PARAMETERS_KEY
 from ..core.errors import AsrcError
 from ..core.config import flatten, upgrade
 from ..core.experiment import ExperimentResult, result_from_arrays, settling_band
+from ..core.laws import law_of_signals
 from ..core.plant import PlantParams
 from ..core.schema import NODES, validate
 
@@ -78,18 +79,14 @@ class RecordedRun:
 
     @property
     def kind(self) -> str:
-        """The law (asrc | asmc | pid).
+        """The law (a key of :data:`~asrc_ros.core.laws.LAWS`).
 
-        Recorded, else told by the signals (a recovered bag has no parameters): ASMC's K or ASRC's
-        gamma is a number, the other NaN.
+        Its recorded ``controller`` parameter; a bag without parameters (a recovered one) ran
+        the law whose signals the controller's ``~/state`` names (its ``signal_names()``).
         """
         if 'controller' in self.controller:
             return str(self.controller['controller'])
-        s = self.result.signals
-        for kind, name in (('asmc', 'K'), ('asrc', 'gamma')):
-            if name in s and np.isfinite(s[name]).any():
-                return kind
-        return 'pid' if len(s.get('t', ())) else 'unknown'
+        return law_of_signals(self.result.state_names) or 'unknown'
 
 
 def read_metadata(bag: Path) -> dict:

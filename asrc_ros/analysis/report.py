@@ -18,6 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..core.laws import AsmcLaw, AsrcLaw
 from ..core.paper import TABLE3
 from . import figures
 from .bag import RecordedRun
@@ -39,9 +40,9 @@ def _init_gain(run: RecordedRun) -> float:
 
 def pick_roles(runs: Sequence[RecordedRun]) -> dict[str, Any]:
     """Which run plays which part of the paper's Section III (see the module docstring)."""
-    asrc = [r for r in runs if r.kind == 'asrc']
-    asmc = [r for r in runs if r.kind == 'asmc']
-    roles: dict[str, Any] = {'asrc1': None, 'asmc': asmc[0] if asmc else None,
+    asrc = [r for r in runs if r.kind == AsrcLaw.kind]      # the paper's law and baseline
+    asmc = [r for r in runs if r.kind == AsmcLaw.kind]
+    roles: dict[str, Any] = {'asrc1': None, AsmcLaw.kind: asmc[0] if asmc else None,
                              'sweep': [], 'init': []}
     if asrc:
         roles['asrc1'] = max(asrc, key=lambda r: (_init_gain(r),
@@ -175,7 +176,7 @@ def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
 
 def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
     """Draw the paper's figures of Section III from the robot's runs."""
-    a1, asmc = roles['asrc1'], roles['asmc']
+    a1, asmc = roles['asrc1'], roles[AsmcLaw.kind]
     if a1 is not None:
         add('Fig. 1: circular path tracking with ASRC', figures.fig_path(a1, out / 'fig1.png'),
             [f'Run {a1.name}: RMS E_p {a1.result.metrics["rms_ep_m"]:.4f} m (encoders), '

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..analysis.bag import BagError, RecordedRun, read_run
-from ..core.experiment import ExperimentResult
+from ..core.experiment import FINAL_GAINS, ExperimentResult
 from .common import fail
 
 __all__ = ['main', 'analyze_bag', 'BagError', 'table']
@@ -50,19 +50,21 @@ def _fmt(value, spec: str) -> str:
 
 def table(runs: Sequence[RecordedRun]) -> str:
     """Return the per-bag metrics as a fixed-width table."""
-    cols = (('bag', 'name', '', 28), ('law', 'kind', '', 5),
+    metrics = [run.metrics() for run in runs]
+    # the final gains the runs report, in the laws' order (theta_hat_0 as theta_0)
+    gains = [g for g in FINAL_GAINS if any(f'final_{g}' in m for m in metrics)]
+    law_w = max([5, *(len(run.kind) for run in runs)])
+    cols = (('bag', 'name', '', 28), ('law', 'kind', '', law_w),
             ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
             ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau_nm', '.2f', 9),
             ('settle [s]', 'settling_s', '.2f', 10),
-            ('chatter/s', 'chatter_hz', '.2f', 9), ('theta_0', 'final_theta_hat_0', '.2f', 7),
-            ('theta_1', 'final_theta_hat_1', '.2f', 7), ('gamma', 'final_gamma', '.2f', 6),
-            ('K', 'final_K', '.2f', 6))
+            ('chatter/s', 'chatter_hz', '.2f', 9),
+            *((g.replace('_hat', ''), f'final_{g}', '.2f', max(6, len(g) - 4)) for g in gains))
     head = ' '.join(f'{title:<{w}s}' if i < 2 else f'{title:>{w}s}'
                     for i, (title, _, _, w) in enumerate(cols))
     lines = [head, '-' * len(head)]
-    for run in runs:
-        m = run.metrics()
-        cells = [f'{run.name[:28]:<28s}', f'{run.kind[:5]:<5s}']
+    for run, m in zip(runs, metrics):
+        cells = [f'{run.name[:28]:<28s}', f'{run.kind:<{law_w}s}']
         cells += [f'{_fmt(m.get(key), spec):>{w}s}' for _, key, spec, w in cols[2:]]
         lines.append(' '.join(cells))
     return '\n'.join(lines)

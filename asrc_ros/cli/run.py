@@ -26,7 +26,8 @@ import numpy as np
 
 from ..core.config import apply_override, load_params
 from ..core.errors import AsrcError
-from ..core.experiment import ExperimentResult, run
+from ..core.laws import LAWS
+from ..core.experiment import FINAL_GAINS, ExperimentResult, run
 from ..core.paper import TABLE3
 from .common import add_run_arguments, config_path, fail
 
@@ -43,15 +44,15 @@ PAPER_RUNS: tuple[tuple[str, str, tuple[str, ...], dict], ...] = (
     ('ASRC1 varpi=0.3', 'asrc1', ('asrc.varpi=0.3',), _paper(0.3)),
     ('ASRC1 varpi=0.1', 'asrc1', ('asrc.varpi=0.1',), _paper(0.1)),
     ('ASRC2', 'asrc2', (), {}),
-    ('ASMC', 'asmc', (), {}),
+    ('ASMC', 'asmc.yaml', (), {}),
 )
 
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='asrc_run',
-        description='Run the ASRC / ASMC / PID closed loop on a simulated plant (the Pioneer 3 '
-                    'or the two-link arm), '
+        description=f'Run the {" / ".join(k.upper() for k in LAWS)} closed loop on a '
+                    'simulated plant (the Pioneer 3 or the two-link arm), '
                     'without ROS, and print the paper\'s metrics.')
     add_run_arguments(ap)
     return ap
@@ -73,8 +74,7 @@ def _table(rows: list[tuple[str, dict, dict]]) -> str:
 def _summary(m: dict) -> str:
     keys = ('controller', 'plant', 'rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_ep_rates_m',
             'rms_e_rad', 'max_e_rad', 'rms_tau_nm', 'max_tau_nm', 'tau_ripple', 'chatter_hz',
-            'settling_s', 'final_theta_hat_0', 'final_theta_hat_1', 'final_theta_hat_2',
-            'final_gamma', 'final_K', 'duration_s', 'samples')
+            'settling_s', *(f'final_{g}' for g in FINAL_GAINS), 'duration_s', 'samples')
     width = max(len(k) for k in keys)
     out = []
     for k in keys:

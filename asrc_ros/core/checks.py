@@ -282,7 +282,7 @@ def from_values(cls, values: dict, prefix: str = '', **fixed):
     """
     Build the parameter dataclass ``cls`` from a flat ``name -> value`` mapping.
 
-    ``prefix`` is the group of ``cls``' parameters (``'asrc'``: its field ``varpi`` is the
+    ``prefix`` is the group of ``cls``' parameters (``asrc``: its field ``varpi`` is the
     parameter ``asrc.varpi``; nested YAML ``asrc: {varpi: 0.5}`` in a ROS parameter file);
     names of other groups are left out (one node's parameter set serves several dataclasses),
     and a :class:`ParameterError` names the parameter as the files do (``asrc.varpi``).

@@ -39,6 +39,7 @@ from typing import Any, Iterable
 import yaml
 
 from .errors import ConfigError
+from .laws import LAWS
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
 __all__ = ['load_params', 'apply_override', 'resolve_name', 'check_value', 'upgrade',
@@ -50,12 +51,14 @@ class LegacyParameterWarning(UserWarning):
 
 
 #: fields whose 0.1 name was not the field's own: (group, field) -> the flat name of 0.1
-_RENAMED = {('asmc', 'beta'): 'asmc_beta', ('trajectory', 'kind'): 'trajectory',
+_RENAMED = {**{(kind, name): old for kind, law in LAWS.items()
+               for name, old in law.LEGACY_RENAMED.items()},
+            ('trajectory', 'kind'): 'trajectory',
             ('trajectory', 'offset'): 'trajectory_offset',
             ('cmd_vel', 'timeout'): 'cmd_vel_timeout',
             ('cmd_vel', 'stamped'): 'cmd_vel_stamped'}
 #: groups that did not exist in 0.1 (no flat names to read)
-_NEW_GROUPS = ('arm2',)
+_NEW_GROUPS = ('arm2', *(kind for kind, law in LAWS.items() if not law.LEGACY_NAMES))
 #: the 0.1 names of the two wheels' JointState names, now one list
 _WHEELS = ('right_wheel_joint', 'left_wheel_joint')
 _JOINTS = {'asrc_controller': 'joints', 'asrc_simulator': 'pioneer3.joints'}

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import odometry
 from .errors import AsrcError, ParameterError
+from .laws import DEFAULT_LAW, LAWS, final_gains
 from .plant import PlantParams
 from .plants import make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
@@ -179,14 +180,14 @@ def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
     Return the ball the law's filtered error settles into, from the controller's parameters.
 
-    ``asrc.varpi`` (ASRC, B_varpi, where the gains are held) or ``asmc.epsilon`` (ASMC, ``||s|| <
-    epsilon``, where K decays); None for PID or unknown parameters.
+    The law's :attr:`~asrc_ros.core.laws.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
+    B_varpi, where the gains are held), ``asmc.epsilon`` (ASMC, ``||s|| < epsilon``, where K
+    decays); None for a law without a band (PID) or unknown parameters.
     """
     if not controller:
         return None
-    kind = controller.get('controller', 'asrc')
-    value = controller.get({'asrc': 'asrc.varpi', 'asmc': 'asmc.epsilon'}.get(kind, ''))
-    return float(value) if isinstance(value, (int, float)) and value > 0 else None
+    law = LAWS.get(controller.get('controller', DEFAULT_LAW))
+    return law.settling_band(controller) if law is not None else None
 
 
 def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> float | None:
@@ -221,8 +222,9 @@ def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
         derived
 
 
-#: the adaptive gains whose last value the metrics report (those the record has)
-FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K')
+#: the adaptive gains whose last value the metrics report (those the record has): every
+#: law's ``FINAL_GAINS``
+FINAL_GAINS = final_gains()
 #: the signals :func:`metrics_of` reads, beside the joint torques ``tau_*`` (a test holds
 #: that the metrics of these alone are those of the whole record)
 METRIC_SIGNALS = frozenset(('t', 'norm_e', 'norm_e_f', 'norm_tau', 'qd_r', 'qd_l', 'q_r',

@@ -35,13 +35,16 @@ import numpy as np
 
 from .encoders import _encoder_read
 from .kernels import Kernel
-from .laws import _asmc_update, _asrc_update, _error_norms, _filtered_error, _pid_update
+from .laws import (LAWS, AsmcLaw, AsrcLaw, PidLaw, _asmc_update, _asrc_update, _error_norms,
+                   _filtered_error, _pid_update)
 from .plant import (_SERIES_HALF, Pioneer3, _accel, _friction, _half_turn, _half_turn_series,
                     _integrate, _saturated_friction, _substep, _wheel_friction)
 
 __all__ = ['run_fast', 'run_fast_many', 'eligible', 'LOOP', 'LANES']
 
-_LAW_CODE = {'asrc': 0, 'asmc': 1, 'pid': 2}
+#: the laws this loop runs (each law's ``COMPILED`` branch of :func:`_loop`); the others take
+#: the Python loop
+_LAW_CODE = {kind: cls.COMPILED for kind, cls in LAWS.items() if cls.COMPILED is not None}
 
 
 #: runs at once through the plant's vector path (a compile-time constant, so that LLVM can
@@ -475,7 +478,7 @@ def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     keep = set(names if columns is None else columns)
     cols = np.array([i for i, name in enumerate(names) if name in keep], dtype=np.int64)
     cfg = session.config
-    a, m, pd = cfg.laws['asrc'], cfg.laws['asmc'], cfg.laws['pid']
+    a, m, pd = cfg.laws[AsrcLaw.kind], cfg.laws[AsmcLaw.kind], cfg.laws[PidLaw.kind]
     p = plant.params
     period = session.period
     # the session's sample times: each the last plus the stamp gap, as on_sample adds them
@@ -486,7 +489,7 @@ def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     sw_t, (m11, m12, fc, sat, mass, on, px) = _payload_schedule(p, n * period)
     n_sub = max(1, math.ceil(period / (1.0 / p.integration_rate_hz) - 1e-9))
     law = session.law
-    asrc = law.kind == 'asrc'
+    asrc = law.kind == AsrcLaw.kind
     f = 2.0 * math.pi
     lane = dict(
         law=_LAW_CODE[law.kind], jump=cfg.session.max_joint_jump, qd=qd, qd_dot=qd_dot,

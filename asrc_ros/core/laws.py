@@ -40,7 +40,7 @@ import difflib
 import math
 from dataclasses import dataclass, field, fields
 from enum import IntEnum
-from typing import Literal, Sequence, Union
+from typing import Literal, Sequence
 
 from .checks import GainMatrix, number, param, validate_fields
 from .errors import InputError, ParameterError
@@ -49,7 +49,8 @@ __all__ = [
     'Branch', 'GainMatrix', 'AsrcParams', 'AsrcState', 'AsrcLaw', 'AsmcParams', 'AsmcState',
     'AsmcLaw', 'PidParams', 'PidState', 'PidLaw', 'Law', 'make_law', 'law_params',
     'THETA_HAT_MAX', 'GAMMA_MAX', 'K_MAX', 'TORQUE_LIMIT', 'TORQUE_LIMIT_NM',
-    'COMMAND_UNITS_PER_NM', 'LAW_PARAMS', 'make_law_from_params',
+    'COMMAND_UNITS_PER_NM', 'LAW_PARAMS', 'make_law_from_params', 'LAWS', 'DEFAULT_LAW',
+    'register', 'final_gains', 'law_of_signals',
 ]
 
 
@@ -264,10 +265,32 @@ def _pid_update(e, e_dot, dt, integral, kp, ki, kd, i_clamp, torque_limit, tau, 
 class _LawBase:
     """Construction and live parameter changes shared by the laws."""
 
+    #: the law's name: its ``controller`` value and its parameter group (``asrc.varpi``)
     kind = ''
     _params_type: type = object
     #: parameters that fix the shape of the adaptive state; they cannot change while running
     FIXED: tuple[str, ...] = ('n',)
+    #: the signals whose last value a run's metrics report (``final_<name>``), of those the
+    #: record has
+    FINAL_GAINS: tuple[str, ...] = ()
+    #: the parameter (of the law's group) whose value is the ball ``||e_f|| < band`` the
+    #: run's settling time is measured into; '' : no band
+    BAND = ''
+    #: the parameters get the controller's torque limit in the law's units (``torque_limit``)
+    NEEDS_TORQUE_LIMIT = False
+    #: ``step`` takes the joint state and the reference's acceleration too (``q``, ``q_dot``,
+    #: ``qd_ddot``: keywords), as a regressor of the dynamics needs them
+    NEEDS_STATE = False
+    #: the law's branch in the compiled headless loop (:mod:`~asrc_ros.core.fastloop`), None:
+    #: its runs take the Python loop
+    COMPILED: int | None = None
+    #: the group had flat parameter names in asrc_ros 0.1 (``config.upgrade`` reads them)
+    LEGACY_NAMES = False
+    #: fields whose 0.1 flat name was not the field's own: field -> that name
+    LEGACY_RENAMED: dict[str, str] = {}
+    #: signals only this law records: a record without parameters (a recovered bag) names
+    #: its law by them (:func:`law_of_signals`)
+    SIGNATURE: tuple[str, ...] = ()
 
     def __init__(self, params=None) -> None:
         self.params = params if params is not None else self._params_type()
@@ -291,6 +314,13 @@ class _LawBase:
         ASMC: ``s``; PID: ``e_dot + e``.
         """
         return self.state.e_f
+
+    @classmethod
+    def settling_band(cls, values: dict) -> float | None:
+        """Return the band of :attr:`BAND` from a controller's flat parameters (None: none)."""
+        value = values.get(f'{cls.kind}.{cls.BAND}') if cls.BAND else None
+        return float(value) if isinstance(value, (int, float)) and \
+            not isinstance(value, bool) and value > 0 else None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -431,6 +461,11 @@ class AsrcLaw(_LawBase):
     kind = 'asrc'
     _params_type = AsrcParams
     FIXED = ('n', 'structure')
+    FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma')
+    BAND = 'varpi'                      # B_varpi, where the gains are held
+    SIGNATURE = ('gamma', 'rho_hat')
+    COMPILED = 0
+    LEGACY_NAMES = True
     params: AsrcParams
 
     def reset(self) -> None:
@@ -577,6 +612,12 @@ class AsmcLaw(_LawBase):
 
     kind = 'asmc'
     _params_type = AsmcParams
+    FINAL_GAINS = ('K',)
+    BAND = 'epsilon'                    # ||s|| < epsilon, where K decays
+    SIGNATURE = ('K',)
+    COMPILED = 1
+    LEGACY_NAMES = True
+    LEGACY_RENAMED = {'beta': 'asmc_beta'}     # ASRC's beta kept the flat name
     params: AsmcParams
 
     @property
@@ -684,6 +725,10 @@ class PidLaw(_LawBase):
 
     kind = 'pid'
     _params_type = PidParams
+    NEEDS_TORQUE_LIMIT = True           # the anti-windup's conditional integration
+    SIGNATURE = ('integral_0',)
+    COMPILED = 2
+    LEGACY_NAMES = True
     params: PidParams
 
     def reset(self) -> None:
@@ -716,14 +761,46 @@ class PidLaw(_LawBase):
         return tau
 
 
-Law = Union[AsrcLaw, AsmcLaw, PidLaw]
+#: the law a controller runs unless its ``controller`` parameter names another
+DEFAULT_LAW = AsrcLaw.kind
 
-_LAWS = {'asrc': (AsrcParams, AsrcLaw), 'asmc': (AsmcParams, AsmcLaw), 'pid': (PidParams, PidLaw)}
+#: kind -> the law's class (its parameters: ``cls._params_type``), in the order of
+#: registration: the three laws of this module, then every ``law_*`` module of this package
+LAWS: dict[str, type] = {}
+
+
+def register(cls: type) -> type:
+    """Add the law class ``cls`` to :data:`LAWS` under its ``kind`` (a class decorator)."""
+    if not cls.kind or cls.kind in LAWS and LAWS[cls.kind] is not cls:
+        raise ValueError(f'law {cls.__name__}: kind {cls.kind!r} empty or taken')
+    LAWS[cls.kind] = cls
+    LAW_PARAMS[cls.kind] = cls._params_type
+    return cls
+
+
 #: kind -> the parameter dataclass of that law
-LAW_PARAMS = {kind: cls for kind, (cls, _) in _LAWS.items()}
+LAW_PARAMS: dict[str, type] = {}
+for _cls in (AsrcLaw, AsmcLaw, PidLaw):
+    register(_cls)
+
+Law = _LawBase
 
 
-def law_params(kind: str, values: dict) -> AsrcParams | AsmcParams | PidParams:
+def final_gains() -> tuple[str, ...]:
+    """Return every law's :attr:`~_LawBase.FINAL_GAINS`, in the registry's order, once each."""
+    return tuple(dict.fromkeys(g for cls in LAWS.values() for g in cls.FINAL_GAINS))
+
+
+def law_of_signals(names) -> str:
+    """Return the law whose :attr:`~_LawBase.SIGNATURE` ``names`` hold ('' : none)."""
+    have = set(names)
+    for kind, cls in LAWS.items():
+        if cls.SIGNATURE and have.issuperset(cls.SIGNATURE):
+            return kind
+    return ''
+
+
+def law_params(kind: str, values: dict):
     """
     Build the validated parameters of law ``kind`` from a flat name -> value mapping.
 
@@ -731,9 +808,9 @@ def law_params(kind: str, values: dict) -> AsrcParams | AsmcParams | PidParams:
     (a typo must not run with the default). A node's parameters go through
     :class:`~asrc_ros.core.session.ControllerConfig` instead (``asrc.varpi`` ...).
     """
-    if kind not in _LAWS:
-        raise ParameterError('controller', kind, f'must be one of {sorted(_LAWS)}')
-    cls = _LAWS[kind][0]
+    if kind not in LAWS:
+        raise ParameterError('controller', kind, f'must be one of {sorted(LAWS)}')
+    cls = LAW_PARAMS[kind]
     names = [f.name for f in fields(cls)]
     for name, value in values.items():
         if name not in names:
@@ -746,10 +823,24 @@ def law_params(kind: str, values: dict) -> AsrcParams | AsmcParams | PidParams:
 
 def make_law_from_params(kind: str, params) -> Law:
     """Build law ``kind`` from its validated parameter dataclass."""
-    return _LAWS[kind][1](params)
+    return LAWS[kind](params)
 
 
 def make_law(kind: str, values: dict | None = None) -> Law:
-    """Build law ``kind`` ('asrc', 'asmc', 'pid') from a flat parameter mapping."""
+    """Build law ``kind`` (a key of :data:`LAWS`) from a flat parameter mapping."""
     params = law_params(kind, values or {})
-    return _LAWS[kind][1](params)
+    return LAWS[kind](params)
+
+
+def _discover() -> None:
+    """Import every ``law_*`` module beside this one: each registers its law(s)."""
+    import importlib
+    import os
+    import pkgutil
+    here = [os.path.dirname(os.path.abspath(__file__))]
+    for info in sorted(pkgutil.iter_modules(here), key=lambda m: m.name):
+        if info.name.startswith('law_'):
+            importlib.import_module(f'{__package__}.{info.name}')
+
+
+_discover()

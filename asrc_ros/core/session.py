@@ -59,8 +59,8 @@ from typing import NamedTuple, Sequence
 from .checks import from_values, joint_names, param, validate_fields
 from .errors import AsrcError, ParameterError
 from ..contract import stamp_label, stamp_ns
-from .laws import (COMMAND_UNITS_PER_NM, LAW_PARAMS, TORQUE_LIMIT_NM, Law,
-                   make_law_from_params)
+from .laws import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
+                   Law, make_law_from_params)
 from .references import (CmdVelParams, JointTrajectoryReference, Reference,
                          VelocityReference, quintic, wheel_rates)
 from .trajectories import WHEEL_TRAJECTORIES, TrajectoryParams, check_joints, make_trajectory
@@ -92,9 +92,9 @@ SESSION_SIGNALS: tuple[str, ...] = ('enabled', 'rejected_samples', 'stale', 'sat
 class SessionParams:
     """The controller's own parameters: which law, its rate, limits and life cycle."""
 
-    controller: str = param('asrc', 'string', 'Control law: asrc | asmc | pid (its '
-                            'parameters: asrc.*, asmc.*, pid.*).',
-                            choices=('asrc', 'asmc', 'pid'), read_only=True)
+    controller: str = param(DEFAULT_LAW, 'string', f'Control law: {" | ".join(LAWS)} (its '
+                            f'parameters: {", ".join(k + ".*" for k in LAWS)}).',
+                            choices=tuple(LAWS), read_only=True)
     reference: str = param('internal', 'string', 'What the controller tracks: internal (the '
                            'trajectory.* below), cmd_vel (a base velocity on ~/cmd_vel, '
                            'cmd_vel.*) or joint_trajectory (joint angles on '
@@ -223,7 +223,7 @@ class ControllerConfig:
     """
     Every parameter of the controller, validated as a whole.
 
-    All three laws' parameters are built and checked, not only the one in use, so a value
+    Every law's parameters are built and checked, not only the one in use, so a value
     that one law would refuse is refused whichever law runs.
     """
 
@@ -241,10 +241,11 @@ class ControllerConfig:
         session = from_values(SessionParams, values)
         trajectory = TrajectoryParams.from_values(values)
         n = session.n
-        # PID's anti-windup acts at the limit in the law's units (the smallest joint's)
+        # an anti-windup (PID's) acts at the limit in the law's units (the smallest joint's)
         limit = min(session.limits) * session.command_units_per_nm
         laws = {kind: from_values(p_cls, values, kind, n=n,
-                                  **({'torque_limit': limit} if kind == 'pid' else {}))
+                                  **({'torque_limit': limit}
+                                     if LAWS[kind].NEEDS_TORQUE_LIMIT else {}))
                 for kind, p_cls in LAW_PARAMS.items()}
         config = cls(session, trajectory, CmdVelParams.from_values(values), laws)
         Controller._trajectory(config)                    # the one in use fits the joints
@@ -253,7 +254,7 @@ class ControllerConfig:
 
     @property
     def kind(self) -> str:
-        """The law in use: asrc | asmc | pid."""
+        """The law in use (a key of :data:`~asrc_ros.core.laws.LAWS`)."""
         return self.session.controller
 
     @property
@@ -329,11 +330,15 @@ class Controller:
 
     def compute(self, t: float, q, q_dot, dt: float | None = None) -> list[float]:
         """One sample at trajectory time ``t``; the law advances by ``dt`` (default: T)."""
-        qd, qd_dot, _ = self.reference.sample(t)
+        qd, qd_dot, qd_ddot = self.reference.sample(t)
         e = [a - b for a, b in zip(q, qd)]
         e_dot = [a - b for a, b in zip(q_dot, qd_dot)]
         law = self.law
-        tau = law.step(e, e_dot, self.period if dt is None else dt)
+        if law.NEEDS_STATE:                 # a regressor of the dynamics: q, q_dot, q^d_ddot
+            tau = law.step(e, e_dot, self.period if dt is None else dt, q=q, q_dot=q_dot,
+                           qd_ddot=qd_ddot)
+        else:
+            tau = law.step(e, e_dot, self.period if dt is None else dt)
         self.saturated = any(abs(x) > lim for x, lim in zip(tau, self.limits))
         if self.saturated:
             tau = [min(max(x, -lim), lim) for x, lim in zip(tau, self.limits)]
