@@ -81,6 +81,8 @@ def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0),
 @pytest.mark.parametrize('files, duration, samples', [
     (('pioneer3', 'asrc1'), 10.0, 500),
     (('arm2',), 2.0, 2000),                     # the general law on the arm, at 1 kHz
+    (('pioneer3', 'slotine_li'), 2.0, 100),     # a law that needs the joint state
+    (('arm2_slotine_li',), 1.0, 1000),
 ])
 def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch, files, duration, samples):
     session = RosSession()          # only for a private domain id

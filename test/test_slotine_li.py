@@ -136,7 +136,8 @@ def test_lyapunov_on_the_exact_arm_the_error_vanishes_and_the_estimate_stays_bou
                    [w[i] + h / 2 * k1[1][i] for i in range(2)])
             k3 = f([q[i] + h / 2 * k2[0][i] for i in range(2)],
                    [w[i] + h / 2 * k2[1][i] for i in range(2)])
-            k4 = f([q[i] + h * k3[0][i] for i in range(2)], [w[i] + h * k3[1][i] for i in range(2)])
+            k4 = f([q[i] + h * k3[0][i] for i in range(2)],
+                   [w[i] + h * k3[1][i] for i in range(2)])
             q = [q[i] + h / 6 * (k1[0][i] + 2 * k2[0][i] + 2 * k3[0][i] + k4[0][i])
                  for i in range(2)]
             w = [w[i] + h / 6 * (k1[1][i] + 2 * k2[1][i] + 2 * k3[1][i] + k4[1][i])
@@ -248,3 +249,35 @@ def test_the_shipped_configs_track_and_stay_bounded(name, bound):
     assert r.metrics.rms_e_rad < bound * (4 if 'arm' not in name else 1)
     assert all(math.isfinite(v) for v in r.metrics.final_gains.values())
     assert np.all(np.isfinite(r.signals['norm_tau']))
+
+
+def test_a_sweep_compares_it_with_the_paper_laws_and_each_row_is_asrc_run(capsys):
+    import json
+
+    from asrc_ros.cli import run as run_cli
+    from asrc_ros.sweep.plan import SweepPlan
+    from asrc_ros.sweep.runner import run_one
+    plan = SweepPlan(params_files=('pioneer3',), compare=('asrc1', 'asmc', KIND), duration=1.0)
+    rows = [run_one(plan, spec)[0] for spec in plan.runs()]
+    assert [r['controller'] for r in rows] == ['asrc', 'asmc', KIND]
+    assert all(r['error'] == '' and r['bounded'] for r in rows)
+    assert run_cli.main(['--params-file', 'pioneer3', '--params-file', KIND, '--duration', '1',
+                         '--json']) == 0
+    ref = json.loads(capsys.readouterr().out)
+    for key, value in ref.items():
+        assert rows[2][key] == (pytest.approx(value, rel=1e-12, abs=1e-15)
+                                if isinstance(value, float) else value), key
+
+
+def test_whatif_with_the_recorded_gains_reproduces_the_recorded_torques(robot_params, tmp_path,
+                                                                        capsys):
+    import json
+
+    from asrc_ros.analysis.synth import write_run_bag
+    from asrc_ros.cli.whatif import main
+    result = run(robot_params['asrc_controller'], robot_params['asrc_simulator'], 1.0)
+    bag = write_run_bag(result, robot_params, tmp_path / 'bag')
+    assert main([str(bag), '--out', str(tmp_path / 'whatif'), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['controller'] == KIND and out['matched'] == out['samples'] == 50
+    assert out['max_tau_difference'] == 0.0
