@@ -32,6 +32,13 @@ several times faster than numpy on 2-element arrays (``bench/bench_core.py``), a
 headless loop compiles the very same function with numba (:mod:`asrc_ros.core.fastloop`), so
 there is one source of the equations. numpy is used only to validate matrices when a law is
 built.
+
+The registry :data:`LAWS` (kind -> class) holds these three and every law a ``law_*`` module
+of this package registers (:func:`register`; ``law_slotine_li``: Slotine-Li adaptive
+control). A law's class describes itself (its parameter group ``kind``, parameters, signals,
+settling band, final gains, whether it needs the torque limit or the joint state, its
+compiled branch): the controller's choices, the parameter groups, the metrics' columns and
+the bag reader derive from it, and no other module names a law (docs/design.md).
 """
 
 from __future__ import annotations
@@ -770,9 +777,14 @@ LAWS: dict[str, type] = {}
 
 
 def register(cls: type) -> type:
-    """Add the law class ``cls`` to :data:`LAWS` under its ``kind`` (a class decorator)."""
-    if not cls.kind or cls.kind in LAWS and LAWS[cls.kind] is not cls:
-        raise ValueError(f'law {cls.__name__}: kind {cls.kind!r} empty or taken')
+    """Add the law class ``cls`` to :data:`LAWS` under its ``kind`` (a class decorator).
+
+    The kind is its parameter group: a lower-case name of letters, digits and _.
+    """
+    import re
+    if not re.fullmatch(r'[a-z][a-z0-9_]*', cls.kind) or \
+            (cls.kind in LAWS and LAWS[cls.kind] is not cls):
+        raise ValueError(f'law {cls.__name__}: kind {cls.kind!r} is not a group name or taken')
     LAWS[cls.kind] = cls
     LAW_PARAMS[cls.kind] = cls._params_type
     return cls
