@@ -527,7 +527,7 @@ _BROKEN_SETS = {
 }
 
 
-@pytest.mark.parametrize('law', ['asrc', 'asmc', 'pid'])
+@pytest.mark.parametrize('law', ['asrc', 'asmc', 'pid', 'slotine_li'])
 def test_every_parameter_refuses_every_bad_value_while_the_loop_tracks(ros, law):
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
