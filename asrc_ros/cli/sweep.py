@@ -30,6 +30,7 @@ from typing import Sequence
 
 from ..core.errors import AsrcError
 from ..core.experiment import run
+from ..core.plants import DEFAULT_PLANT
 from ..sweep.execute import Executor, default_workers
 from ..sweep.plan import Axis, Perturbation, Range, SweepPlan
 from ..sweep.runner import DEFAULT_BOUND_RAD, primary_metric
@@ -115,7 +116,7 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
                      ranges=tuple(Range.parse(r) for r in args.ranges), trials=args.tune,
                      sampler=args.sampler if args.tune else '', objectives=objectives)
     if '' in objectives:            # the tracking metric of the plant the files name
-        plant = plan.base_params()['asrc_simulator'].get('plant', 'pioneer3')
+        plant = plan.base_params()['asrc_simulator'].get('plant', DEFAULT_PLANT)
         objectives = tuple(o or primary_metric(plant) for o in objectives)
         plan = SweepPlan.from_dict({**plan.to_dict(), 'objectives': list(objectives)})
     return plan

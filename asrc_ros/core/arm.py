@@ -139,6 +139,7 @@ class Arm2:
 
     kind = 'arm2'
     MOBILE = False
+    LEGACY_NAMES = False             # no flat names of asrc_ros 0.1
     METRIC = 'rms_e_rad'             # the joint-error norm ||e||
     labels = ('1', '2')
     #: the plant's own signals, recorded beside the controller's

@@ -40,6 +40,7 @@ import yaml
 
 from .errors import ConfigError
 from .laws import LAWS
+from .plants import PLANTS
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
 __all__ = ['load_params', 'apply_override', 'resolve_name', 'check_value', 'upgrade',
@@ -58,7 +59,7 @@ _RENAMED = {**{(kind, name): old for kind, law in LAWS.items()
             ('cmd_vel', 'timeout'): 'cmd_vel_timeout',
             ('cmd_vel', 'stamped'): 'cmd_vel_stamped'}
 #: groups that did not exist in 0.1 (no flat names to read)
-_NEW_GROUPS = ('arm2', 'pioneer3_mujoco', 'arm2_mujoco',
+_NEW_GROUPS = (*(kind for kind, (_, plant) in PLANTS.items() if not plant.LEGACY_NAMES),
                *(kind for kind, law in LAWS.items() if not law.LEGACY_NAMES))
 #: the 0.1 names of the two wheels' JointState names, now one list
 _WHEELS = ('right_wheel_joint', 'left_wheel_joint')

@@ -385,6 +385,7 @@ class Pioneer3Mujoco(_MujocoPlant):
 
     kind = 'pioneer3_mujoco'
     MOBILE = True
+    LEGACY_NAMES = False             # no flat names of asrc_ros 0.1
     METRIC = 'rms_ep_m'
     labels = ('r', 'l')
     SIGNALS = ('q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
@@ -540,6 +541,7 @@ class Arm2Mujoco(_MujocoPlant):
 
     kind = 'arm2_mujoco'
     MOBILE = False
+    LEGACY_NAMES = False             # no flat names of asrc_ros 0.1
     METRIC = 'rms_e_rad'
     labels = ('1', '2')
     SIGNALS = ('q_true_1', 'q_true_2', 'q_dot_true_1', 'q_dot_true_2', 'x_tip', 'y_tip',

@@ -410,6 +410,7 @@ class Pioneer3:
 
     kind = 'pioneer3'
     MOBILE = True                    # a mobile base (plants.MobileBase)
+    LEGACY_NAMES = True              # asrc_ros 0.1's flat names (payload_mass ...) are read
     METRIC = 'rms_ep_m'              # the paper's E_p
     labels = ('r', 'l')
     #: the plant's own signals, recorded beside the controller's

@@ -81,15 +81,17 @@ class MobileBase(Plant, Protocol):
 
 
 #: kind -> (its parameter dataclass, its class)
-PLANTS: dict[str, tuple[type, type]] = {'pioneer3': (PlantParams, Pioneer3),
-                                        'arm2': (Arm2Params, Arm2),
-                                        'pioneer3_mujoco': (Pioneer3MujocoParams, Pioneer3Mujoco),
-                                        'arm2_mujoco': (Arm2MujocoParams, Arm2Mujoco)}
+PLANTS: dict[str, tuple[type, type]] = {
+    cls.kind: (p_cls, cls) for p_cls, cls in ((PlantParams, Pioneer3), (Arm2Params, Arm2),
+                                              (Pioneer3MujocoParams, Pioneer3Mujoco),
+                                              (Arm2MujocoParams, Arm2Mujoco))}
+#: the plant a simulator without a ``plant`` parameter simulates: the paper's robot
+DEFAULT_PLANT = Pioneer3.kind
 
 
 def plant_kind(values: dict) -> str:
     """Return the plant a simulator's parameters name (``plant``, default ``pioneer3``)."""
-    kind = values.get('plant', 'pioneer3')
+    kind = values.get('plant', DEFAULT_PLANT)
     if kind not in PLANTS:
         raise ParameterError('plant', kind, f'must be one of {sorted(PLANTS)}')
     return kind
@@ -101,7 +103,7 @@ def plant_params(values: dict):
 
 
 def make_plant(params) -> Plant:
-    """Return the plant of validated parameters ``params``, or a kind's defaults (``'arm2'``)."""
+    """Return the plant of validated parameters ``params``, or a kind's defaults (its name)."""
     if isinstance(params, str):
         kind = plant_kind({'plant': params})
         return PLANTS[kind][1](PLANTS[kind][0]())

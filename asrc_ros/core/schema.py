@@ -17,7 +17,7 @@ from typing import Any, Literal
 from .checks import Spec, from_values, param, validate_fields
 from .errors import ParameterError
 from .laws import LAW_PARAMS
-from .plants import PLANTS
+from .plants import DEFAULT_PLANT, PLANTS
 from .references import CmdVelParams
 from .session import ControllerConfig, SessionParams
 from .trajectories import GROUP as TRAJECTORY
@@ -48,9 +48,8 @@ class ParamSpec:
 class SimulatorNodeParams:
     """The simulator node's own parameters (the plant, timing, lockstep, frames)."""
 
-    plant: str = param('pioneer3', 'string', 'The simulated plant: pioneer3 (the paper\'s '
-                       'wheeled robot, pioneer3.*), arm2 (a planar two-link arm, arm2.*), or '
-                       'either in MuJoCo (pioneer3_mujoco.*, arm2_mujoco.*).',
+    plant: str = param(DEFAULT_PLANT, 'string', 'The simulated plant, its parameters under '
+                       f"its name (<plant>.*): {' | '.join(PLANTS)}.",
                        choices=tuple(PLANTS), read_only=True)
     rate_hz: float = param(50.0, 'double', 'JointState rate and plant step.', lo=1.0,
                            hi=10000.0, unit='Hz', read_only=True)

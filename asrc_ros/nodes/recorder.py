@@ -35,7 +35,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rcl_interfaces.msg import ParameterDescriptor
 
 from .. import contract as c
-from .. import contract as c
 from ..contract import DIAGNOSTICS, JOINT_STATES, PARAMETERS_KEY, RUN_TOPICS
 from ..core.errors import ParameterError
 from .common import QOS, WRITER_QOS, msg_class, spin_node

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..core.plants import DEFAULT_PLANT
 from .runner import primary_metric
 
 __all__ = ['PERCENTILES', 'label', 'pareto_front', 'summarize', 'markdown']
@@ -70,7 +71,7 @@ def summarize(rows: Sequence[dict], planned: int) -> dict[str, Any]:
     """
     done = list(rows)
     finished = _finished(done)
-    plant = next((r.get('plant') for r in finished if r.get('plant')), 'pioneer3')
+    plant = next((r.get('plant') for r in finished if r.get('plant')), DEFAULT_PLANT)
     metric = primary_metric(plant)
     laws = sorted({label(r) for r in done})
     per_law: dict[str, Any] = {}
