@@ -81,6 +81,8 @@ def joint_state(t: float, q=(0.0, 0.0), w=(0.0, 0.0),
 @pytest.mark.parametrize('files, duration, samples', [
     (('pioneer3', 'asrc1'), 10.0, 500),
     (('arm2',), 2.0, 2000),                     # the general law on the arm, at 1 kHz
+    (('pioneer3', 'slotine_li'), 2.0, 100),     # a law that needs the joint state
+    (('arm2_slotine_li',), 1.0, 1000),
 ])
 def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch, files, duration, samples):
     session = RosSession()          # only for a private domain id
@@ -483,7 +485,7 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     # an argument declared for each of ARGUMENTS, and the function that makes the nodes
-    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 9
+    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 10
 
 
 def test_a_simulator_waiting_for_a_controller_waits_for_its_commands_too(ros):
@@ -628,6 +630,15 @@ def test_the_arm_through_every_tool(tmp_path):
         assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
                             else value), key
     bag, = tmp_path.glob('arm2-*')
+    # the arm's commands are a manipulator's: joint_torques, labelled 'joint <stamp>'
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    with Reader(bag) as reader:
+        assert '/wheel_torques' not in {conn.topic for conn in reader.connections}
+        conns = [conn for conn in reader.connections if conn.topic == '/joint_torques']
+        _, _, raw = next(reader.messages(connections=conns))
+        msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(raw, conns[0].msgtype)
+    assert msg.layout.dim[0].label.startswith('joint ')
     recorded = read_run(bag)
     assert recorded.result.metrics.plant == 'arm2' and recorded.kind == 'asrc'
     assert recorded.result.metrics['rms_e_rad'] == pytest.approx(want['rms_e_rad'], abs=1e-9)

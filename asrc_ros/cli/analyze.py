@@ -10,7 +10,10 @@ gains and the chattering index (sign changes of tau per second), as a table or `
 ``--format html``) with the figures, Table 3 and the paper's values side by side.
 
 A bag that cannot be read is reported in one line and the others are still analysed; the
-exit code is then 1.
+exit code is then 1. A path that is no bag at all (a file such as ``live_metrics.json``, a
+directory without metadata.yaml or .mcap such as ``report/``) is skipped with one note line;
+a directory holding bags stands for them (``asrc_analyze bags/paper``). Nothing to analyse at
+all is one error line, exit 1.
 
 Examples
 --------
@@ -30,8 +33,8 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ..analysis.bag import BagError, RecordedRun, read_run
-from ..core.experiment import ExperimentResult
+from ..analysis.bag import BagError, RecordedRun, find_bags, read_run
+from ..core.experiment import FINAL_GAINS, ExperimentResult
 from .common import fail
 
 __all__ = ['main', 'analyze_bag', 'BagError', 'table']
@@ -50,19 +53,21 @@ def _fmt(value, spec: str) -> str:
 
 def table(runs: Sequence[RecordedRun]) -> str:
     """Return the per-bag metrics as a fixed-width table."""
-    cols = (('bag', 'name', '', 28), ('law', 'kind', '', 5),
+    metrics = [run.metrics() for run in runs]
+    # the final gains the runs report, in the laws' order (theta_hat_0 as theta_0)
+    gains = [g for g in FINAL_GAINS if any(f'final_{g}' in m for m in metrics)]
+    law_w = max([5, *(len(run.kind) for run in runs)])
+    cols = (('bag', 'name', '', 28), ('law', 'kind', '', law_w),
             ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
             ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau_nm', '.2f', 9),
             ('settle [s]', 'settling_s', '.2f', 10),
-            ('chatter/s', 'chatter_hz', '.2f', 9), ('theta_0', 'final_theta_hat_0', '.2f', 7),
-            ('theta_1', 'final_theta_hat_1', '.2f', 7), ('gamma', 'final_gamma', '.2f', 6),
-            ('K', 'final_K', '.2f', 6))
+            ('chatter/s', 'chatter_hz', '.2f', 9),
+            *((g.replace('_hat', ''), f'final_{g}', '.2f', max(6, len(g) - 4)) for g in gains))
     head = ' '.join(f'{title:<{w}s}' if i < 2 else f'{title:>{w}s}'
                     for i, (title, _, _, w) in enumerate(cols))
     lines = [head, '-' * len(head)]
-    for run in runs:
-        m = run.metrics()
-        cells = [f'{run.name[:28]:<28s}', f'{run.kind[:5]:<5s}']
+    for run, m in zip(runs, metrics):
+        cells = [f'{run.name[:28]:<28s}', f'{run.kind:<{law_w}s}']
         cells += [f'{_fmt(m.get(key), spec):>{w}s}' for _, key, spec, w in cols[2:]]
         lines.append(' '.join(cells))
     return '\n'.join(lines)
@@ -71,7 +76,8 @@ def table(runs: Sequence[RecordedRun]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``asrc_analyze``."""
     ap = argparse.ArgumentParser(prog='asrc_analyze', description=__doc__.splitlines()[1])
-    ap.add_argument('bags', nargs='+', type=Path, metavar='BAG')
+    ap.add_argument('bags', nargs='+', type=Path, metavar='BAG',
+                    help='a bag directory, or a directory of bags; what is no bag is skipped')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--out', type=Path, metavar='DIR',
                     help='write metrics.json, the figures (PNG) and the report into DIR')
@@ -80,9 +86,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.format and not args.out:
         return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
+    bags, others = find_bags(args.bags)
+    if not bags:
+        if len(others) == 1:
+            return fail('asrc_analyze', f'{others[0][0]}: not a bag ({others[0][1]})', 1)
+        return fail('asrc_analyze', f'no bag among {", ".join(str(p) for p, _ in others)} (a '
+                    'rosbag2 bag is a directory with metadata.yaml and an .mcap)', 1)
+    for path, why in others:
+        print(f'asrc_analyze: note: {path}: not a bag ({why}), skipped', file=sys.stderr)
     runs: list[RecordedRun] = []
     failed = False
-    for bag in args.bags:
+    for bag in bags:
         try:
             runs.append(read_run(bag))
         except BagError as exc:

@@ -28,8 +28,8 @@ import numpy as np
 
 from . import odometry
 from .errors import AsrcError, ParameterError
-from .plant import PlantParams
-from .plants import make_plant
+from .laws import DEFAULT_LAW, LAWS, final_gains
+from .plants import is_mobile, make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
 
 __all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
@@ -161,7 +161,7 @@ def result_from_arrays(stamps: np.ndarray, names: Sequence[str], table: np.ndarr
     idx = _last_of_each(np.asarray(stamps))[:n]
     table = np.asarray(table, dtype=float).reshape(-1, len(names))[idx]
     signals = {name: table[:, i].copy() for i, name in enumerate(names)}
-    if isinstance(plant, PlantParams):
+    if is_mobile(plant):
         st = np.asarray(stamps)[idx]
         pose = np.full((len(st), 3), math.nan)
         if truth_stamps is not None and len(truth_stamps):
@@ -179,14 +179,14 @@ def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
     Return the ball the law's filtered error settles into, from the controller's parameters.
 
-    ``asrc.varpi`` (ASRC, B_varpi, where the gains are held) or ``asmc.epsilon`` (ASMC, ``||s|| <
-    epsilon``, where K decays); None for PID or unknown parameters.
+    The law's :attr:`~asrc_ros.core.laws.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
+    B_varpi, where the gains are held), ``asmc.epsilon`` (ASMC, ``||s|| < epsilon``, where K
+    decays); None for a law without a band (PID) or unknown parameters.
     """
     if not controller:
         return None
-    kind = controller.get('controller', 'asrc')
-    value = controller.get({'asrc': 'asrc.varpi', 'asmc': 'asmc.epsilon'}.get(kind, ''))
-    return float(value) if isinstance(value, (int, float)) and value > 0 else None
+    law = LAWS.get(controller.get('controller', DEFAULT_LAW))
+    return law.settling_band(controller) if law is not None else None
 
 
 def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> float | None:
@@ -204,7 +204,7 @@ def settling_time(t: np.ndarray, norm_e_f: np.ndarray, band: float | None) -> fl
     return float(t[last + 1]) if last + 1 < len(t) else None
 
 
-def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
+def _base_metrics(signals: Mapping[str, np.ndarray], plant) -> \
         tuple[BaseMetrics, dict[str, np.ndarray]]:
     """Return the wheeled robot's E_p metrics and their series (see :func:`metrics_of`)."""
     ser = odometry.ep_series(signals['qd_r'], signals['qd_l'], signals['q_r'], signals['q_l'],
@@ -221,8 +221,9 @@ def _base_metrics(signals: Mapping[str, np.ndarray], plant: PlantParams) -> \
         derived
 
 
-#: the adaptive gains whose last value the metrics report (those the record has)
-FINAL_GAINS = ('theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma', 'K')
+#: the adaptive gains whose last value the metrics report (those the record has): every
+#: law's ``FINAL_GAINS``
+FINAL_GAINS = final_gains()
 #: the signals :func:`metrics_of` reads, beside the joint torques ``tau_*`` (a test holds
 #: that the metrics of these alone are those of the whole record)
 METRIC_SIGNALS = frozenset(('t', 'norm_e', 'norm_e_f', 'norm_tau', 'qd_r', 'qd_l', 'q_r',
@@ -246,7 +247,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
     ripple, RMS sample-to-sample change of ``tau`` over RMS ``||tau||``; the last value of
     each adaptive gain the record has.
 
-    For the wheeled robot (``plant`` a :class:`~asrc_ros.core.plant.PlantParams`), the
+    For a mobile base (``plant`` the parameters of one, ``is_mobile``: the robot), the
     paper's metrics as Section III defines them (``base``): ``E_p``, the distance of the
     desired and actual ``(x_c, y_c)``, both through eq. (S) from the start pose where the
     wheels read 0: the desired pose from ``q^d`` (its rates, after the initial offset
@@ -268,7 +269,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
         sign = np.sign(x[x != 0.0])
         crossings += int(np.count_nonzero(sign[1:] != sign[:-1]))
         ripple += float(np.mean(np.square(np.diff(x)))) if x.size > 1 else 0.0
-    base, derived = _base_metrics(signals, plant) if isinstance(plant, PlantParams) else \
+    base, derived = _base_metrics(signals, plant) if is_mobile(plant) else \
         (None, {})
     metrics = Metrics(
         controller=controller, plant=_plant_kind(plant), samples=int(len(t)),
@@ -287,7 +288,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
 def _plant_kind(plant) -> str:
     from .plants import PLANTS
     for kind, (p_cls, _) in PLANTS.items():
-        if isinstance(plant, p_cls):
+        if type(plant) is p_cls:
             return kind
     return ''
 
@@ -386,9 +387,11 @@ class _Job:
         self.sim = sim = validate('asrc_simulator', simulator)
         self.session = session = ControlSession(controller)
         self.plant = plant = make_plant(sim.plant)
-        if tuple(session.config.session.joints) != tuple(plant.joints):
-            raise ParameterError('joints', list(session.config.session.joints),
-                                 f"must be the {sim.kind} plant's joints {list(plant.joints)}")
+        joints = session.config.session.joints
+        if sorted(joints) != sorted(plant.joints):
+            raise ParameterError('joints', list(joints),
+                                 f"must be the {sim.kind} plant's joints {list(plant.joints)}, "
+                                 'in any order')
         self.n = n = max(1, int(round(duration / session.period)))
         limit = max_samples()
         if n > limit:
@@ -427,12 +430,20 @@ def _python_loop(session: ControlSession, plant, n: int, period: float, period_n
     """Return the table of ``n`` samples of the loop, every case handled (see :func:`run`)."""
     table = np.empty((n, width))
     n_ctrl = len(session.signal_names)
+    s = session.config.session
+    joints = tuple(plant.joints)
+    # the samples in the law's order, the commands (joints order) in the plant's, by name
+    to_law = [joints.index(j) for j in s.law_joints]
+    to_plant = [s.joints.index(j) for j in joints]
+    same = to_law == to_plant == list(range(len(joints)))
     for k in range(n):
         q, q_dot = plant.measure()
         table[k, n_ctrl:] = plant.signals()
+        if not same:
+            q, q_dot = [q[i] for i in to_law], [q_dot[i] for i in to_law]
         out = session.on_sample(k * period_ns, q, q_dot)
         if out.tau is None:
             raise AsrcError(f'sample {k} (t = {k * period:g} s) refused: {out.reason}')
-        plant.step(out.tau, period)
+        plant.step(out.tau if same else [out.tau[i] for i in to_plant], period)
         table[k, :n_ctrl] = session.record()
     return table
