@@ -190,11 +190,12 @@ class Loop:
 
         The settling starts once every stream this monitor records has delivered: the
         simulator starts on the controller's subscription, and this node's own subscriptions
-        may match it seconds later (discovery takes 2-2.5 s one time in ten).
+        may match it seconds later (discovery takes 2-2.5 s one time in ten), and a node's
+        start-up (imports, compiled kernels) takes several times longer on a loaded host.
         """
         self.start_simulator()
         self.start_controller()
-        self.ros.spin_until(lambda: self.states and self.joints and self.torques, 15.0,
+        self.ros.spin_until(lambda: self.states and self.joints and self.torques, 30.0,
                             'the loop to run (states, joint_states and torques here)')
         self.ros.spin_for(settle)
         return time.monotonic()
