@@ -190,3 +190,17 @@ def test_the_simulator_says_no_command_once_per_silence(ros):
     ros.spin_for(0.6)
     text = _log(sim)
     assert text.count('commands back on /wheel_torques') == 1 and text.count(silence) == 2, text
+
+
+def test_a_simulator_ending_by_itself_is_not_killed_by_a_sigint_meanwhile(ros):
+    """The launch's (or a test's) SIGINT while the simulator exits at its duration: exit 0."""
+    import signal
+    import time
+    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
+        'wait_for_subscribers': 0, 'duration': 0.5}})
+    ros.spin_until(lambda: 'duration reached' in _log(sim), 30.0, 'the duration')
+    deadline = time.monotonic() + 10.0
+    while sim.poll() is None and time.monotonic() < deadline:
+        sim.send_signal(signal.SIGINT)
+        time.sleep(0.005)
+    assert sim.wait(10) == 0, _log(sim)

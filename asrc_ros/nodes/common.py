@@ -371,6 +371,10 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
                 break                       # the context went down under us: a normal stop
             done = [n for n in nodes if getattr(n, 'exit_code', None) is not None]
             if done:
+                # ending by itself: a SIGINT now (a launch's shutdown, a test's stop) must
+                # not kill it, as the Python handler would once the interpreter finalizes
+                for signum in (signal.SIGINT, signal.SIGTERM):
+                    signal.signal(signum, signal.SIG_IGN)
                 return _finish(name, nodes, done[0])
         return 0
     finally:
