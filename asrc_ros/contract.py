@@ -58,9 +58,9 @@ LIFESPAN = 1.0
 #: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
 #: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:
 #: after a pause the controller acts on the current state, never on a backlog), 'history'
-#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`), 'sensor' (the controller's
-#: joint_states and cmd_vel readers: best effort, the newest only, so any sensor's writer
-#: matches, a ros2_control joint_state_broadcaster's or a SensorDataQoS one)
+#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`), 'sensor' (best effort, the
+#: newest only, which any writer matches: the controller's cmd_vel reader, and its
+#: joint_states reader once a best-effort writer, a SensorDataQoS one, shows in the graph)
 QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10, writer_depth=1000),
                                     'input': QosSpec(1),
                                     'history': QosSpec(1000, True, LIFESPAN),

@@ -82,8 +82,8 @@ def test_a_left_turn_on_the_ros2_control_topics_turns_the_robot_left(ros):
 
 def test_a_best_effort_joint_state_publisher_is_answered(ros):
     """A sensor-data (best-effort) JointState writer, with a caster, left first."""
-    ros.launch('asrc_ros.nodes.controller', {'asrc_controller': _sections()['asrc_controller']},
-               REMAPS)
+    ctrl = ros.launch('asrc_ros.nodes.controller', {'asrc_controller':
+                                                    _sections()['asrc_controller']}, REMAPS)
     node = ros.node
     pub = node.create_publisher(JointState, '/joint_states', qos_profile_sensor_data)
     commands = []
@@ -101,13 +101,15 @@ def test_a_best_effort_joint_state_publisher_is_answered(ros):
         msg.header.stamp.nanosec = 20_000_000 * k
         k += 1
         pub.publish(msg)
-    deadline = 50
+    deadline = 500                                # 10 s: discovery, then the reader's switch
     while len([m for m in commands if m.layout.dim[0].label != 'wheel']) < 5 and deadline:
         send()
         ros.spin_for(0.02)
         deadline -= 1
     answers = [m for m in commands if m.layout.dim[0].label != 'wheel']
     assert len(answers) >= 5, commands
+    assert Path(ctrl.log_path).read_text().count(
+        f'reading /joint_states best effort: its writer /{node.get_name()} is') == 1
     # at rest behind the paper's circle (right 4, left 3 rad/s): the right wheel pushes harder
     left, right = answers[-1].data
     assert right > left > 0.0

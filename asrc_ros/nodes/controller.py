@@ -1,8 +1,9 @@
 """
 ``asrc_controller``: the ASRC / ASMC / PID law as a managed (lifecycle) ROS 2 node.
 
-Subscribes ``joint_states`` (sensor_msgs/JointState; joints read by exact *name*; best
-effort, the newest sample only, so any sensor matches and a pause never leaves a backlog),
+Subscribes ``joint_states`` (sensor_msgs/JointState; joints read by exact *name*; the newest
+sample only, so a pause never leaves a backlog; reliable, and best effort once a best-effort
+writer such as a sensor-data one shows in the graph),
 publishes ``wheel_torques`` (``joint_torques`` when the joints are not a differential drive's
 wheels; std_msgs/Float64MultiArray, one torque per joint in ``joints`` order, N m, within
 ``torque_limit``: the law commands in the paper's units and the node divides by
@@ -139,11 +140,11 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._guard = CommandGuard(self, self._torque_pub, QOS[command.qos])
         self._state_pub = pub(JointState, c.STATE)
         self._desired_pub = pub(JointState, c.DESIRED)
-        # best effort: answers a reliable and a sensor-data (best-effort) writer alike
-        self._entities.append(subscription(
-            self, JointState, c.JOINT_STATES.name, self._on_joint_state, QOS['sensor'],
-            raw=True))
+        # reliable, as the simulator's writer is; best effort once a best-effort (sensor
+        # data) writer shows in the graph, which a reliable reader would never match
         self._js_topic = self.resolve_topic_name(c.JOINT_STATES.name)
+        self._js_sub = None
+        self._read_joint_states(best_effort=self._best_effort_writer())
         reference = session.config.session.reference
         self._cmd_vel_type = None
         if reference == 'cmd_vel':
@@ -275,10 +276,37 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._active = False
         self.exit_code = 1
 
+    def _best_effort_writer(self) -> str:
+        """Return the node of a best-effort joint_states writer the graph shows ('': none)."""
+        from rclpy.qos import ReliabilityPolicy
+        for info in self.get_publishers_info_by_topic(self._js_topic):
+            if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT:
+                return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+        return ''
+
+    def _read_joint_states(self, best_effort: str) -> None:
+        """(Re)make the joint_states reader: reliable, or best effort for ``best_effort``."""
+        if self._js_sub is not None:
+            self._entities.remove(self._js_sub)
+            forget(self, self._js_sub)
+            self.destroy_subscription(self._js_sub)
+        if best_effort:
+            self.get_logger().info(f'reading {self._js_topic} best effort: its writer '
+                                   f'{best_effort} is')
+        self._js_best_effort = bool(best_effort)
+        self._js_sub = subscription(self, JointState, c.JOINT_STATES.name,
+                                    self._on_joint_state,
+                                    QOS['sensor' if best_effort else 'input'], raw=True)
+        self._entities.append(self._js_sub)
+
     def _on_graph(self) -> None:
         """Twice a second: another writer on the command topic, silence, a wrong type."""
         if self.exit_code is not None or self._session is None:
             return
+        if not self._js_best_effort:
+            writer = self._best_effort_writer()
+            if writer:
+                self._read_joint_states(writer)
         now = time.monotonic()
         status = self._guard.poll()
         if status == 'active':
