@@ -328,18 +328,19 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
                         help='deliver joint_states and wheel_torques between the nodes in the '
                              'process as well as on DDS (default on)')
     opts = ap.parse_args(rest)
-    try:
-        # our own SIGINT/SIGTERM handling: the node then finalizes (a recorder its bag) and
-        # logs while its context is still up, and exits 0 without a traceback
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:  # noqa: BLE001
-        return fail(f'cannot initialize ROS: {str(exc).splitlines()[0]}')
+    # our own SIGINT/SIGTERM handling, from before ROS starts (a launch stops a node that is
+    # still starting): the node then finalizes (a recorder its bag) and logs while its context
+    # is still up, and exits 0 without a traceback
     stop: list[int] = []
 
     def on_signal(signum, frame) -> None:
         stop.append(signum)
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, on_signal)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: BLE001
+        return fail(f'cannot initialize ROS: {str(exc).splitlines()[0]}')
     nodes: list[Node] = []
     link = None
     if intra_process and opts.intra_process == 'on':
