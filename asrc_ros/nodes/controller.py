@@ -62,7 +62,7 @@ from ..core.session import ControlSession, Rejected
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
                      merge_parameters, monitor_every, reject, schema_values, spin_node,
                      unmatched, validated)
-from .guard import CommandGuard
+from .guard import UNKNOWN, CommandGuard
 from .intra import forget, sender, subscription
 
 __all__ = ['AsrcController', 'main']
@@ -70,8 +70,6 @@ __all__ = ['AsrcController', 'main']
 
 #: wall seconds between two 'waiting for joint_states' lines
 WAITING_SAID = 10.0
-#: the graph's node name of an endpoint whose node is not discovered yet
-UNKNOWN = '_NODE_NAME_UNKNOWN_'
 
 
 class AsrcController(SchemaNames, LifecycleNode):

@@ -16,8 +16,10 @@ from collections import deque
 
 from rclpy.serialization import serialize_message
 
-__all__ = ['CommandGuard']
+__all__ = ['CommandGuard', 'UNKNOWN']
 
+#: the graph's node name of an endpoint whose node is not discovered yet
+UNKNOWN = '_NODE_NAME_UNKNOWN_'
 #: messages of this node remembered while watching (5 s at 50 Hz, 0.25 s at 1 kHz)
 RECENT = 256
 
@@ -63,7 +65,7 @@ class CommandGuard:
         mine = [i for i in infos if (i.node_name, i.node_namespace) == me]
         others = [i for i in infos if (i.node_name, i.node_namespace) != me] + mine[1:]
         self.others = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in others
-                              if i.node_name != '_NODE_NAME_UNKNOWN_'})   # not known yet
+                              if i.node_name != UNKNOWN})
         if self._sub is None:
             from std_msgs.msg import Float64MultiArray
             self._mine.clear()
