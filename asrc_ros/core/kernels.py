@@ -11,7 +11,8 @@ floats, without a call's cost: a numba call passes every array as its seven fiel
 its references). A helper listed in ``outline`` is compiled as a function of its own: a call
 of more than 30 arguments, which CPython passes as one tuple, numba cannot inline. Without
 numba, or with ``ASRC_JIT=0`` in the environment, the Python function runs: slower, the same
-numbers (the tests compare both).
+numbers (the tests compare both). A twin built ahead of time (:mod:`.aot`) is loaded instead
+of numba when there is one for the kernel's current source.
 
 Usage::
 
@@ -24,6 +25,7 @@ Usage::
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import inspect
 import os
 import types
@@ -33,18 +35,15 @@ __all__ = ['Kernel', 'jit_enabled']
 
 
 def jit_enabled() -> bool:
-    """Whether kernels compile: numba importable and ``ASRC_JIT`` not ``0``."""
-    if os.environ.get('ASRC_JIT', '1') == '0':
-        return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    """Whether kernels compile: numba installed and ``ASRC_JIT`` not ``0``."""
+    # found, not imported: a process that loads the twins built ahead of time never imports it
+    return os.environ.get('ASRC_JIT', '1') != '0' and importlib.util.find_spec('numba') is not None
 
 
 class Kernel:
     """A plain Python function, and its compiled twin once :meth:`ready` is called."""
+
+    instances: list[Kernel] = []    #: every kernel made, for the build ahead of time (``aot``)
 
     def __init__(self, fn: Callable, helpers: Sequence[Callable] = (),
                  warm: tuple | None = None, outline: Sequence[Callable] = ()) -> None:
@@ -53,15 +52,24 @@ class Kernel:
         self.outline = tuple(outline)   #: helpers compiled as functions, not inlined
         self.warm = warm            #: arguments of a call that compiles it (types as in use)
         self._fn: Callable | None = None
+        Kernel.instances.append(self)
 
     def ready(self) -> Callable:
         """Return the function to call: compiled (loaded from the cache) when possible."""
         if self._fn is None:
-            fn = self._compile() if jit_enabled() else self.py
-            if self.warm is not None and fn is not self.py:
-                fn(*self.warm)          # compile (or load from the cache) now, not mid-run
+            fn = self.py
+            if jit_enabled():
+                from . import aot
+                fn = aot.load(self, self._numba) or self._numba()
             self._fn = fn
         return self._fn
+
+    def _numba(self) -> Callable:
+        """Return the numba-compiled function, compiled (or loaded from the cache) now."""
+        fn = self._compile()
+        if self.warm is not None:
+            fn(*self.warm)              # compile (or load from the cache) now, not mid-run
+        return fn
 
     @property
     def compiled(self) -> bool:
