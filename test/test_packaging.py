@@ -15,6 +15,9 @@ EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator
                'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif',
                'asrc_sweep')
 BIN = Path(sys.executable).parent
+#: an installed copy's run, on the Python kernels: its subject is the layout, and a fresh copy
+#: has no compiled kernels (numba would compile them, a minute, for a 1 s run)
+NO_JIT = {'ASRC_JIT': '0'}
 
 
 def run(cmd, **kw):
@@ -47,7 +50,7 @@ def test_colcon_build_installs_an_ament_package(tmp_path):
     site = next(prefix.glob('lib/python3*/site-packages'))
     exe = prefix / 'lib' / 'asrc_ros' / 'asrc_run'
     proc = run([str(exe), '--params-file', 'asrc1', '--duration', '1', '--json'], cwd=tmp_path,
-               env=dict(env, PYTHONPATH=str(site), AMENT_PREFIX_PATH=str(prefix)))
+               env=dict(env, PYTHONPATH=str(site), AMENT_PREFIX_PATH=str(prefix), **NO_JIT))
     assert '"rms_ep_m"' in proc.stdout
 
 
@@ -65,7 +68,8 @@ def test_pip_install_puts_data_files_under_the_prefix(tmp_path):
         exe = prefix / 'lib' / 'asrc_ros' / name
         assert exe.is_file() and os.access(exe, os.X_OK), name
     site = next(prefix.glob('lib/python3*/site-packages'))
-    env = dict(os.environ, PYTHONPATH=str(site), PATH=f'{BIN}{os.pathsep}{os.environ["PATH"]}')
+    env = dict(os.environ, PYTHONPATH=str(site), PATH=f'{BIN}{os.pathsep}{os.environ["PATH"]}',
+               **NO_JIT)
     proc = run([str(prefix / 'lib' / 'asrc_ros' / 'asrc_run'), '--params-file', 'asrc1',
                 '--duration', '1', '--json'], cwd=tmp_path, env=env)
     assert '"rms_ep_m"' in proc.stdout
