@@ -84,6 +84,19 @@ def test_draws_are_common_random_numbers_and_do_not_move_when_more_are_added():
     assert other.params_of(other.runs()[0])[1] != drawn[0][0]
 
 
+def test_draws_fill_their_range_uniformly():
+    # +-P % means the whole of [v (1 - P), v (1 + P)], as --perturb's help says
+    rng = np.random.default_rng(5)
+    rel = np.array([Perturbation.parse('pioneer3.base_mass=20%').draw(9.0, rng)
+                    for _ in range(4000)])
+    assert rel.min() < 9.0 * 0.805 and rel.max() > 9.0 * 1.195 and 7.2 <= rel.min()
+    assert np.std(rel) == pytest.approx(9.0 * 0.2 / np.sqrt(3.0), rel=0.05)   # uniform's
+    span = np.array([Perturbation.parse('pioneer3.slip_ratio=0.1:0.5').draw(0.0, rng)
+                     for _ in range(4000)])
+    assert span.min() < 0.105 and span.max() > 0.495 and 0.1 <= span.min()
+    assert np.std(span) == pytest.approx(0.4 / np.sqrt(12.0), rel=0.05)
+
+
 def test_a_plan_round_trips_through_json_and_draws_need_perturbations():
     plan = SweepPlan(params_files=('asrc1',), axes=(Axis.parse('asrc.varpi=0.1,0.5'),),
                      draws=2, perturb=(Perturbation.parse('pioneer3.base_mass=1:2'),), seed=3)
