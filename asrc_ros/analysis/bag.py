@@ -30,7 +30,7 @@ from .. import contract as c
 from ..bagio import BagError, require_finished
 from ..contract import PARAMETERS_KEY
 from ..core.errors import AsrcError
-from ..core.config import flatten, upgrade
+from ..core.config import flatten, safe_load, upgrade
 from ..core.experiment import ExperimentResult, result_from_arrays, settling_band
 from ..core.laws import law_of_signals
 from ..core.plant import PlantParams
@@ -142,7 +142,7 @@ def find_bags(paths) -> tuple[list[Path], list[tuple[Path, str]]]:
 def read_metadata(bag: Path) -> dict:
     """Return the ``rosbag2_bagfile_information`` of ``bag``'s metadata.yaml."""
     try:
-        meta = yaml.safe_load((bag / 'metadata.yaml').read_text())
+        meta = safe_load((bag / 'metadata.yaml').read_text())
         return meta['rosbag2_bagfile_information']
     except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
         raise BagError(f'{bag}: metadata.yaml unreadable ({exc})') from None
@@ -158,7 +158,7 @@ def recorded_params(meta: dict) -> dict[str, dict[str, Any]]:
     text = (meta.get('custom_data') or {}).get(PARAMETERS_KEY)
     if not text:
         return {}
-    doc = yaml.safe_load(text) or {}
+    doc = safe_load(text) or {}
     out = {}
     for node, v in doc.items():
         node = node.lstrip('/')

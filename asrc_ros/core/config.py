@@ -43,8 +43,17 @@ from .laws import LAWS
 from .plants import PLANTS
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
+#: libyaml's parser where PyYAML was built with it: the same documents, about 8x faster
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
+def safe_load(text: str) -> Any:
+    """Return the YAML document ``text``, as :func:`yaml.safe_load` (libyaml when present)."""
+    return yaml.load(text, Loader=_LOADER)
+
+
 __all__ = ['load_params', 'apply_override', 'resolve_name', 'check_value', 'upgrade',
-           'legacy_names', 'flatten', 'unknown_name', 'LegacyParameterWarning']
+           'legacy_names', 'flatten', 'unknown_name', 'LegacyParameterWarning', 'safe_load']
 
 
 class LegacyParameterWarning(UserWarning):
@@ -282,7 +291,7 @@ def load_params(paths: Iterable[str | Path]) -> dict[str, dict[str, Any]]:
         except OSError as exc:
             raise ConfigError(f'{path}: cannot read parameter file ({exc.strerror})') from None
         try:
-            doc = yaml.safe_load(text)
+            doc = safe_load(text)
         except yaml.YAMLError as exc:
             mark = getattr(exc, 'problem_mark', None)
             where = f' at line {mark.line + 1}' if mark is not None else ''
@@ -359,7 +368,7 @@ def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, s
     if not sep or not name:
         raise ConfigError(f"--set {text!r}: expected NAME=VALUE")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ''
+        value = safe_load(raw) if raw.strip() else ''
     except yaml.YAMLError:
         raise ConfigError(f'--set {text!r}: cannot read the value as YAML') from None
     node, spec = resolve_name(name, text)

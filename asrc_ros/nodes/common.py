@@ -252,6 +252,7 @@ def _check_params_files(argv: Sequence[str]) -> str | None:
     In one line.
     """
     import yaml
+    from ..core.config import safe_load
     ros = False
     for i, arg in enumerate(argv):
         if arg == '--ros-args':
@@ -268,7 +269,7 @@ def _check_params_files(argv: Sequence[str]) -> str | None:
             except OSError as exc:
                 return f'--params-file {path}: cannot read ({exc.strerror})'
             try:
-                doc = yaml.safe_load(text)
+                doc = safe_load(text)
             except yaml.YAMLError as exc:
                 mark = getattr(exc, 'problem_mark', None)
                 where = f' at line {mark.line + 1}' if mark is not None else ''

@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 
 from ..cli.common import config_path
-from ..core.config import apply_override, check_value, load_params, resolve_name
+from ..core.config import apply_override, check_value, load_params, resolve_name, safe_load
 from ..core.errors import ConfigError
 
 __all__ = ['Axis', 'Perturbation', 'Range', 'RunSpec', 'SweepPlan']
@@ -49,7 +49,7 @@ def _number(text: str, what: str) -> Any:
             value = float(text)
         except ValueError:
             try:
-                value = yaml.safe_load(text)
+                value = safe_load(text)
             except yaml.YAMLError:
                 value = None
     if isinstance(value, bool) or not isinstance(value, (int, float, str)) or \
