@@ -3,9 +3,9 @@ DDS on this machine only: the Fast DDS profile behind ``ROS_AUTOMATIC_DISCOVERY_
 
 rmw_fastrtps (Jazzy) meets LOCALHOST with transports of its own: to whatever the XML profile
 says it adds a UDPv4 transport without an interface allowlist and a metatraffic locator on
-any address, so every process still bound UDP sockets on 0.0.0.0 and on the machine's
-interface address (5 per process, every one of them off loopback, measured on a plain rclpy
-node). With the range ``SYSTEM_DEFAULT`` it adds nothing and the default XML profile rules.
+any address, so every process still binds UDP sockets on 0.0.0.0 and on the machine's
+interface address. With the range ``SYSTEM_DEFAULT`` it adds nothing and the default XML
+profile rules.
 So, where the range is LOCALHOST, :func:`localhost_profile` points
 ``FASTRTPS_DEFAULT_PROFILES_FILE`` at ``config/fastdds_localhost.xml`` (shared memory and UDP on
 127.0.0.1 alone; discovery by unicast to 127.0.0.1) and sets the range to SYSTEM_DEFAULT, for

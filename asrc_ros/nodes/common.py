@@ -30,10 +30,8 @@ __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 's
 
 def _profile(spec: QosSpec, writer: bool = False) -> QoSProfile:
     depth = spec.writer_depth if writer and spec.writer_depth else spec.depth
-    # the lifespan is the writer's: its history hands a late reader only recent samples. A
-    # reader's own lifespan would expire, in Fast DDS, the samples it has not taken yet: a
-    # reader more than a second behind (a loaded machine) lost them (asrc_experiment's
-    # driver once lost 45 states and reported a stall)
+    # the lifespan is the writer's, so its history hands a late reader only recent samples; on
+    # a reader, Fast DDS would expire samples it has not taken yet (a reader behind loses them)
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.BEST_EFFORT
                       if spec.best_effort and not writer else ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
@@ -55,8 +53,8 @@ CONTROL_QOS = WRITER_QOS['control']
 #: the controller's joint_states reader: keep only the newest sample
 INPUT_QOS = QOS['input']
 #: how long a node waits for its writers to match the readers the graph shows (a reader that
-#: never matches, e.g. one asking for an incompatible QoS, must not stop the run); discovery
-#: here takes 2-2.5 s one time in ten, more on a loaded machine, so 2 s was too short
+#: never matches, e.g. one asking for an incompatible QoS, must not stop the run); long enough
+#: for discovery on a loaded machine
 MATCH_WAIT = 5.0
 
 

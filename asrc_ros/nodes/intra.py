@@ -18,11 +18,9 @@ message arrives once; messages of other publishers arrive over DDS as before. A 
 for byte equal to one sent in this process in the last :data:`RECENT` is taken for its DDS
 copy. (The writer's sequence number would tell them apart, but rclpy hands it only to a
 callback that takes a MessageInfo, which Jazzy's EventsExecutor, the 1 kHz loop's, cannot
-call: ``SystemError: null argument to internal routine``, tried.) With no such reader,
-nothing goes out on DDS: the control pair's writers are volatile, so no reader that comes
-later could have had the sample; at 1 kHz the publish and the executor's take of the copy it
-would drop cost a fifth of the process's CPU (``asrc_composed`` with the EventsExecutor, side
-by side: 416-557 against 515-686 us a period).
+call: it raises ``SystemError``.) With no such reader, nothing goes out on DDS: the control
+pair's writers are volatile, so no reader that comes later could have had the sample, and the
+publish and the take of the copy it would drop are a fifth of the process's CPU at 1 kHz.
 
 A delivery made while another runs (the controller's command, sent while it handles the
 JointState) waits until that one returns; then one more generation runs, and anything sent
@@ -50,7 +48,7 @@ __all__ = ['Link', 'RECENT', 'link_of', 'sender', 'subscription', 'forget']
 RECENT = 1024
 
 #: generations delivered in one callback (a message and its answer); the rest goes to the
-#: executor (a time budget for more, tried for lockstep: no faster, 0.6-0.8 s per 20 s either way)
+#: executor, so services and timers run between them
 GENERATIONS = 2
 
 _LINKS: dict[int, 'Link'] = {}

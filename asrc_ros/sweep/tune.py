@@ -8,11 +8,8 @@ lives in ``DIR/tune.db`` (SQLite) beside the sweep's parts, so an interrupted tu
 a trial whose runs are all written is told, one whose runs are not is run again.
 
 Samplers: ``tpe`` (optuna's multi-objective TPE, the default), ``nsga2`` (NSGA-II, one
-generation of :func:`population` trials at a time), ``random``. ``bench/bench_tune.py``
-measured them on ASRC1's varpi, alpha3 and varsigma (hypervolume of the normalized front of
-RMS E_p and RMS ||tau||, three seeds): at 200 trials TPE 1.187 +- 0.006, a 6^3 grid (216
-runs) 1.181, NSGA-II 1.163, random 1.163; at 48 trials TPE 1.151, a 4^3 grid (64 runs)
-1.153, random 1.136, NSGA-II 1.125. NSGA-II needs more generations than such budgets give.
+generation of :func:`population` trials at a time), ``random``. TPE is the default because its
+front is the widest at a sweep's budgets (``bench/bench_tune.py``; figures in docs/sweeps.md).
 """
 
 from __future__ import annotations
