@@ -414,3 +414,23 @@ def test_joints_that_name_no_wheel_run_in_their_own_order():
                 **{'trajectory.kind': 'sinusoid'})
     assert s.sampler.joints == ('shoulder', 'elbow') and not s.config.session.diff_drive
     assert s.on_sample(0, (0.0, 0.0), (0.0, 0.0)).kind == 'command'
+
+
+@pytest.mark.parametrize('timeout_ns', [100_000_000, T_NS])
+def test_a_stamp_gap_of_exactly_sensor_timeout_is_normal_and_one_ns_more_reanchors(timeout_ns):
+    """The gap re-anchors when longer than sensor_timeout (which may be one period)."""
+    for extra, kind, reanchors in ((0, 'command', 0), (1, 'command', 1)):
+        s = session(sensor_timeout=timeout_ns * 1e-9)
+        for k in range(10):
+            s.on_sample(k * T_NS, (4.0 * 0.02 * k, 3.0 * 0.02 * k), (4.0, 3.0))
+        gap = timeout_ns + extra
+        t = 9 * T_NS + gap
+        out = s.on_sample(t, (4.0 * t * 1e-9, 3.0 * t * 1e-9), (4.0, 3.0))
+        assert (out.kind, s.reanchors) == (kind, reanchors), (gap, s.reason)
+        assert s.record()[0] == pytest.approx(0.18 + (gap * 1e-9 if not extra else 0.02))
+    # back by exactly sensor_timeout: out of order; by one ns more: a restarted source
+    for extra, kind, reanchors in ((0, 'rejected', 0), (1, 'command', 1)):
+        s = session(sensor_timeout=timeout_ns * 1e-9)
+        s.on_sample(10 * T_NS, (0.0, 0.0), (0.0, 0.0))
+        out = s.on_sample(10 * T_NS - timeout_ns - extra, (0.0, 0.0), (0.0, 0.0))
+        assert (out.kind, s.reanchors) == (kind, reanchors), s.reason

@@ -53,9 +53,9 @@ class SimulatorNodeParams:
                        choices=tuple(PLANTS), read_only=True)
     rate_hz: float = param(50.0, 'double', 'JointState rate and plant step.', lo=1.0,
                            hi=10000.0, unit='Hz', read_only=True)
-    command_timeout: float = param(0.2, 'double', 'No command for this long -> zero torque (as '
-                                   'p2os cmd_vel_timeout; >= one period).', lo=1e-3, hi=5.0,
-                                   unit='s')
+    command_timeout: float = param(0.2, 'double', 'No command for longer than this -> zero '
+                                   'torque (as p2os cmd_vel_timeout; >= one period).', lo=1e-3,
+                                   hi=5.0, unit='s')
     lockstep: bool = param(False, 'bool', 'Advance one period only when the command for it has '
                            'arrived (or lockstep_timeout): deterministic, as fast as both '
                            'processes allow.', read_only=True)

@@ -117,7 +117,7 @@ class SessionParams:
     wheel_separation: float = param(0.381, 'double', 'Distance between the wheels (the '
                                     "paper's b).", lo=0.05, hi=5.0, unit='m', read_only=True)
     sensor_timeout: float = param(0.1, 'double', 'No valid JointState for this long -> zero '
-                                  'torque; a stamp gap this long re-anchors the session '
+                                  'torque; a stamp gap longer than this re-anchors the session '
                                   '(>= one period).', lo=1e-3, hi=5.0, unit='s')
     reanchor_time: float = param(1.0, 'double', 'After a re-anchor, the wheel-rate mismatch is '
                                  'blended out of the reference over this long (0: at once).',
