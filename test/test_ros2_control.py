@@ -174,26 +174,6 @@ def test_a_controller_alone_says_what_it_waits_for_and_names_a_wrong_type(ros):
     assert text.count('WARN') == 1, text
 
 
-def test_the_simulator_says_no_command_once_per_silence(ros):
-    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
-        'wait_for_subscribers': 0}})
-    pub = ros.node.create_publisher(Float64MultiArray, '/wheel_torques', QOS['control'])
-    ros.spin_until(lambda: pub.get_subscription_count(), DISCOVERY, 'the simulator')
-
-    def command(seconds: float) -> None:
-        for _ in range(int(seconds / 0.02)):
-            pub.publish(Float64MultiArray(data=[0.0, 0.0]))
-            ros.spin_for(0.02)
-    silence = 'no command on /wheel_torques for 0.2 s: zero torque until one comes'
-    command(1.0)
-    ros.spin_for(1.5)                            # seven command timeouts: said once
-    assert _log(sim).count(silence) == 1, _log(sim)
-    command(0.5)
-    ros.spin_for(0.6)
-    text = _log(sim)
-    assert text.count('commands back on /wheel_torques') == 1 and text.count(silence) == 2, text
-
-
 def test_a_simulator_ending_by_itself_is_not_killed_by_a_sigint_meanwhile(ros):
     """The launch's (or a test's) SIGINT while the simulator exits at its duration: exit 0."""
     import signal

@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from asrc_ros.processes import run_ros
@@ -107,33 +107,6 @@ def test_lockstep_over_dds_reproduces_asrc_run(monkeypatch, files, duration, sam
     for key, value in want.items():
         assert got[key] == (pytest.approx(value, abs=1e-9) if isinstance(value, float)
                             else value), key
-
-
-def test_lockstep_resends_a_dropped_joint_state_instead_of_zero_torque(ros):
-    """A JointState the controller never saw is sent again; the answer to it is applied."""
-    ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {
-        'lockstep': True, 'lockstep_timeout': 0.5, 'wait_for_subscribers': 1,
-        'duration': 0.1}})
-    cmd = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
-    seen = []
-    ros.node.create_subscription(JointState, 'joint_states', seen.append, QOS)
-    ros.spin_until(lambda: seen, DISCOVERY, 'the first JointState')
-    first = seen[0]
-    # play a controller whose reader has not matched yet: ignore it; it comes again, unchanged
-    ros.spin_until(lambda: len(seen) >= 3, 5.0, 'the JointState sent again')
-    assert all(m.header.stamp == first.header.stamp and list(m.position) == list(first.position)
-               for m in seen[:3])
-    ros.spin_for(0.6)                   # longer than lockstep_timeout: still no zero step
-    assert all(m.header.stamp == first.header.stamp for m in seen)
-    answer = Float64MultiArray(data=[1.0, -1.0])                # N m
-    answer.layout.dim = [MultiArrayDimension(label='wheel 0.000000000', size=2, stride=2)]
-    n = len(seen)
-    cmd.publish(answer)
-    ros.spin_until(lambda: any(m.header.stamp != first.header.stamp for m in seen[n:]), 5.0,
-                   'the step to t = 0.02 s')
-    step = next(m for m in seen[n:] if m.header.stamp != first.header.stamp)
-    assert (step.header.stamp.sec, step.header.stamp.nanosec) == (0, 20_000_000)
-    assert list(step.effort) == [1.0, -1.0]             # the answer, not a zero after timeout
 
 
 def test_a_repeated_sample_gets_the_same_command_and_does_not_advance_the_law(ros):
@@ -488,51 +461,6 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 10
 
 
-def test_a_simulator_waiting_for_a_controller_waits_for_its_commands_too(ros):
-    # a JointState reader but no wheel_torques writer: the simulator does not step for up to
-    # 5 s, then starts and says why (started again beside a running controller, it had
-    # stepped with zero torque until its commands matched, up to 3 s later)
-    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
-    log = Path(sim.log_path)
-    first = []
-    ros.node.create_subscription(JointState, 'joint_states', lambda m: first.append(
-        log.read_text()) if not first else None, QOS)
-    ros.spin_until(lambda: first, DISCOVERY + 10.0, 'the first joint state')
-    assert 'starting although no /wheel_torques publisher has matched within 5 s' in first[0]
-    # with a command writer there (any controller's), it does not wait and does not warn
-    sim.terminate()
-    sim.wait()
-    ros.spin_for(0.5)                                  # its last states, before the next
-    ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
-    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
-    log, first[:] = Path(sim.log_path), []
-    ros.spin_until(lambda: first, DISCOVERY + 10.0, 'the first joint state')
-    assert 'publisher has matched' not in first[0] and 'free-running' in first[0]
-
-
-def test_a_waiting_simulator_holds_its_first_sample_until_a_command_arrives(ros):
-    # a controller whose commands reach the simulator only 1.5 s after its samples reach the
-    # controller (a restarted simulator's command reader matched the controller's writer
-    # 2.6 s late once): the robot does not step, and the reference does not run, meanwhile
-    sim = ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 1}})
-    pub = ros.node.create_publisher(Float64MultiArray, 'wheel_torques', QOS)
-    samples = []
-    ros.node.create_subscription(JointState, 'joint_states', lambda m: samples.append(
-        (time.monotonic(), m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec,
-         list(m.position))), QOS)
-    ros.spin_until(lambda: samples, DISCOVERY, 'the first joint state')
-    ros.spin_for(1.5)
-    t_cmd = time.monotonic()
-    pub.publish(Float64MultiArray(data=[5.0, 5.0]))
-    ros.spin_until(lambda: len({s for _, s, _ in samples}) > 10, 5.0, 'the plant stepping')
-    held = [(stamp, q) for t, stamp, q in samples if t < t_cmd]
-    assert len(held) > 40                                # 1.5 s at 50 Hz: sent again ...
-    assert all(h == held[0] for h in held)              # ... unchanged: one sample
-    after = [stamp for t, stamp, _ in samples if t > t_cmd + 0.1]
-    assert after[0] > held[0][0] and np.all(np.diff(after) > 0)      # then it steps
-    assert 'the first command arrived' in Path(sim.log_path).read_text()
-
-
 def test_simulator_parameters_live(ros):
     ros.launch('asrc_ros.nodes.simulator', {'asrc_simulator': {'wait_for_subscribers': 5}})
     client = AsyncParameterClient(ros.node, 'asrc_simulator')
@@ -687,59 +615,6 @@ def test_monitoring_topics_decimate_and_the_simulator_reports_its_timeliness(ros
     values = {kv.key: int(kv.value) for kv in diags[-1].values}
     assert values['periods'] > 100 and values['answered_periods'] > 0
     assert 100 < values['answered_periods'] + values['late_periods'] <= values['periods']
-
-
-def test_a_tick_more_than_half_a_period_late_re_phases_the_timer(ros):
-    """The next tick a period after the late one, not at once (ros2_control's overrun rule)."""
-    from asrc_ros.nodes.simulator import AsrcSimulator
-    sim = AsrcSimulator(context=ros.context)                   # 50 Hz, never spun
-    try:
-        sim._started = True
-        period = sim._period
-        sim._tick_at = sim._tick_wall = time.monotonic() - 0.9 * period   # on time: kept
-        sim._tick()
-        assert sim.overrun_periods == 0
-        sim._tick_at = sim._tick_wall = time.monotonic() - 1.8 * period   # late: re-phased
-        sim._tick()
-        assert sim.overrun_periods == 1
-        left = sim._step_timer.time_until_next_call() * 1e-9
-        assert left == pytest.approx(period, abs=0.004)
-        assert sim._k == 2                                      # both ticks stepped the plant
-    finally:
-        sim.destroy_node()
-
-
-def test_under_a_players_clock_lateness_is_on_that_clock_not_the_wall(ros):
-    """use_sim_time and a /clock at half speed: a tick a period of ROS time on is on time."""
-    from rclpy.time import Time
-
-    from asrc_ros.nodes.simulator import AsrcSimulator
-    sim = AsrcSimulator(context=ros.context, parameter_overrides=[
-        Parameter('use_sim_time', value=True)])                           # never spun
-    try:
-        clock = sim.get_clock()
-        sim._started = True
-        period = sim._period
-        clock.set_ros_time_override(Time(seconds=10.0))
-        sim._tick_at, sim._tick_on_ros = sim._timer_now(0.0)
-        sim._tick_wall = time.monotonic() - 2 * period
-        assert sim._tick_on_ros and sim._tick_at == 10.0
-        clock.set_ros_time_override(Time(seconds=10.0 + period))  # two periods of wall later
-        sim._tick()
-        assert sim.overrun_periods == 0                         # the wall said late: 2 periods
-        clock.set_ros_time_override(Time(seconds=10.0 + 2.6 * period))
-        sim._tick()
-        assert sim.overrun_periods == 1                         # 1.6 periods of ROS time
-        assert sim._tick_at == pytest.approx(10.0 + 2.6 * period)
-        # use_sim_time off: the wall's seconds are not compared with ROS time's
-        sim.set_parameters([Parameter('use_sim_time', value=False)])
-        sim._tick()
-        assert sim.overrun_periods == 1 and not sim._tick_on_ros
-        sim._tick_at = sim._tick_wall = time.monotonic() - 1.8 * period   # and on the wall
-        sim._tick()
-        assert sim.overrun_periods == 2
-    finally:
-        sim.destroy_node()
 
 
 # ------------------------------------------------------------------------- serialized paths

@@ -249,7 +249,7 @@ class SimulatorSession:
     # -- commands -------------------------------------------------------------------------
 
     def on_command(self, data: Sequence[float], label: str, wall: float) -> Report:
-        """A command of ``data`` (N m, the command's joint order) labelled ``label``."""
+        """Take a command of ``data`` (N m, the command's joint order) labelled ``label``."""
         data = tuple(data)
         if len(data) != self.n or not all(math.isfinite(x) for x in data):
             self._say('warn', f'ignoring {self.command_topic} {list(data)}: need {self.n} '

@@ -235,7 +235,7 @@ class AsrcSimulator(SchemaNames, Node):
         return wall, False
 
     def _stamp_ns(self) -> int:
-        """The node clock now [ns], the stamp of a sample in wall-clock time (else 0)."""
+        """Return the node clock now [ns], a wall-clock sample's stamp (0: simulated time)."""
         return 0 if self._session.sim_stamps else self.get_clock().now().nanoseconds
 
     def _report(self, report: Report) -> None:
