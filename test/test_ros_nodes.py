@@ -403,9 +403,6 @@ def test_asrc_experiment_matches_asrc_run_records_and_refuses_bad_input(tmp_path
      'asrc_controller: error: asrc.varpi = -1.0: must be in [0.001, 10]'),
     ('asrc_ros.nodes.simulator', 'pioneer3.payload_mass:=-3.5',
      'asrc_simulator: error: pioneer3.payload_mass = -3.5: must be in [0, 1000]'),
-    ('asrc_ros.nodes.simulator', 'arm2.link_masses:=[1.0, -1.0]',
-     'asrc_simulator: error: arm2.link_masses = [1.0, -1.0]: every entry must be in [0.01, '
-     '1000]'),
     ('asrc_ros.nodes.controller', 'asrc.gamma0:=150.0',
      'asrc_controller: error: asrc.gamma0 = 150.0: must be <= asrc.gamma_max = 100'),
     ('asrc_ros.nodes.controller', 'asrc.varpi:=1',
@@ -422,9 +419,6 @@ def test_asrc_experiment_matches_asrc_run_records_and_refuses_bad_input(tmp_path
                                                           '[0.001, 5]'),
     ('asrc_ros.nodes.controller', 'sensor_timeout:=0.005', 'asrc_controller: error: '
                                                            'sensor_timeout = 0.005: must be >= '
-                                                           'one period, 1 / rate_hz = 0.02 s'),
-    ('asrc_ros.nodes.simulator', 'command_timeout:=0.001', 'asrc_simulator: error: '
-                                                           'command_timeout = 0.001: must be >= '
                                                            'one period, 1 / rate_hz = 0.02 s'),
 ])
 def test_a_node_with_a_bad_start_up_parameter_says_so_in_one_line(module, arg, message):

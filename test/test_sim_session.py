@@ -347,6 +347,10 @@ def test_the_arm_s_commands_are_joint_torques():
     ({'command_timeout': 0.001},
      'command_timeout = 0.001: must be >= one period, 1 / rate_hz = 0.02 s'),
     ({'rate_hz': 0.5}, 'rate_hz = 0.5: must be in [1, 10000]'),
+    ({'plant': 'arm2', 'arm2.link_masses': [1.0, -1.0]},
+     'arm2.link_masses = [1.0, -1.0]: every entry must be in [0.01, 1000]'),
+    ({'arm2.link_masses': [1.0, -1.0]},             # the plant not simulated, checked too
+     'arm2.link_masses = [1.0, -1.0]: every entry must be in [0.01, 1000]'),
     ({'command_joints': ['left_wheel_joint']},
      "command_joints = ['left_wheel_joint']: must be the plant's joints "
      "['right_wheel_joint', 'left_wheel_joint'] in some order"),
@@ -355,5 +359,5 @@ def test_the_arm_s_commands_are_joint_torques():
      "including the plant's joints ['right_wheel_joint', 'left_wheel_joint']")])
 def test_a_bad_configuration_is_refused_in_one_line(values, message):
     with pytest.raises(ParameterError) as err:
-        session(**values)
+        SimulatorSession(values, WAIT)
     assert str(err.value) == message
