@@ -134,7 +134,7 @@ class AsrcSimulator(SchemaNames, Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self._reset_paths()
 
-        self._period = period = session.period
+        period = session.period
         self._js = JointState(name=list(session.names))
         self._payload_msg = JointState(name=['payload_on', 'payload_mass', 'payload_x'])
         self._odom_msg = Odometry()
