@@ -54,6 +54,9 @@ class QosSpec(NamedTuple):
 #: --once``) only samples younger than this, never old data
 LIFESPAN = 1.0
 
+#: wall seconds between two lines of a node saying what it still waits for
+WAITING_SAID = 10.0
+
 #: the QoS of the contract's topics by name: 'control' (reliable, volatile, readers depth 10,
 #: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
 #: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
 from .. import contract as c
+from ..contract import WAITING_SAID
 from .plant import PlantFault
 from .plants import Plant, make_plant
 from .schema import SimulatorConfig, SimulatorNodeParams
@@ -52,7 +53,6 @@ __all__ = ['SimulatorSession', 'Report', 'Event', 'Sample', 'Stamp', 'LOCKSTEP_R
            'WAITING_SAID']
 
 LOCKSTEP_RESEND = 0.2      # wall seconds before an unanswered JointState is sent again
-WAITING_SAID = 10.0        # wall seconds between two 'waiting for subscribers' lines
 
 
 class Stamp(NamedTuple):

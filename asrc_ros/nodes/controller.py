@@ -55,7 +55,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool, Trigger
 
 from .. import contract as c
-from ..contract import stamp_label, stamp_ns
+from ..contract import WAITING_SAID, stamp_label, stamp_ns
 from ..core.errors import AsrcError
 from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
@@ -66,10 +66,6 @@ from .guard import UNKNOWN, CommandGuard
 from .intra import forget, sender, subscription
 
 __all__ = ['AsrcController', 'main']
-
-
-#: wall seconds between two 'waiting for joint_states' lines
-WAITING_SAID = 10.0
 
 
 class AsrcController(SchemaNames, LifecycleNode):
