@@ -35,11 +35,11 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-from asrc_ros.cli.sweep import finish  # noqa: E402
 from asrc_ros.core.experiment import run  # noqa: E402
 from asrc_ros.sweep.execute import Executor  # noqa: E402
 from asrc_ros.sweep.plan import Axis, SweepPlan  # noqa: E402
 from asrc_ros.sweep.report import label  # noqa: E402
+from asrc_ros.sweep.steps import finish  # noqa: E402
 from asrc_ros.sweep.store import SweepStore  # noqa: E402
 
 KAPPA = (150.0, 200.0, 300.0, 400.0, 600.0)

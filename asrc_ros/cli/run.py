@@ -24,12 +24,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..core.config import apply_override, load_params
+from ..core.config import apply_override, config_path, load_params
 from ..core.errors import AsrcError
 from ..core.laws import LAWS
 from ..core.experiment import FINAL_GAINS, ExperimentResult, run
 from ..core.paper import TABLE3
-from .common import add_run_arguments, config_path, fail
+from .common import add_run_arguments, fail
 
 
 def _paper(varpi: float) -> dict[str, float]:

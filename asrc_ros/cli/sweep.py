@@ -31,12 +31,12 @@ from pathlib import Path
 from typing import Sequence
 
 from ..core.errors import AsrcError
-from ..core.experiment import run
 from ..core.plants import DEFAULT_PLANT
 from ..sweep.execute import Executor, default_workers
 from ..sweep.plan import Axis, Perturbation, Range, SweepPlan
 from ..sweep.remote import connection_security, parse_scheduler
 from ..sweep.runner import DEFAULT_BOUND_RAD, primary_metric
+from ..sweep.steps import finish, preflight
 from ..sweep.tune import SAMPLERS
 from ..sweep.store import SweepStore
 from .common import fail
@@ -134,63 +134,6 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
         objectives = tuple(o or primary_metric(plant) for o in objectives)
         plan = SweepPlan.from_dict({**plan.to_dict(), 'objectives': list(objectives)})
     return plan
-
-
-def preflight(plan: SweepPlan) -> None:
-    """Refuse a sweep whose runs cannot start, before any is run: one short run per law.
-
-    Every grid value and range end is validated with its node's parameters, and the
-    objectives of a tuning must be metrics of those runs.
-    """
-    from ..core.config import apply_override
-    from ..core.schema import validate
-    checked = [(a.name, v) for a in plan.axes for v in a.values] + \
-        [(r.name, v) for r in plan.ranges for v in (r.low, r.high)]
-    known: set[str] = set()
-    for config in plan.configs:
-        for name, value in checked:
-            params = plan.base_params(config)
-            node, _ = apply_override(params, f'{name}={json.dumps(value)}')
-            try:
-                validate(node, params[node])
-            except AsrcError as exc:
-                raise AsrcError(f'{name}={value}: {exc}') from None
-        spec = next(s for s in plan.runs() if s.config == config)
-        params, _ = plan.params_of(spec)
-        known |= set(run(params['asrc_controller'], params['asrc_simulator'],
-                         min(plan.duration, 0.1)).metrics)
-    known -= {'controller', 'plant'}
-    for name in plan.objectives:
-        if name not in known:
-            raise AsrcError(f'--objectives {name}: not a metric of these runs; one of '
-                            f'{", ".join(sorted(known))}')
-
-
-def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
-           figures: bool, tuning: list | None = None, title: str = 'Sweep report',
-           command: str = '') -> dict:
-    """Write the table, the series, the summary, the report and (``figures``) the pictures."""
-    from ..sweep import report
-    rows = store.rows()
-    table = store.write_table(rows, fmt)
-    series = store.series()
-    store.write_series(series)
-    summary = report.summarize(rows, planned)
-    summary['plan'] = plan.to_dict()
-    summary['table'] = table.name
-    if command:
-        summary['command'] = command
-    if tuning is not None:
-        summary['tuning'] = {'sampler': plan.sampler, 'objectives': list(plan.objectives),
-                             'trials': plan.trials, 'front': tuning}
-    if figures and rows:
-        from ..sweep.figures import draw_all
-        drawn = draw_all(rows, series, [a.name for a in plan.axes], summary['metric'],
-                         store.root)
-        summary['figures'] = [p.name for p in drawn]
-    store.write_json('summary.json', summary)
-    (store.root / 'report.md').write_text(report.markdown(summary, title))
-    return summary
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -31,6 +31,8 @@ ROS node has (:data:`NODE_STANDARD`: ``use_sim_time``, ``start_type_description_
 from __future__ import annotations
 
 import difflib
+import os
+import sys
 import warnings
 from dataclasses import fields
 from pathlib import Path
@@ -43,8 +45,9 @@ from .laws import LAWS
 from .plants import PLANTS
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
-__all__ = ['load_params', 'apply_override', 'resolve_name', 'check_value', 'upgrade',
-           'legacy_names', 'flatten', 'unknown_name', 'LegacyParameterWarning']
+__all__ = ['config_dirs', 'config_path', 'load_params', 'apply_override', 'resolve_name',
+           'check_value', 'upgrade', 'legacy_names', 'flatten', 'unknown_name',
+           'LegacyParameterWarning']
 
 
 class LegacyParameterWarning(UserWarning):
@@ -257,6 +260,38 @@ def check_value(spec: ParamSpec, value: Any, *, lenient: bool = False) -> Any:
             raise bad('a non-empty list of strings')
         return list(value)
     raise AssertionError(kind)
+
+
+def config_dirs() -> list[Path]:
+    """Where shipped parameter files live: the source tree, then the install prefixes."""
+    here = Path(__file__).resolve()
+    dirs = [here.parents[2] / 'config',                        # the source tree
+            Path(sys.prefix) / 'share' / 'asrc_ros' / 'config']
+    # the prefix this copy is installed under: <prefix>/lib/pythonX.Y/site-packages/asrc_ros
+    for parent in here.parents:
+        if parent.name == 'lib':
+            dirs.append(parent.parent / 'share' / 'asrc_ros' / 'config')
+            break
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        if prefix:
+            dirs.append(Path(prefix) / 'share' / 'asrc_ros' / 'config')
+    return dirs
+
+
+def config_path(name: str) -> Path:
+    """
+    Resolve a parameter file: an existing path as is, else a bare name such as ``asrc1``.
+
+    A name that is found nowhere is returned unchanged, so the reader reports it.
+    """
+    path = Path(name)
+    if path.exists() or os.sep in name or '/' in name:
+        return path
+    file = name if name.endswith(('.yaml', '.yml')) else f'{name}.yaml'
+    for d in config_dirs():
+        if (d / file).is_file():
+            return d / file
+    return path
 
 
 def load_params(paths: Iterable[str | Path]) -> dict[str, dict[str, Any]]:

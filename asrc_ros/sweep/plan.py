@@ -32,8 +32,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..cli.common import config_path
-from ..core.config import apply_override, check_value, load_params, resolve_name
+from ..core.config import apply_override, check_value, config_path, load_params, resolve_name
 from ..core.errors import ConfigError
 
 __all__ = ['Axis', 'Perturbation', 'Range', 'RunSpec', 'SweepPlan']
