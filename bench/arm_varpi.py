@@ -30,7 +30,7 @@ def one(args):
     r = run(params['asrc_controller'], params['asrc_simulator'], duration)
     m = r.metrics
     gains = ', '.join(f'{k} {v:.2f}' for k, v in m.final_gains.items())
-    return (f'{name:18s} {m.rms_e_rad:9.4f} {m.max_e_rad:9.4f} {m.rms_tau_nm:10.2f} '
+    return (f'{name:18s} {m.rms_e_rad:9.4f} {m.max_e_rad:9.4f} {m.rms_tau:10.2f} '
             f'{m.chatter_hz:9.1f} {int(r.signals["saturated"].sum()):8d}  {gains}')
 
 

@@ -88,7 +88,7 @@ def bench_analysis(args) -> None:
             results[name] = fn()
             best[name] = min(best[name], time.perf_counter() - t)
     a, b = results['read_run'].metrics, results['plain'].metrics
-    same = all(a[k] == b[k] for k in ('rms_ep_m', 'rms_tau_nm', 'samples', 'final_gamma'))
+    same = all(a[k] == b[k] for k in ('rms_ep_m', 'rms_tau', 'samples', 'final_gamma'))
     hours = args.bag_seconds / 3600
     print(f'analysis of a {args.bag_seconds:g} s bag ({a["samples"]} samples, {size:.0f} MB): '
           f'read_run {best["read_run"]:.2f} s ({best["read_run"] / hours:.2f} s per hour), '

@@ -48,6 +48,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from asrc_ros.core.plant import PlantParams  # noqa: E402
+
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -77,7 +79,7 @@ class Driver:
         self.answered: set[str] = set()
         self.sub = self.node.create_subscription(Float64MultiArray, 'wheel_torques',
                                                  self._on_answer, QOS)
-        self.msg = JointState(name=['right_wheel_joint', 'left_wheel_joint'],
+        self.msg = JointState(name=list(PlantParams.joints),
                               position=[0.0, 0.0], velocity=[0.0, 0.0])
         self.k = 0                           # stamps keep increasing across runs
 

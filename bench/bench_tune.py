@@ -32,7 +32,7 @@ from asrc_ros.sweep.tune import hypervolume_2d, tune  # noqa: E402
 
 RANGES = (Range('asrc.varpi', 0.05, 1.0), Range('asrc.alpha3', 1.0, 40.0, log=True),
           Range('asrc.varsigma', 0.5, 40.0, log=True))
-OBJECTIVES = ('rms_ep_m', 'rms_tau_nm')
+OBJECTIVES = ('rms_ep_m', 'rms_tau')
 
 
 def _points(store: SweepStore) -> np.ndarray:

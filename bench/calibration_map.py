@@ -116,7 +116,7 @@ def main() -> None:
     for k, c, i in profiles:
         r5, r3, r1, a2, sm = (at(law, k, c, i) for law in RUNS)
         ep = [r['rms_ep_m'] for r in (r1, r3, r5)]
-        tau = [r['rms_tau_nm'] for r in (r1, r3, r5)]
+        tau = [r['rms_tau'] for r in (r1, r3, r5)]
         c4, over, under = phases[(k, c, i)]
         l1, l2 = late(r5), late(a2)
         table.append({

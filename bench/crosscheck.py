@@ -169,7 +169,7 @@ def no_chatter(r) -> tuple[bool, float]:
 def claims(runs: dict) -> dict:
     """Judge the seven claims on one plant's five runs: ``{claim: (holds, evidence)}``."""
     ep = {n: r.metrics['rms_ep_m'] for n, r in runs.items()}
-    tau = {n: r.metrics['rms_tau_nm'] for n, r in runs.items()}
+    tau = {n: r.metrics['rms_tau'] for n, r in runs.items()}
     a5, a3, a1 = (f'ASRC1 varpi={v}' for v in ('0.5', '0.3', '0.1'))
     c4, over, under = asmc_phases(runs['ASMC'])
 
@@ -298,7 +298,7 @@ def report(out: Path, div: dict, closed: dict, verdicts: dict, wall: float, cmd:
         varpi = float(name.split('=')[1]) if '=' in name else None
         paper = TABLE3.get(varpi, ('-', '-')) if name.startswith('ASRC1') else ('-', '-')
         ep = ' | '.join(f'{closed[p][name].metrics["rms_ep_m"]:.4f}' for p in closed)
-        tau = ' | '.join(f'{closed[p][name].metrics["rms_tau_nm"]:.2f}' for p in closed)
+        tau = ' | '.join(f'{closed[p][name].metrics["rms_tau"]:.2f}' for p in closed)
         lines.append(f'| {name} | {ep} | {paper[0]} | {tau} | {paper[1]} |')
     lines += ['', 'RMS E_p against the ground truth (`rms_ep_truth_m`): ' + '; '.join(
         f'{p}: ' + ', '.join(f'{closed[p][n].metrics["rms_ep_truth_m"]:.4f}' for n, _, _ in RUNS)

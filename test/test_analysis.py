@@ -314,7 +314,7 @@ def test_the_committed_paper_bags_read_and_reanalyse_to_their_recorded_metrics(n
     got = read_run(PAPER_BAGS / name)
     m = got.result.metrics
     assert m['samples'] == live['samples'] == 3000
-    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'chatter_hz',
+    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau', 'chatter_hz',
                 'final_gamma', 'final_K', 'settling_s'):
         if live.get(key) is None:
             assert m.get(key) is None, key            # never settles: no time, both ways
@@ -323,7 +323,7 @@ def test_the_committed_paper_bags_read_and_reanalyse_to_their_recorded_metrics(n
     # and the model of today still produces them (lockstep is deterministic)
     params = {node: dict(values) for node, values in got.params.items()}
     today = run(params['asrc_controller'], params['asrc_simulator'], 60.0).metrics
-    for key in ('rms_ep_m', 'rms_tau_nm', 'final_gamma', 'final_K'):
+    for key in ('rms_ep_m', 'rms_tau', 'final_gamma', 'final_K'):
         if key in live:
             assert today[key] == pytest.approx(live[key], abs=1e-9), f'{key}: {REGENERATE}'
 

@@ -27,7 +27,7 @@ def test_json_metrics_and_time_series(tmp_path):
                     '--set', 'asrc.varpi=0.3', '--out', str(out))
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads(proc.stdout)
-    for key in ('rms_ep_m', 'rms_tau_nm', 'max_ep_m', 'rms_ep_truth_m'):
+    for key in ('rms_ep_m', 'rms_tau', 'max_ep_m', 'rms_ep_truth_m'):
         assert metrics[key] > 0.0
     assert metrics['samples'] == 250 and metrics['controller'] == 'asrc'
     assert metrics['plant'] == 'pioneer3' and metrics['max_e_rad'] >= metrics['rms_e_rad']

@@ -53,7 +53,7 @@ def test_rms_tau_and_max_tau():
     tau_r = np.where(np.arange(N) % 2 == 0, 3.0, -3.0)
     tau_l = np.full(N, 4.0)
     m, _ = metrics_of(straight(np.zeros(N), tau_r, tau_l), PlantParams())
-    assert m['rms_tau_nm'] == 5.0 and m['max_tau_nm'] == 5.0       # |(+-3, 4)| = 5
+    assert m['rms_tau'] == 5.0 and m['max_tau'] == 5.0       # |(+-3, 4)| = 5
 
 
 def test_chattering_counts_the_sign_changes_per_second_and_wheel():
@@ -107,7 +107,7 @@ def test_a_plant_without_a_base_has_the_joint_metrics_and_no_e_p():
     assert m.base is None and derived == {} and 'rms_ep_m' not in m
     assert m.plant == 'arm2' and m.controller == 'asrc' and m.samples == N
     assert m.rms_e_rad == pytest.approx(0.01 * math.sqrt(np.mean(k ** 2)), rel=1e-12)
-    assert m.max_e_rad == pytest.approx(1.0) and m.rms_tau_nm == pytest.approx(math.sqrt(3.0))
+    assert m.max_e_rad == pytest.approx(1.0) and m.rms_tau == pytest.approx(math.sqrt(3.0))
     # sign changes: joint 1 every sample (100), joint 2 at each edge of its 1-in-3 pattern,
     # joint 3 of its 1-in-4: counted from the signals themselves, per joint and second
     changes = sum(int(np.count_nonzero(np.diff(np.sign(x)) != 0)) for x in tau.values())

@@ -274,7 +274,7 @@ def test_lockstep_over_dds_reproduces_asrc_run_on_mujoco_recorded_and_analysed(
     assert len(ros_result.signals['t']) == len(ref.signals['t']) == 200
     recorded = read_run(bag)                     # the bag analyses to the same metrics
     assert recorded.result.metrics.plant == 'pioneer3_mujoco'
-    for key in ('rms_ep_m', 'rms_tau_nm', 'samples'):
+    for key in ('rms_ep_m', 'rms_tau', 'samples'):
         assert recorded.result.metrics[key] == pytest.approx(ref.metrics[key], abs=1e-9), key
     for name in (*ref.state_names, 'x_truth', 'y_truth'):
         np.testing.assert_allclose(ros_result.signals[name], ref.signals[name], rtol=0,

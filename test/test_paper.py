@@ -104,7 +104,7 @@ def test_stable_torque_of_the_papers_order_and_no_chattering_after_start(runs):
         s = r.signals
         assert np.all(np.isfinite(s['tau_r'])) and np.all(np.isfinite(s['tau_l']))
         # the paper's 67 - 90 Nm; here the friction of the circle sets it, ~72 units steady
-        assert 75.0 < r.metrics['rms_tau_nm'] < 95.0, name
+        assert 75.0 < r.metrics['rms_tau'] < 95.0, name
         late = s['t'] >= 3.0
         for wheel in ('tau_r', 'tau_l'):
             tau = s[wheel][late]
@@ -157,7 +157,7 @@ def test_arm_general_asrc_beats_asmc_and_the_error_shrinks_with_varpi(arm_runs):
     assert e['asrc_0.1'] <= e['asrc_0.3'] <= e['asrc_0.5'] <= e['asrc_1.0']
     assert e['asrc_0.3'] < 0.5 * e['asmc']                     # measured: 0.019 vs 0.084
     # with no more torque to do it (within 10 %)
-    assert arm_runs['asrc_0.3'].metrics.rms_tau_nm < 1.1 * arm_runs['asmc'].metrics.rms_tau_nm
+    assert arm_runs['asrc_0.3'].metrics.rms_tau < 1.1 * arm_runs['asmc'].metrics.rms_tau
     assert e['asrc_0.3'] < 0.03 and arm_runs['asrc_0.3'].metrics.max_e_rad < 0.05
 
 

@@ -422,8 +422,8 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
     analysed = read_run(tmp_path / 'varpi01')
     assert analysed.controller['asrc.varpi'] == 0.1 and analysed.kind == 'asrc'
     assert analysed.result.metrics['rms_ep_m'] == pytest.approx(ep, abs=1e-12)
-    assert analysed.result.metrics['rms_tau_nm'] == pytest.approx(other['rms_tau_whatif'],
-                                                                  rel=1e-12)
+    assert analysed.result.metrics['rms_tau'] == pytest.approx(other['rms_tau_whatif'],
+                                                               rel=1e-12)
 
 
 def test_whatif_answers_a_resent_sample_again_and_refuses_what_the_node_refuses(tmp_path):

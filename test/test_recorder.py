@@ -223,7 +223,7 @@ def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     want = run(params['asrc_controller'], params['asrc_simulator'], 10.0).metrics
     missing = sorted(set(range(500)) - set(np.round(recorded.signals['t'] / 0.02).astype(int)))
     assert got['samples'] == want['samples'] == 500, f'samples missing: {missing}'
-    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau_nm', 'final_gamma'):
+    for key in ('rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_tau', 'final_gamma'):
         assert got[key] == pytest.approx(want[key], abs=1e-9), key
     missing = tmp_path / 'gone'
     out = subprocess.run([sys.executable, '-m', 'asrc_ros.cli.analyze', str(bag), str(missing),

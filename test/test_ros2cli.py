@@ -331,7 +331,7 @@ def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
     params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / 'asmc.yaml'])
     want = run(params['asrc_controller'], params['asrc_simulator'], 3.0).metrics
     assert got.kind == 'asmc' and got.result.metrics['samples'] == 150
-    for key in ('rms_ep_m', 'rms_tau_nm', 'final_K'):
+    for key in ('rms_ep_m', 'rms_tau', 'final_K'):
         assert got.result.metrics[key] == pytest.approx(want[key], abs=1e-9), key
 
 

@@ -20,7 +20,7 @@ from asrc_ros.sweep.report import label, pareto_front, summarize
 from asrc_ros.sweep.runner import run_one
 
 BIN = Path(sys.executable).parent
-METRIC_KEYS = ('rms_e_rad', 'max_e_rad', 'rms_tau_nm', 'max_tau_nm', 'chatter_hz',
+METRIC_KEYS = ('rms_e_rad', 'max_e_rad', 'rms_tau', 'max_tau', 'chatter_hz',
                'tau_ripple')
 
 
@@ -221,7 +221,7 @@ def test_the_pareto_front_is_the_non_dominated_points():
 def test_wins_compare_the_same_draws_only():
     def row(law, draw, e):
         return {'run': draw, 'config': law, 'draw': draw, 'plant': 'pioneer3', 'error': '',
-                'bounded': True, 'rms_ep_m': e, 'max_ep_m': e, 'rms_tau_nm': 1.0,
+                'bounded': True, 'rms_ep_m': e, 'max_ep_m': e, 'rms_tau': 1.0,
                 'chatter_hz': 0.0}
     rows = [row('a', 0, 1.0), row('a', 1, 3.0), row('a', 2, 1.0),
             row('b', 0, 2.0), row('b', 1, 2.0)]
@@ -450,7 +450,7 @@ def test_tuning_finds_a_non_dominated_front_and_resumes_after_ctrl_c(tmp_path):
     summary = json.loads(done.stdout)
     rows = _table(out)
     assert sorted(rows) == list(range(10))               # every trial once, none lost
-    values = {r['run']: (r['rms_ep_m'], r['rms_tau_nm']) for r in rows.values()}
+    values = {r['run']: (r['rms_ep_m'], r['rms_tau']) for r in rows.values()}
     front = summary['tuning']['front']
     assert front and all(t['values'] == list(values[t['trial']]) for t in front)
     on = {t['trial'] for t in front}
@@ -491,7 +491,7 @@ def test_every_sampler_runs_its_trials_through_the_executor(tmp_path, sampler):
     from asrc_ros.sweep.tune import tune
     plan = SweepPlan(params_files=('asrc1',), duration=0.3, trials=6, sampler=sampler,
                      ranges=(Range('asrc.varpi', 0.1, 1.0),), seed=1,
-                     objectives=('rms_ep_m', 'rms_tau_nm'), draws=2,
+                     objectives=('rms_ep_m', 'rms_tau'), draws=2,
                      perturb=(Perturbation.parse('pioneer3.base_mass=10%'),))
     store = SweepStore(tmp_path / 'tune')
     store.open(plan)

@@ -66,10 +66,10 @@ def table3(sweep: Sequence[RecordedRun]) -> list[dict[str, Any]]:
         varpi = float(r.controller[_VARPI])
         paper = TABLE3.get(round(varpi, 6)) if _init_gain(r) == 20.0 else None
         cols.append({'varpi': varpi, 'run': r.name, 'rms_ep_m': r.result.metrics['rms_ep_m'],
-                     'rms_tau_nm': r.result.metrics['rms_tau_nm'],
+                     'rms_tau': r.result.metrics['rms_tau'],
                      'chatter_hz': r.result.metrics['chatter_hz'],
                      'paper_rms_ep_m': paper[0] if paper else None,
-                     'paper_rms_tau_nm': paper[1] if paper else None})
+                     'paper_rms_tau': paper[1] if paper else None})
     return cols
 
 
@@ -160,7 +160,7 @@ def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
     for plant, group in by_plant.items():
         lines = [f'{r.name} ({r.kind}): RMS ‖e‖ {r.result.metrics.rms_e_rad:.4f} rad, max '
                  f'{r.result.metrics.max_e_rad:.4f} rad, RMS ‖τ‖ '
-                 f'{r.result.metrics.rms_tau_nm:.2f}, chattering '
+                 f'{r.result.metrics.rms_tau:.2f}, chattering '
                  f'{r.result.metrics.chatter_hz:.1f}/s' for r in group]
         add(f'{plant}: joint errors and torques', figures.fig_joints(
             group, out / f'{plant}_joints.png', f'{plant}: joint errors and ‖τ‖'), lines)
@@ -186,7 +186,7 @@ def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
     compared = [r for r in (a1, asmc) if r is not None]
     if compared:
         lines = [f'{r.name}: RMS E_p {r.result.metrics["rms_ep_m"]:.4f} m, RMS ‖τ‖ '
-                 f'{r.result.metrics["rms_tau_nm"]:.2f}' for r in compared]
+                 f'{r.result.metrics["rms_tau"]:.2f}' for r in compared]
         here = ''
         if a1 is not None and asmc is not None:
             better = a1.result.metrics['rms_ep_m'] < asmc.result.metrics['rms_ep_m']
@@ -233,8 +233,8 @@ def _t3_rows(t3: list[dict[str, Any]]) -> list[list[str]]:
     return [['', *[f"varpi = {c['varpi']:g}" for c in t3]],
             ['RMS E_p [m], here', *[f(c['rms_ep_m'], '.4f') for c in t3]],
             ['RMS E_p [m], paper', *[f(c['paper_rms_ep_m'], '.4f') for c in t3]],
-            ['RMS ‖τ‖, here', *[f(c['rms_tau_nm'], '.2f') for c in t3]],
-            ['RMS ‖τ‖, paper', *[f(c['paper_rms_tau_nm'], '.2f') for c in t3]],
+            ['RMS ‖τ‖, here', *[f(c['rms_tau'], '.2f') for c in t3]],
+            ['RMS ‖τ‖, paper', *[f(c['paper_rms_tau'], '.2f') for c in t3]],
             ['chattering [1/s], here', *[f(c['chatter_hz'], '.2f') for c in t3]]]
 
 
@@ -248,7 +248,7 @@ def _metric_rows(runs: Sequence[RecordedRun]) -> list[list[str]]:
         gains = ', '.join(f'{k} {v:.2f}' for k, v in m.final_gains.items() if not math.isnan(v))
         rows.append([r.name, r.kind, m.plant or '-', f(m.get('rms_ep_m'), '.4f'),
                      f(m.get('max_ep_m'), '.4f'), f(m.rms_e_rad, '.4f'),
-                     f(m.rms_tau_nm, '.2f'), f(m.settling_s, '.2f'),
+                     f(m.rms_tau, '.2f'), f(m.settling_s, '.2f'),
                      f(m.chatter_hz, '.2f'), gains or '-'])
     return rows
 

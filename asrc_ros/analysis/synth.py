@@ -21,6 +21,7 @@ import yaml
 from .. import contract as c
 from ..contract import PARAMETERS_KEY, stamp_label
 from ..core.experiment import ExperimentResult, joint_labels
+from ..core.plant import PlantParams
 from .bag import STATE_TOPIC, TRUTH_TOPIC
 
 __all__ = ['write_run_bag']
@@ -46,8 +47,7 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
     names = list(result.state_names)
     table = np.column_stack([s[k] for k in names])
     labels = joint_labels(names)
-    joints = list(params.get('asrc_controller', {}).get('joints') or
-                  ['right_wheel_joint', 'left_wheel_joint'])
+    joints = list(params.get('asrc_controller', {}).get('joints') or PlantParams.joints)
     mobile = 'x_truth' in s
 
     def per_joint(group: str, k: int) -> np.ndarray:

@@ -59,7 +59,7 @@ def table(runs: Sequence[RecordedRun]) -> str:
     law_w = max([5, *(len(run.kind) for run in runs)])
     cols = (('bag', 'name', '', 28), ('law', 'kind', '', law_w),
             ('RMS E_p [m]', 'rms_ep_m', '.4f', 11), ('max E_p [m]', 'max_ep_m', '.4f', 11),
-            ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau_nm', '.2f', 9),
+            ('RMS |e|', 'rms_e_rad', '.4f', 7), ('RMS |tau|', 'rms_tau', '.2f', 9),
             ('settle [s]', 'settling_s', '.2f', 10),
             ('chatter/s', 'chatter_hz', '.2f', 9),
             *((g.replace('_hat', ''), f'final_{g}', '.2f', max(6, len(g) - 4)) for g in gains))

@@ -56,13 +56,12 @@ from typing import Sequence
 import numpy as np
 
 from ..bagio import BagError, open_bag
+from ..contract import CLOCK
 from .common import fail
 
-__all__ = ['main', 'open_bag', 'BagError', 'PlayOptions', 'CLOCK_TOPIC', 'Timeline',
-           'timeline_of']
+__all__ = ['main', 'open_bag', 'BagError', 'PlayOptions', 'Timeline', 'timeline_of']
 
 PROG = 'asrc_player'
-CLOCK_TOPIC = '/clock'
 FLUSH_TIMEOUT = 0.5             # s; readers often acknowledge only on the 3-s heartbeat
 FAR_NS = 60 * 10 ** 9           # stamps this far from their log times are not the wall clock
 PROBE = 20                      # messages whose stamps tell a bag without parameters
@@ -155,9 +154,9 @@ def _stamp_pairs(reader, conn, limit: int = 0) -> tuple[np.ndarray, np.ndarray] 
 def _references(reader) -> list:
     """Return the connections that may carry the bag's time base, the likeliest first."""
     conns = sorted(reader.connections, key=lambda c: (-c.msgcount, c.topic))
-    return [c for c in conns if c.topic == CLOCK_TOPIC] + \
+    return [c for c in conns if c.topic == CLOCK.name] + \
         [c for c in conns if c.topic.rsplit('/', 1)[-1] == 'joint_states'] + \
-        [c for c in conns if c.topic != CLOCK_TOPIC and
+        [c for c in conns if c.topic != CLOCK.name and
          c.topic.rsplit('/', 1)[-1] != 'joint_states']
 
 
@@ -212,10 +211,10 @@ def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> lis
     else:
         wanted = set(have)
     if clock:
-        wanted.discard(CLOCK_TOPIC)
+        wanted.discard(CLOCK.name)
     conns = [c for c in reader.connections if c.topic in wanted]
     if not conns:
-        raise BagError(f'nothing to play but the bag\'s {CLOCK_TOPIC}, which the player '
+        raise BagError(f'nothing to play but the bag\'s {CLOCK.name}, which the player '
                        'replaces by its own; give --no-clock to play it')
     for conn in conns:
         if conn.ext is not None and getattr(conn.ext, 'serialization_format', 'cdr') != 'cdr':
@@ -327,7 +326,7 @@ def _play(reader, conns: list, opts: PlayOptions, ros_args: list[str]) -> str:
 
 def _summary(node, topics: int, opts: PlayOptions, wall: float, stopped: bool) -> str:
     """Return the one line printed at the end."""
-    clock = f' and {node.clocks} on {CLOCK_TOPIC}' if opts.clock else ''
+    clock = f' and {node.clocks} on {CLOCK.name}' if opts.clock else ''
     passes = f' in {node.passes} passes' if node.passes > 1 else ''
     return (f'{PROG}: {node.published} messages on {topics} topic{"s" * (topics != 1)}'
             f'{clock}{passes}, {node.bag_ns * 1e-9:.3f} s of bag in {wall:.3f} s wall '

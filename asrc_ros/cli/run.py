@@ -34,7 +34,7 @@ from .common import add_run_arguments, fail
 
 def _paper(varpi: float) -> dict[str, float]:
     rms_ep, rms_tau = TABLE3[varpi]
-    return {'rms_ep_m': rms_ep, 'rms_tau_nm': rms_tau}
+    return {'rms_ep_m': rms_ep, 'rms_tau': rms_tau}
 
 
 #: the paper's runs (Table 3's varpi sweep of ASRC1, ASRC2, ASMC): name, parameter file,
@@ -66,14 +66,14 @@ def _table(rows: list[tuple[str, dict, dict]]) -> str:
         def ref(key: str) -> str:
             return f"{paper[key]:7.4g}" if key in paper else f"{'-':>7s}"
         lines.append(f"{name:18s} {m['rms_ep_m']:12.4f} {ref('rms_ep_m')} "
-                     f"{m['rms_tau_nm']:10.2f} {ref('rms_tau_nm')} {m['max_ep_m']:12.4f} "
+                     f"{m['rms_tau']:10.2f} {ref('rms_tau')} {m['max_ep_m']:12.4f} "
                      f"{m['rms_ep_truth_m']:14.4f}")
     return '\n'.join(lines)
 
 
 def _summary(m: dict) -> str:
     keys = ('controller', 'plant', 'rms_ep_m', 'max_ep_m', 'rms_ep_truth_m', 'rms_ep_rates_m',
-            'rms_e_rad', 'max_e_rad', 'rms_tau_nm', 'max_tau_nm', 'tau_ripple', 'chatter_hz',
+            'rms_e_rad', 'max_e_rad', 'rms_tau', 'max_tau', 'tau_ripple', 'chatter_hz',
             'settling_s', *(f'final_{g}' for g in FINAL_GAINS), 'duration_s', 'samples')
     width = max(len(k) for k in keys)
     out = []

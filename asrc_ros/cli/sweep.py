@@ -76,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
                          'best front per run in bench/bench_tune.py), nsga2, random')
     ap.add_argument('--objectives', default=None, metavar='M1,M2',
                     help='metrics --tune minimizes (median over the draws; default: the '
-                         'tracking metric and rms_tau_nm)')
+                         'tracking metric and rms_tau)')
     ap.add_argument('--seed', type=int, default=0,
                     help='seed of the draws and of the optimizer (default 0)')
     ap.add_argument('--duration', type=float, default=60.0, metavar='S',
@@ -121,7 +121,7 @@ def _plan(args: argparse.Namespace) -> SweepPlan:
     objectives: tuple[str, ...] = ()
     if args.tune:
         objectives = tuple(o.strip() for o in args.objectives.split(',')) if args.objectives \
-            else ('', 'rms_tau_nm')
+            else ('', 'rms_tau')
     plan = SweepPlan(params_files=tuple(args.params_file), overrides=tuple(args.overrides),
                      compare=compare, axes=tuple(Axis.parse(g) for g in args.grid),
                      draws=args.monte_carlo, perturb=tuple(Perturbation.parse(p)

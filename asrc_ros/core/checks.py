@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ['number', 'vector', 'matrix', 'GainMatrix', 'Spec', 'param', 'spec_of',
+__all__ = ['number', 'vector', 'matrix', 'GainMatrix', 'Kind', 'Spec', 'param', 'spec_of',
            'validate_fields', 'in_range', 'from_values', 'joint_names', 'payload_schedule']
 
 GainMatrix = Union[float, Sequence[float], Sequence[Sequence[float]]]

@@ -65,10 +65,10 @@ class Metrics(Mapping):
     Also a read-only mapping of their flat names (``rms_e_rad``, ``rms_ep_m``, ``final_gamma``
     ...), as ``--json`` and ``metrics.json`` carry them.
 
-    Every plant: ``rms_e_rad`` / ``max_e_rad`` (the joint-error norm ``||e||``), ``rms_tau_nm``
-    / ``max_tau_nm`` (``||tau||`` in the law's units, the paper's Table 3), ``chatter_hz``,
-    ``tau_ripple``, ``settling_s`` (None: ends outside the band or no band). The wheeled
-    robot's E_p metrics are in ``base`` (None for other plants).
+    Every plant: ``rms_e_rad`` / ``max_e_rad`` (the joint-error norm ``||e||``), ``rms_tau``
+    / ``max_tau`` (``||tau||`` in the law's command units, not N m, as the paper's Table 3),
+    ``chatter_hz``, ``tau_ripple``, ``settling_s`` (None: ends outside the band or no band).
+    The wheeled robot's E_p metrics are in ``base`` (None for other plants).
     """
 
     controller: str
@@ -77,8 +77,8 @@ class Metrics(Mapping):
     duration_s: float
     rms_e_rad: float
     max_e_rad: float
-    rms_tau_nm: float
-    max_tau_nm: float
+    rms_tau: float
+    max_tau: float
     chatter_hz: float
     tau_ripple: float
     settling_s: float | None
@@ -275,7 +275,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
         controller=controller, plant=_plant_kind(plant), samples=int(len(t)),
         duration_s=float(t[-1] + (t[1] - t[0]) if len(t) > 1 else 0.0),
         rms_e_rad=_rms(signals['norm_e']), max_e_rad=float(np.max(signals['norm_e'])),
-        rms_tau_nm=rms_tau, max_tau_nm=float(tau.max()),
+        rms_tau=rms_tau, max_tau=float(tau.max()),
         chatter_hz=crossings / max(len(labels), 1) / span,
         tau_ripple=math.sqrt(ripple) / rms_tau if rms_tau > 0 else 0.0,
         settling_s=settling_time(t, signals['norm_e_f'], band),

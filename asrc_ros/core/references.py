@@ -149,9 +149,9 @@ class Reference:
 
 
 def wheel_rates(v: float, omega: float, wheel_radius: float,
-                wheel_separation: float) -> tuple[float, float]:
+                track_width: float) -> tuple[float, float]:
     """Wheel rates (right, left) [rad/s] of the base velocity ``(v, omega)``, eq. (S)."""
-    half = 0.5 * wheel_separation * omega
+    half = 0.5 * track_width * omega
     return (v + half) / wheel_radius, (v - half) / wheel_radius
 
 

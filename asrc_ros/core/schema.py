@@ -12,9 +12,9 @@ ROS nodes (declarations and descriptors); values are validated by the dataclasse
 from __future__ import annotations
 
 from dataclasses import MISSING, dataclass, fields
-from typing import Any, Literal
+from typing import Any
 
-from .checks import Spec, from_values, param, validate_fields
+from .checks import Kind, Spec, from_values, param, validate_fields
 from .errors import ParameterError
 from .laws import LAW_PARAMS
 from .plants import DEFAULT_PLANT, PLANTS
@@ -25,8 +25,6 @@ from .trajectories import TrajectoryParams
 
 __all__ = ['ParamSpec', 'CONTROLLER', 'SIMULATOR', 'NODES', 'defaults', 'SimulatorNodeParams',
            'validate', 'SimulatorConfig', 'CONTROLLER_GROUPS', 'SIMULATOR_GROUPS']
-
-Kind = Literal['double', 'double_array', 'integer', 'string', 'bool', 'string_array']
 
 
 @dataclass(frozen=True)

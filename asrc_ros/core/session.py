@@ -61,6 +61,7 @@ from .errors import AsrcError, ParameterError
 from ..contract import stamp_label, stamp_ns
 from .laws import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
                    Law, make_law_from_params)
+from .plant import PlantParams
 from .references import (CmdVelParams, JointTrajectoryReference, Reference,
                          VelocityReference, quintic, wheel_rates)
 from .trajectories import WHEEL_TRAJECTORIES, TrajectoryParams, check_joints, make_trajectory
@@ -111,11 +112,12 @@ class SessionParams:
         'all, or one per joint in joints order); beyond it the command is clipped and '
         'counted.', lo=1e-3,
         hi=1e4, unit='N m')
-    wheel_radius: float = param(0.097, 'double', 'Wheel radius (cmd_vel to wheel rates, the '
-                                "lawn mower's turns; diff_drive_controller's name).", lo=0.01,
-                                hi=1.0, unit='m', read_only=True)
-    wheel_separation: float = param(0.381, 'double', 'Distance between the wheels (the '
-                                    "paper's b).", lo=0.05, hi=5.0, unit='m', read_only=True)
+    wheel_radius: float = param(PlantParams.wheel_radius, 'double', 'Wheel radius (cmd_vel to '
+                                "wheel rates, the lawn mower's turns; diff_drive_controller's "
+                                "name).", lo=0.01, hi=1.0, unit='m', read_only=True)
+    wheel_separation: float = param(PlantParams.track_width, 'double', 'Distance between the '
+                                    "wheels (the paper's b).", lo=0.05, hi=5.0, unit='m',
+                                    read_only=True)
     sensor_timeout: float = param(0.1, 'double', 'No valid JointState for this long -> zero '
                                   'torque; a stamp gap this long re-anchors the session '
                                   '(>= one period).', lo=1e-3, hi=5.0, unit='s')
@@ -125,16 +127,16 @@ class SessionParams:
     max_joint_jump: float = param(0.5, 'double', 'A joint angle that moves this much more than '
                                   'its rates explain is a restarted source: re-anchor.',
                                   lo=1e-3, hi=1e3, unit='rad')
-    joints: tuple[str, ...] = param(('right_wheel_joint', 'left_wheel_joint'), 'string_array',
+    joints: tuple[str, ...] = param(PlantParams.joints, 'string_array',
                                     'The controlled joints, read from JointState by name, in '
                                     "the order of the command's entries (an effort "
                                     "controller's joints).", read_only=True)
     right_wheel_names: tuple[str, ...] = param(
-        ('right_wheel_joint',), 'string_array', "Differential drive: the right wheel's joint "
+        PlantParams.joints[:1], 'string_array', "Differential drive: the right wheel's joint "
         "(diff_drive_controller's name). When joints are the two wheels, in either order, the "
         'sides decide cmd_vel, the wheel trajectories and the signals r, l.', read_only=True)
     left_wheel_names: tuple[str, ...] = param(
-        ('left_wheel_joint',), 'string_array', "Differential drive: the left wheel's joint.",
+        PlantParams.joints[1:], 'string_array', "Differential drive: the left wheel's joint.",
         read_only=True)
     joint_labels: tuple[str, ...] = param(('r', 'l'), 'string_array', 'The suffixes of their '
                                           'signals in ~/state (q_r, tau_l ...): right, left '

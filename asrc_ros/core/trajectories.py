@@ -29,6 +29,7 @@ from .checks import from_values, param, validate_fields
 from .checks import number as _num
 from .checks import vector
 from .errors import ParameterError
+from .plant import PlantParams
 
 __all__ = ['Circle', 'Straight', 'LawnMower', 'Sinusoid', 'Trajectory', 'TrajectoryParams',
            'make_trajectory', 'check_joints', 'WHEEL_TRAJECTORIES']
@@ -109,8 +110,8 @@ class LawnMower:
     leg_time: float = 6.0
     turn_time: float = 3.0
     ramp_time: float = 0.5
-    wheel_radius: float = 0.097
-    track_width: float = 0.381
+    wheel_radius: float = PlantParams.wheel_radius
+    track_width: float = PlantParams.track_width
     offset: tuple[float, float] = (math.pi / 10, math.pi / 10)
     relative = True
 
@@ -256,7 +257,8 @@ def check_joints(p: TrajectoryParams, n: int) -> None:
 
 
 def make_trajectory(params: TrajectoryParams | dict, *, n: int = 2,
-                    wheel_radius: float = 0.097, track_width: float = 0.381) -> Trajectory:
+                    wheel_radius: float = PlantParams.wheel_radius,
+                    track_width: float = PlantParams.track_width) -> Trajectory:
     """Build the trajectory named by ``params.kind`` (or a node's parameters') for ``n`` joints.
 
     The wheels' trajectories need ``n = 2``.

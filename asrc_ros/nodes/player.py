@@ -18,11 +18,11 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from ..contract import CLOCK
 from .common import msg_class
 
 __all__ = ['AsrcPlayer', 'qos_of']
 
-CLOCK_TOPIC = '/clock'
 TRANSIENT_DEPTH = 1000          # HISTORY_QOS depth: a late reader still gets the history
 VOLATILE_DEPTH = 10             # the run's nodes' (and rmw's) depth of a volatile topic
 
@@ -56,7 +56,7 @@ class AsrcPlayer(Node):
         self._pubs = {c.id: self.create_publisher(msg_class(c.msgtype), c.topic, qos_of(c))
                       for c in conns}
         self._clock_pub = self.create_publisher(
-            Clock, CLOCK_TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            Clock, CLOCK.name, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         ) if opts.clock else None
         self._clock_msg = Clock()
         self._executor = SingleThreadedExecutor(context=self.context)

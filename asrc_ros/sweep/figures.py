@@ -114,7 +114,7 @@ def pareto(rows: Sequence[dict], metric: str, out: Path) -> Path | None:
     ok = [r for r in rows if not r.get('error') and r.get('bounded')]
     if not ok:
         return None
-    pts = np.array([[r[metric], r['rms_tau_nm']] for r in ok])
+    pts = np.array([[r[metric], r['rms_tau']] for r in ok])
     front = pareto_front(pts)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     laws = sorted({label(r) for r in ok})
@@ -133,7 +133,7 @@ def pareto(rows: Sequence[dict], metric: str, out: Path) -> Path | None:
     if sc is not None:
         fig.colorbar(sc, ax=ax, label='chatter [1/s]')
     ax.set_xlabel(metric)
-    ax.set_ylabel('rms_tau_nm')
+    ax.set_ylabel('rms_tau')
     ax.legend(fontsize=8)
     ax.set_title('Tracking against torque')
     return _save(fig, out / 'pareto.png')

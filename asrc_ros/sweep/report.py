@@ -82,7 +82,7 @@ def summarize(rows: Sequence[dict], planned: int) -> dict[str, Any]:
             'runs': len(mine), 'failed': len(mine) - len(ok),
             'bounded_share': sum(bool(r.get('bounded')) for r in mine) / len(mine),
             **{m: _percentiles([r.get(m) for r in ok])
-               for m in (metric, metric.replace('rms', 'max'), 'rms_tau_nm', 'chatter_hz')}}
+               for m in (metric, metric.replace('rms', 'max'), 'rms_tau', 'chatter_hz')}}
     by_law = {law: {_key(r): r.get(metric) for r in finished if label(r) == law}
               for law in laws}
     wins: dict[str, dict[str, float | None]] = {}
@@ -94,9 +94,9 @@ def summarize(rows: Sequence[dict], planned: int) -> dict[str, Any]:
             pairs = [(by_law[a][k], by_law[b][k]) for k in by_law[a].keys() & by_law[b].keys()]
             wins[a][b] = (sum(x < y for x, y in pairs) / len(pairs)) if pairs else None
     ok = [r for r in finished if r.get('bounded')]
-    front = pareto_front(np.array([[r[metric], r['rms_tau_nm']] for r in ok])) if ok else []
+    front = pareto_front(np.array([[r[metric], r['rms_tau']] for r in ok])) if ok else []
     pareto = sorted(({'run': r['run'], 'law': label(r), 'draw': r['draw'], metric: r[metric],
-                      'rms_tau_nm': r['rms_tau_nm'], 'chatter_hz': r['chatter_hz'],
+                      'rms_tau': r['rms_tau'], 'chatter_hz': r['chatter_hz'],
                       **{k: v for k, v in r.items() if k.startswith('grid.')}}
                      for r, on in zip(ok, front) if on), key=lambda p: p[metric])
     return {'planned': planned, 'done': len(done), 'failed': len(done) - len(finished),
@@ -117,12 +117,12 @@ def markdown(summary: dict[str, Any], title: str = 'Sweep report') -> str:
              f"tracking metric `{metric}` [{unit}].", '',
              '## Percentiles per law (5 / 25 / 50 / 75 / 95)', '',
              '| law | runs | bounded | ' + ' | '.join(
-                 f'`{m}`' for m in (metric, metric.replace('rms', 'max'), 'rms_tau_nm',
+                 f'`{m}`' for m in (metric, metric.replace('rms', 'max'), 'rms_tau',
                                     'chatter_hz')) + ' |',
              '|---|---:|---:|' + '---|' * 4]
     for law, s in summary['laws'].items():
         cells = []
-        for m in (metric, metric.replace('rms', 'max'), 'rms_tau_nm', 'chatter_hz'):
+        for m in (metric, metric.replace('rms', 'max'), 'rms_tau', 'chatter_hz'):
             p = s[m]
             cells.append(' / '.join(f'{p[f"p{q}"]:.4g}' for q in PERCENTILES) if p else '-')
         lines.append(f"| {law} | {s['runs']} | {100 * s['bounded_share']:.1f} % | "
@@ -137,14 +137,14 @@ def markdown(summary: dict[str, Any], title: str = 'Sweep report') -> str:
                      else f"{100 * summary['wins'][a][b]:.1f} %" for b in laws]
             lines.append(f'| {a} | ' + ' | '.join(cells) + ' |')
     front = summary['pareto']
-    lines += ['', f'## Pareto front: `{metric}` against `rms_tau_nm` ({len(front)} runs)', '',
-              '| run | law | draw | grid | ' + f'`{metric}` | `rms_tau_nm` | `chatter_hz` |',
+    lines += ['', f'## Pareto front: `{metric}` against `rms_tau` ({len(front)} runs)', '',
+              '| run | law | draw | grid | ' + f'`{metric}` | `rms_tau` | `chatter_hz` |',
               '|---:|---|---:|---|---:|---:|---:|']
     for p in front[:40]:
         grid = ', '.join(f'{k[5:]}={v:g}' if isinstance(v, float) else f'{k[5:]}={v}'
                          for k, v in p.items() if k.startswith('grid.')) or '-'
         lines.append(f"| {p['run']} | {p['law']} | {p['draw']} | {grid} | {p[metric]:.4g} | "
-                     f"{p['rms_tau_nm']:.4g} | {p['chatter_hz']:.3g} |")
+                     f"{p['rms_tau']:.4g} | {p['chatter_hz']:.3g} |")
     if len(front) > 40:
         lines.append(f'| ... | {len(front) - 40} more in summary.json | | | | | |')
     tuning = summary.get('tuning')
