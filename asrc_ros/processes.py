@@ -57,11 +57,12 @@ def spawn(module: str, params_file: Path, extra: Sequence[str], env: dict, log,
                             start_new_session=True)
 
 
-def stop(procs: Sequence[subprocess.Popen], timeout: float = 10.0) -> None:
-    """SIGINT to each, then wait; kill what has not exited within ``timeout``."""
+def stop(procs: Sequence[subprocess.Popen], timeout: float = 10.0,
+         sig: int = signal.SIGINT) -> None:
+    """Send ``sig`` (SIGINT) to each, then wait; kill what has not exited within ``timeout``."""
     for proc in procs:
         if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(sig)
     deadline = time.monotonic() + timeout
     for proc in procs:
         try:

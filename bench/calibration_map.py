@@ -36,16 +36,22 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from asrc_ros.core.experiment import run  # noqa: E402
+from asrc_ros.core.laws import AsmcLaw  # noqa: E402
+from asrc_ros.core.plants import DEFAULT_PLANT  # noqa: E402
 from asrc_ros.sweep.execute import Executor  # noqa: E402
 from asrc_ros.sweep.plan import Axis, SweepPlan  # noqa: E402
 from asrc_ros.sweep.report import label  # noqa: E402
 from asrc_ros.sweep.steps import finish  # noqa: E402
+import paper_claims  # noqa: E402
 from asrc_ros.sweep.store import SweepStore  # noqa: E402
 
 KAPPA = (150.0, 200.0, 300.0, 400.0, 600.0)
 COULOMB = (0.05, 0.1, 0.2)
 INERTIA = (0.006, 0.012, 0.024)
-RUNS = ('asrc1', 'asrc1@asrc.varpi=0.3', 'asrc1@asrc.varpi=0.1', 'asrc2', 'asmc')
+RUNS = ('asrc1', 'asrc1@asrc.varpi=0.3', 'asrc1@asrc.varpi=0.1', 'asrc2', AsmcLaw.kind)
+#: the robot's simulator file (named by its plant) and the swept names of its parameters
+ROBOT = DEFAULT_PLANT
+COULOMB_NAME, INERTIA_NAME = f'{ROBOT}.coulomb_friction', f'{ROBOT}.wheel_inertia'
 CLAIMS = {'C1': 'ASRC1 < ASMC (RMS E_p)', 'C2': 'E_p order 0.1 <= 0.3 <= 0.5',
           'C3': 'torque order 0.1 < 0.3 < 0.5', 'C4': 'ASMC over- then underestimation',
           'C5': 'ASRC2 within 20 % of ASRC1 (last 30 s)', 'bounded': 'every run bounded'}
@@ -53,28 +59,14 @@ CLAIMS = {'C1': 'ASRC1 < ASMC (RMS E_p)', 'C2': 'E_p order 0.1 <= 0.3 <= 0.5',
 
 def asmc_phases(kappa: float, coulomb: float, inertia: float) -> tuple[bool, float, float]:
     """Return (C4 holds, overestimation [s], underestimation [s]) of ASMC on one profile."""
-    plan = SweepPlan(params_files=('pioneer3',), compare=('asmc',), axes=(
-        Axis('command_units_per_nm', (kappa,)), Axis('pioneer3.coulomb_friction', (coulomb,)),
-        Axis('pioneer3.wheel_inertia', (inertia,))))
+    plan = SweepPlan(params_files=(ROBOT,), compare=(AsmcLaw.kind,), axes=(
+        Axis('command_units_per_nm', (kappa,)), Axis(COULOMB_NAME, (coulomb,)),
+        Axis(INERTIA_NAME, (inertia,))))
     params, _ = plan.params_of(plan.runs()[0])
     r = run(params['asrc_controller'], params['asrc_simulator'], 60.0)
-    s = r.signals
-    t, K, ns = s['t'], s['K'], s['norm_e_f']
-    eps = params['asrc_controller']['asmc.epsilon']
-    if not np.any(ns < eps):
-        return False, 0.0, 0.0
-    k_in = int(np.argmax(ns < eps))
-    if k_in < 2:
-        return False, 0.0, 0.0
-    k_peak = int(np.argmax(ns[:k_in]))
-    over = float(t[k_in] - t[k_peak])
-    over_ok = over >= 0.5 and np.all(np.diff(ns[k_peak:k_in]) < 0) and \
-        np.all(np.diff(K[k_peak:k_in + 1]) > 0)
-    rest = ns[k_in:] >= eps
-    k_out = k_in + int(np.argmax(rest)) if rest.any() else len(t) - 1
-    under = float(t[k_out] - t[k_in])
-    under_ok = under > 20.0 and np.all(np.diff(K[k_in:k_out + 1]) < 0)
-    return bool(over_ok and under_ok), over, under
+    holds, over, t_in, t_out = paper_claims.asmc_phases(
+        r.signals, params['asrc_controller']['asmc.epsilon'])
+    return holds, over, t_out - t_in
 
 
 def main() -> None:
@@ -84,9 +76,9 @@ def main() -> None:
                                          'calibration_map'))
     args = ap.parse_args()
     out = Path(args.out)
-    plan = SweepPlan(params_files=('pioneer3',), compare=RUNS, axes=(
-        Axis('command_units_per_nm', KAPPA), Axis('pioneer3.coulomb_friction', COULOMB),
-        Axis('pioneer3.wheel_inertia', INERTIA)), duration=60.0)
+    plan = SweepPlan(params_files=(ROBOT,), compare=RUNS, axes=(
+        Axis('command_units_per_nm', KAPPA), Axis(COULOMB_NAME, COULOMB),
+        Axis(INERTIA_NAME, INERTIA)), duration=60.0)
     store = SweepStore(out / 'sweep')
     store.open(plan)
     t0 = time.perf_counter()
@@ -104,8 +96,7 @@ def main() -> None:
     def at(law: str, k: float, c: float, i: float) -> dict:
         return next(r for r in rows if label(r) == label({'config': law}) and
                     r['grid.command_units_per_nm'] == k and
-                    r['grid.pioneer3.coulomb_friction'] == c and
-                    r['grid.pioneer3.wheel_inertia'] == i)
+                    r[f'grid.{COULOMB_NAME}'] == c and r[f'grid.{INERTIA_NAME}'] == i)
 
     def late(row: dict) -> float:
         s = series[row['run']]

@@ -35,18 +35,25 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 from asrc_ros.core.config import apply_override, load_params  # noqa: E402
 from asrc_ros.core.experiment import run  # noqa: E402
 from asrc_ros.core.paper import TABLE3  # noqa: E402
-from asrc_ros.core.plants import make_plant, plant_params  # noqa: E402
+from asrc_ros.core.laws import AsmcLaw  # noqa: E402
+from asrc_ros.core.mujoco_plants import Pioneer3Mujoco  # noqa: E402
+from asrc_ros.core.plants import DEFAULT_PLANT, make_plant, plant_params  # noqa: E402
+from paper_claims import asmc_phases  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 DURATION = 60.0
 #: the paper's runs: name, law file, overrides
 RUNS = (('ASRC1 varpi=0.5', 'asrc1', ()), ('ASRC1 varpi=0.3', 'asrc1', ('asrc.varpi=0.3',)),
         ('ASRC1 varpi=0.1', 'asrc1', ('asrc.varpi=0.1',)), ('ASRC2', 'asrc2', ()),
-        ('ASMC', 'asmc', ()))
+        ('ASMC', AsmcLaw.kind, ()))
+#: the simulator files (each named by its plant), and the overrides of the reduced model
+ROBOT, MUJOCO = DEFAULT_PLANT, Pioneer3Mujoco.kind
+COUPLED = f'{ROBOT}.velocity_coupling=true'
+NO_SLIP = (f'{ROBOT}.slip_ratio=0.0', f'{ROBOT}.slip_per_nm=0.0')
 #: the plants: name, simulator file, overrides
-PLANTS = (('reduced (C_R = 0)', 'pioneer3', ()),
-          ('exact reduced (C_R != 0)', 'pioneer3', ('pioneer3.velocity_coupling=true',)),
-          ('MuJoCo', 'pioneer3_mujoco', ()))
+PLANTS = (('reduced (C_R = 0)', ROBOT, ()),
+          ('exact reduced (C_R != 0)', ROBOT, (COUPLED,)),
+          ('MuJoCo', MUJOCO, ()))
 CLAIMS = (
     ('C1', 'ASRC tracks better than ASMC (RMS E_p, Fig. 2)'),
     ('C2', 'Table 3: smaller ϖ, smaller RMS E_p'),
@@ -69,17 +76,14 @@ def params_of(sim: str, sim_sets, law: str, law_sets) -> dict:
 
 def open_loop() -> tuple[dict, np.ndarray, dict]:
     """Replay ASRC1's torques (N m) through each model; return the rows, t and the series."""
-    ref = params_of('pioneer3', (), 'asrc1', ())
+    ref = params_of(ROBOT, (), 'asrc1', ())
     kappa = ref['asrc_controller']['command_units_per_nm']
     rec = run(ref['asrc_controller'], ref['asrc_simulator'], DURATION)
     tau = np.column_stack([rec.signals['tau_r'], rec.signals['tau_l']]) / kappa
-    sims = {'reduced (C_R = 0), slip model': ('pioneer3', ()),
-            'reduced (C_R = 0), no slip': ('pioneer3', ('pioneer3.slip_ratio=0.0',
-                                                        'pioneer3.slip_per_nm=0.0')),
-            'exact reduced (C_R != 0), no slip': ('pioneer3', (
-                'pioneer3.velocity_coupling=true', 'pioneer3.slip_ratio=0.0',
-                'pioneer3.slip_per_nm=0.0')),
-            'MuJoCo': ('pioneer3_mujoco', ())}
+    sims = {'reduced (C_R = 0), slip model': (ROBOT, ()),
+            'reduced (C_R = 0), no slip': (ROBOT, NO_SLIP),
+            'exact reduced (C_R != 0), no slip': (ROBOT, (COUPLED, *NO_SLIP)),
+            'MuJoCo': (MUJOCO, ())}
     series = {}
     for name, (sim, sets) in sims.items():
         p = params_of(sim, sets, 'asrc1', ())['asrc_simulator']
@@ -121,24 +125,6 @@ def closed_loop() -> dict:
     return out
 
 
-def asmc_phases(r) -> tuple[bool, float, float]:
-    """Return (C4 holds, overestimation [s], the end of the underestimation [s])."""
-    s = r.signals
-    t, K, ns = s['t'], s['K'], s['norm_e_f']
-    eps = 0.5
-    if not np.any(ns < eps) or int(np.argmax(ns < eps)) < 2:
-        return False, 0.0, 0.0
-    k_in = int(np.argmax(ns < eps))
-    k_peak = int(np.argmax(ns[:k_in]))
-    over = float(t[k_in] - t[k_peak])
-    over_ok = over >= 0.5 and np.all(np.diff(ns[k_peak:k_in]) < 0) and \
-        np.all(np.diff(K[k_peak:k_in + 1]) > 0)
-    rest = ns[k_in:] >= eps
-    k_out = k_in + int(np.argmax(rest)) if rest.any() else len(t) - 1
-    under_ok = t[k_out] - t[k_in] > 20.0 and np.all(np.diff(K[k_in:k_out + 1]) < 0)
-    return bool(over_ok and under_ok), over, float(t[k_out])
-
-
 def gains_hold(r, varpi: float) -> bool:
     """C5 on one run, as test_paper: the gains fall while ||e|| falls, hold inside B_varpi."""
     s = r.signals
@@ -171,7 +157,7 @@ def claims(runs: dict) -> dict:
     ep = {n: r.metrics['rms_ep_m'] for n, r in runs.items()}
     tau = {n: r.metrics['rms_tau'] for n, r in runs.items()}
     a5, a3, a1 = (f'ASRC1 varpi={v}' for v in ('0.5', '0.3', '0.1'))
-    c4, over, under = asmc_phases(runs['ASMC'])
+    c4, over, _, under = asmc_phases(runs['ASMC'].signals, 0.5)
 
     def last30(r):
         c = r.columns()

@@ -87,7 +87,8 @@ def _nodes(context):
         config = os.path.join(share, 'config', f'{config}.yaml')
     if not os.path.isfile(config):
         raise RuntimeError(f'config:={config}: no such parameter file')
-    profile = os.path.join(share, 'config', 'pioneer3.yaml')
+    from asrc_ros.core.plants import DEFAULT_PLANT    # its import takes 0.2 s: when used
+    profile = os.path.join(share, 'config', f'{DEFAULT_PLANT}.yaml')
     namespace = LaunchConfiguration('namespace').perform(context).strip('/')
     record = _flag(context, 'record')
     sim_time = _flag(context, 'use_sim_time')

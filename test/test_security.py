@@ -16,6 +16,7 @@ import datetime
 import ipaddress
 import json
 import os
+import signal
 import socket
 import ssl
 import subprocess
@@ -29,6 +30,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from asrc_ros.dds import PROFILE_VAR, RANGE, localhost_profile, profile_path
+from asrc_ros.processes import stop
 from asrc_ros.sweep.remote import connection_security, parse_scheduler
 
 BIN = Path(sys.executable).parent
@@ -92,16 +94,7 @@ def _spawn(cmd, env, log: Path) -> subprocess.Popen:
 
 
 def _stop(procs, grace: float = 5.0) -> None:
-    for proc in procs:
-        if proc.poll() is None:
-            proc.terminate()
-    deadline = time.monotonic() + grace
-    for proc in procs:
-        try:
-            proc.wait(max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop(procs, grace, signal.SIGTERM)
 
 
 RCLPY_NODE = ('import rclpy, time\nrclpy.init()\nnode = rclpy.create_node("plain")\n'

@@ -51,6 +51,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from .arm import Arm2
 from .checks import GainMatrix, param, validate_fields
 from .errors import InputError, ParameterError
 from .laws import Branch, _check_output, _error_norms, _LawBase, _read_errors, register
@@ -60,7 +61,7 @@ __all__ = ['SlotineLiParams', 'SlotineLiState', 'SlotineLiLaw', 'REGRESSORS', 'r
 #: regressor name -> the names of its parameters theta, in order
 REGRESSORS: dict[str, tuple[str, ...]] = {
     'robot': ('m11', 'm12', 'm22', 'f_v', 'f_c'),
-    'arm2': ('th1', 'th2', 'th3', 'k1', 'k2', 'f_v1', 'f_v2', 'f_c1', 'f_c2'),
+    Arm2.kind: ('th1', 'th2', 'th3', 'k1', 'k2', 'f_v1', 'f_v2', 'f_c1', 'f_c2'),
 }
 _CODE = {name: i for i, name in enumerate(REGRESSORS)}
 #: the most parameters a regressor has (the signals' and the final gains' names)
