@@ -83,7 +83,8 @@ def _parser() -> argparse.ArgumentParser:
                     help='simulated seconds per run (default 60)')
     ap.add_argument('--workers', type=int, default=None, metavar='N',
                     help='local Dask worker processes (default: the cores, '
-                         f'{default_workers()} here); 0 runs in this process')
+                         f'{default_workers()} here, once the first chunk shows the work '
+                         'pays for starting them); 0 runs in this process')
     ap.add_argument('--scheduler', metavar='ADDRESS',
                     help='run on this Dask scheduler instead: tls://HOST:PORT with --tls-* (or '
                          'the Dask configuration\'s TLS); tcp:// only on loopback, or with '
@@ -180,7 +181,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         ex = cluster.enter_context(Executor(
             workers=workers, scheduler=scheduler, chunk=args.chunk, series=not args.no_series,
-            bound=args.bound, timeout=args.scheduler_timeout, security=security))
+            bound=args.bound, timeout=args.scheduler_timeout, security=security,
+            auto=args.workers is None))
         store.open(plan)
         done = store.done()
     except AsrcError as exc:

@@ -13,6 +13,7 @@ import math
 import os
 import signal
 import threading
+import time
 from typing import Callable, Sequence
 
 from ..core.errors import AsrcError
@@ -34,6 +35,15 @@ LOOPBACK = '127.0.0.1'
 #: side by side). At 32 MiB both, the table comes from the heap and stays there
 WORKER_MALLOC = {f'distributed.nanny.pre-spawn-environ.{name}': 32 << 20
                  for name in ('MALLOC_TRIM_THRESHOLD_', 'MALLOC_MMAP_THRESHOLD_')}
+
+
+#: what a local cluster costs a sweep here: its start, its workers' imports and its close
+#: [s] (bench/fixed_costs.py); ``auto`` runs in this process while the work is smaller
+LOCAL_CLUSTER_S = 4.0
+
+#: the speed-up per local worker over this process, its share of the cores (two vCPUs that
+#: slow each other: 1.73x for two workers in bench/bench_sweep.py)
+WORKER_SHARE = 0.85
 
 
 def default_workers() -> int:
@@ -68,21 +78,27 @@ class Executor:
     ``workers`` 0 runs in this process; N > 0 starts a local Dask cluster of N single-threaded
     worker processes; ``scheduler`` (``tls://host:8786``, with ``security``, a
     :class:`distributed.Security`; see :mod:`.remote`) uses a running cluster instead. Use it
-    as a context manager: the cluster it started stops on exit.
+    as a context manager: the cluster it started stops on exit. With ``auto``, the local
+    cluster starts only for work that pays for it: the first chunk runs here, and the rest
+    too unless, at its pace, it takes longer than a cluster's start and its share of it.
     """
 
     def __init__(self, *, workers: int = 0, scheduler: str | None = None,
                  chunk: int | None = None, series: bool = True,
                  bound: float = DEFAULT_BOUND_RAD, timeout: float = 10.0,
-                 security=None) -> None:
+                 security=None, auto: bool = False) -> None:
         self.workers, self.scheduler, self.chunk = workers, scheduler, chunk
         self.timeout, self.security = timeout, security
         self.series, self.bound = series, bound
+        self.auto = auto and not scheduler and workers > 1
         self.client = self.cluster = None
 
     def __enter__(self) -> 'Executor':
-        if not self.scheduler and self.workers <= 0:
-            return self
+        if (not self.scheduler and self.workers <= 0) or self.auto:
+            return self                 # auto: the cluster starts in run(), if it pays
+        return self._start()
+
+    def _start(self) -> 'Executor':
         import dask
         from dask.distributed import Client, LocalCluster
         if self.scheduler:
@@ -137,6 +153,17 @@ class Executor:
             self.cluster.close()
         self.client = self.cluster = None
 
+    def _pilot(self, data: dict, specs: Sequence[RunSpec], on_done: OnDone) -> Sequence[RunSpec]:
+        """Run the first chunk here; start the cluster if the rest pays for it; return the rest."""
+        size = self.chunk or chunk_size(len(specs), self.workers)
+        first, rest = specs[:size], specs[size:]
+        start = time.perf_counter()
+        on_done(run_chunk(data, chunks(first, size)[0], self.series, self.bound))
+        here = (time.perf_counter() - start) * len(rest) / len(first)   # the rest, here
+        if here > LOCAL_CLUSTER_S + here / (WORKER_SHARE * self.workers):
+            self._start()
+        return rest
+
     def run(self, plan: SweepPlan, specs: Sequence[RunSpec], on_done: OnDone) -> None:
         """
         Run ``specs`` and hand each finished chunk's results to ``on_done``.
@@ -147,6 +174,10 @@ class Executor:
         if not specs:
             return
         data = plan.to_dict()
+        if self.auto and self.client is None:
+            specs = self._pilot(data, specs, on_done)
+            if not specs:
+                return
         if self.client is None:                        # this process: one worker's chunks
             for part in chunks(specs, self.chunk or chunk_size(len(specs), 1)):
                 on_done(run_chunk(data, part, self.series, self.bound))
