@@ -37,8 +37,12 @@ from .encoders import _encoder_read
 from .kernels import Kernel
 from .laws import (LAWS, AsmcLaw, AsrcLaw, PidLaw, _asmc_update, _asrc_update, _error_norms,
                    _filtered_error, _pid_update)
-from .plant import (_SERIES_HALF, Pioneer3, _accel, _friction, _half_turn, _half_turn_series,
-                    _integrate, _saturated_friction, _substep, _wheel_friction)
+from .plant import (_SERIES_HALF, HELD, P_A_L, P_A_R, P_B, P_CV, P_D, P_FS, P_INV_VE,
+                    P_INV_VS, P_OM_L, P_OM_R, P_PER_RAD, P_R, P_WINDOW, S_END, S_FC, S_M11,
+                    S_M12, S_MASS, S_ON, S_PX, S_SAT, Pioneer3, _held_period, _hold,
+                    _record_signals, _saturated_friction, _substep, _half_turn_series)
+from .session import (CONTROLLER_SIGNALS, SESSION_SIGNALS, _clip_torque, _joint_jump,
+                      _record_base, _record_session, _tracking_errors)
 
 __all__ = ['run_fast', 'run_fast_many', 'eligible', 'LOOP', 'LANES']
 
@@ -54,31 +58,61 @@ LANES = 8
 #: per-lane parameters (prm without h), the period's slowest stage and largest half-turn
 _ST, _PRM, _SLOW, _HALF, _ROWS = 0, 15, 35, 36, 37
 
+#: the longest law state a lane holds (ASRC's theta_hat: 1, ||xi||, ||xi||^2)
+_N_THETA = 3
+#: the entries of a lane's integers (``ints[lane]``): its law's branch, how many signals the
+#: law records, how many columns its table keeps, ASRC's n_theta and xi_power
+(I_LAW, I_N_LAW, I_N_COLS, I_N_THETA, I_XI_POWER, N_INTS) = range(6)
+#: the entries of a lane's controller parameters (``ctrl[lane]``): the session's (the joint
+#: jump, the units per N m, the torque limit per joint in the law's units), then the laws'
+#: (a matrix row by row, a vector entry by entry)
+(L_JUMP, L_KAPPA, L_LIM, L_G, L_OMEGA, L_VARPI, L_ALPHA, L_ALPHA3, L_VARSIGMA, L_BETA,
+ L_THETA_MAX, L_GAMMA_MAX, L_THETA0, L_GAMMA0, L_K_BAR, L_K_MAX, L_EPSILON, L_K0, L_KP, L_KI,
+ L_KD, L_I_CLAMP, L_PID_LIMIT, N_CTRL) = np.cumsum(
+    (0, 1, 1, 2, 4, 4, 1, 3, 1, 1, 1, 3, 1, 3, 1, 1, 1, 1, 1, 2, 2, 2, 2, 1)).tolist()
+#: the columns of a record before the law's (the controller's base signals, two joints), the
+#: session's and the plant's
+_C_LAW, _N_SESSION, _N_PLANT_SIGNALS = (len(CONTROLLER_SIGNALS), len(SESSION_SIGNALS),
+                                        len(Pioneer3.SIGNALS))
 
-def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, jump, qd,
-          qd_dot, kappa, lim_cmd, G, Omega, varpi, alpha, alpha3, varsigma, beta, theta_max,
-          gamma_max, n_theta, xi_power, theta0, gamma0, K_bar, K_max, epsilon, K0, kp, ki, kd,
-          i_clamp, pid_limit, per_rad, window, lim_nm, slip_ratio, slip_per_nm, slip_max, a_r,
-          a_l, om_r, om_l, cv, fs, inv_vs, inv_ve, r, b, d, sw_t, st_m11, st_m12, st_fc,
-          st_sat, st_mass, st_on, st_px, n_law, n_cols, cols, tables, status):
+
+def _pair(a, ln, i):
+    """Return entries ``i, i + 1`` of lane ``ln``'s row of ``a`` (a view counts references)."""
+    return a[ln, i], a[ln, i + 1]
+
+
+def _triple(a, ln, i):
+    """Return entries ``i .. i + 2`` of lane ``ln``'s row of ``a``."""
+    return a[ln, i], a[ln, i + 1], a[ln, i + 2]
+
+
+def _matrix2(a, ln, i):
+    """Return the 2 x 2 matrix stored row by row from entry ``i`` of lane ``ln``'s row of ``a``."""
+    return (a[ln, i], a[ln, i + 1]), (a[ln, i + 2], a[ln, i + 3])
+
+
+def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm, sched, qd,
+          qd_dot, cols, tables, status):
     """
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
-    ``law`` and every argument after it have one entry per lane (a run's own parameters, its
-    reference, its payload schedule; ``tables[lane]`` its record); the sample times, the
-    period and the plant's substeps are the lanes' common ones. Each lane is the loop of one
-    run, in the order it would run alone: its encoders, its session's regular path, its law,
-    its record, then the plant's step. ``vector`` runs the plant's substeps of up to
+    Every array has one entry per lane: its integers (``I_*``), its controller's parameters
+    (``L_*``), its plant's (``plant.P_*``), its payload schedule (``plant.S_*``), its
+    reference at the sample times ``t_seq``, the columns its table keeps; ``tables[lane]`` is
+    its record. The period ``T``, the stamp gap ``gap`` [ns] and the plant's ``n_sub``
+    substeps of ``h`` are the lanes' common ones. Each lane is the loop of one run, in the
+    order it would run alone: its encoders, its session's regular sample, its law, its
+    record, then the plant's step. ``vector`` runs the plant's substeps of up to
     :data:`LANES` lanes at once in the fast forms of :func:`~asrc_ros.core.plant._substep`;
     a lane where they do not hold in a period (a wheel rate near zero, a sharp turn) or
-    whose payload changes within it steps that period by ``_integrate``, as alone. Writes
+    whose payload changes within it steps that period by ``_held_period``, as alone. Writes
     ``status[lane]``: -1, or the sample where that lane's regular path ends (it stops there).
 
-    A sample's columns: the controller's base signals (21), the law's (``n_law``), the
-    session's (6), the plant's (12), as :class:`~asrc_ros.core.session.ControlSession` and
-    :class:`~asrc_ros.core.plant.Pioneer3` name them; ``tables[lane]`` keeps the first
-    ``n_cols[lane]`` of them that ``cols[lane]`` lists (all, or what a sweep's metrics read:
-    a third of the memory to write and read back).
+    A sample's columns: the controller's base signals, the law's (``I_N_LAW``), the
+    session's, the plant's, as :class:`~asrc_ros.core.session.ControlSession` and
+    :class:`~asrc_ros.core.plant.Pioneer3` name and write them; ``tables[lane]`` keeps the
+    first ``I_N_COLS`` of them that ``cols[lane]`` lists (all, or what a sweep's metrics
+    read: a third of the memory to write and read back).
     """
     L = n_lanes
     hist_t = np.zeros((L, hist_len))
@@ -92,9 +126,9 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     q_true = np.zeros((L, 2))
     tau = np.zeros((L, 2))
     e_f = np.zeros((L, 2))
-    theta = theta0.copy()
+    theta = np.zeros((L, _N_THETA))
     integral = np.zeros((L, 2))
-    gamma, K = gamma0.copy(), K0.copy()
+    gamma, K = np.zeros(L), np.zeros(L)
     wr, wl, x, y, phi, tp = (np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
                              np.zeros(L))
     slip_r, slip_l = np.zeros(L), np.zeros(L)
@@ -106,33 +140,37 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
     # and its outputs come out here, so that no sample makes a view of a lane's rows (numba
     # counts every view's references, atomically: that took 40 % of the loop's time)
     rates_1, q_1, tau_1, e_f_1 = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
+    e_1, e_dot_1 = np.zeros(2), np.zeros(2)
     hist_t_1, hist_c_1 = np.zeros(hist_len), np.zeros(hist_len * 2, dtype=np.int64)
     theta_1, integral_1 = np.zeros(_N_THETA), np.zeros(2)
     # the substep's constant turns of the disturbance's phase, as _integrate computes them
     h2 = 0.5 * h
     ds_r, dc_r, ds_l, dc_l = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
     for ln in range(L):
-        ds_r[ln], dc_r[ln] = math.sin(om_r[ln] * h2), math.cos(om_r[ln] * h2)
-        ds_l[ln], dc_l[ln] = math.sin(om_l[ln] * h2), math.cos(om_l[ln] * h2)
+        ds_r[ln], dc_r[ln] = math.sin(prm[ln, P_OM_R] * h2), math.cos(prm[ln, P_OM_R] * h2)
+        ds_l[ln], dc_l[ln] = math.sin(prm[ln, P_OM_L] * h2), math.cos(prm[ln, P_OM_L] * h2)
+        for i in range(_N_THETA):
+            theta[ln, i] = ctrl[ln, L_THETA0 + i]
+        gamma[ln], K[ln] = ctrl[ln, L_GAMMA0], ctrl[ln, L_K0]
     lanes = np.zeros(_ROWS * LANES)
-    c_law = 21
-    row = np.zeros(c_law + 18 + n_law.max())  # a lane's sample, every column (see cols)
+    row = np.zeros(_C_LAW + _N_SESSION + _N_PLANT_SIGNALS + ints[:, I_N_LAW].max())
     for ln in range(L):
         status[ln] = -1
     for k in range(n):
         for ln in range(L):
             if not live[ln]:
                 continue
-            c_sess = c_law + n_law[ln]
-            c_plant = c_sess + 6
+            c_sess = _C_LAW + ints[ln, I_N_LAW]
+            c_plant = c_sess + _N_SESSION
+            jj = j[ln]
             # -- the plant's encoders, then its signals (before the step)
             rates_1[0], rates_1[1] = rates[ln, 0], rates[ln, 1]
             for i in range(hist_len):
                 hist_t_1[i] = hist_t[ln, i]
                 hist_c_1[2 * i], hist_c_1[2 * i + 1] = hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1]
             start[ln], count[ln], full = _encoder_read(
-                tp[ln], (q_true[ln, 0], q_true[ln, 1]), per_rad[ln], window[ln], hist_t_1,
-                hist_c_1, start[ln], count[ln], rates_1, q_1)
+                tp[ln], (q_true[ln, 0], q_true[ln, 1]), prm[ln, P_PER_RAD], prm[ln, P_WINDOW],
+                hist_t_1, hist_c_1, start[ln], count[ln], rates_1, q_1)
             if full:
                 status[ln], live[ln] = k, False
                 continue
@@ -141,123 +179,85 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                 hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1] = hist_c_1[2 * i], hist_c_1[2 * i + 1]
             rates[ln, 0], rates[ln, 1] = rates_1[0], rates_1[1]
             q_meas[ln, 0], q_meas[ln, 1] = q_1[0], q_1[1]
-            row[c_plant + 0] = q_true[ln, 0]
-            row[c_plant + 1] = q_true[ln, 1]
-            row[c_plant + 2] = wr[ln]
-            row[c_plant + 3] = wl[ln]
             c_phi[ln], s_phi[ln] = math.cos(phi[ln]), math.sin(phi[ln])  # the period's too
-            row[c_plant + 4] = x[ln] + d[ln] * c_phi[ln]
-            row[c_plant + 5] = y[ln] + d[ln] * s_phi[ln]
-            row[c_plant + 6] = phi[ln]
-            row[c_plant + 7] = st_on[ln, j[ln]]
-            row[c_plant + 8] = st_px[ln, j[ln]]
-            row[c_plant + 9] = st_mass[ln, j[ln]]
-            row[c_plant + 10] = slip_r[ln]
-            row[c_plant + 11] = slip_l[ln]
-            # -- the session's regular path: a joint jump re-anchors (not here)
-            if k > 0:
-                hh = 0.5e-9 * gap
-                moved = 0.0
-                for i in range(2):
-                    m = abs(q_meas[ln, i] - q_prev[ln, i]
-                            - hh * (rates[ln, i] + qdot_prev[ln, i]))
-                    if m > moved:
-                        moved = m
-                if moved > jump[ln]:
-                    status[ln], live[ln] = k, False
-                    continue
-            for i in range(2):
-                q_prev[ln, i] = q_meas[ln, i]
-                qdot_prev[ln, i] = rates[ln, i]
-            e = (q_meas[ln, 0] - qd[ln, k, 0], q_meas[ln, 1] - qd[ln, k, 1])
-            e_dot = (rates[ln, 0] - qd_dot[ln, k, 0], rates[ln, 1] - qd_dot[ln, k, 1])
-            Om = ((Omega[ln, 0, 0], Omega[ln, 0, 1]), (Omega[ln, 1, 0], Omega[ln, 1, 1]))
-            if law[ln] == 0:
+            _record_signals(row, c_plant, q_true[ln, 0], q_true[ln, 1], wr[ln], wl[ln], x[ln],
+                            y[ln], phi[ln], prm[ln, P_D], c_phi[ln], s_phi[ln],
+                            sched[ln, S_ON, jj], sched[ln, S_PX, jj], sched[ln, S_MASS, jj],
+                            slip_r[ln], slip_l[ln])
+            # -- the session's regular sample: a joint jump re-anchors (not here)
+            q = (q_meas[ln, 0], q_meas[ln, 1])
+            q_dot = (rates[ln, 0], rates[ln, 1])
+            if k > 0 and _joint_jump(gap, q, q_dot, (q_prev[ln, 0], q_prev[ln, 1]),
+                                     (qdot_prev[ln, 0], qdot_prev[ln, 1])) > ctrl[ln, L_JUMP]:
+                status[ln], live[ln] = k, False
+                continue
+            q_prev[ln, 0], q_prev[ln, 1] = q
+            qdot_prev[ln, 0], qdot_prev[ln, 1] = q_dot
+            qd_k = (qd[ln, k, 0], qd[ln, k, 1])
+            qd_dot_k = (qd_dot[ln, k, 0], qd_dot[ln, k, 1])
+            _tracking_errors(q, q_dot, qd_k, qd_dot_k, e_1, e_dot_1)
+            e, e_dot = (e_1[0], e_1[1]), (e_dot_1[0], e_dot_1[1])
+            Om = _matrix2(ctrl, ln, L_OMEGA)
+            law = ints[ln, I_LAW]
+            if law == 0:
                 gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_th, \
                     t_g, clipped = _asrc_update(
                         e, e_dot, T, (theta[ln, 0], theta[ln, 1], theta[ln, 2]), gamma[ln],
-                        ((G[ln, 0, 0], G[ln, 0, 1]), (G[ln, 1, 0], G[ln, 1, 1])), Om,
-                        varpi[ln], (alpha[ln, 0], alpha[ln, 1], alpha[ln, 2]), alpha3[ln],
-                        varsigma[ln], beta[ln],
-                        (theta_max[ln, 0], theta_max[ln, 1], theta_max[ln, 2]), gamma_max[ln],
-                        n_theta[ln], xi_power[ln], tau_1, e_f_1, theta_1)
-            elif law[ln] == 1:
+                        _matrix2(ctrl, ln, L_G), Om, ctrl[ln, L_VARPI],
+                        _triple(ctrl, ln, L_ALPHA), ctrl[ln, L_ALPHA3], ctrl[ln, L_VARSIGMA],
+                        ctrl[ln, L_BETA], _triple(ctrl, ln, L_THETA_MAX), ctrl[ln, L_GAMMA_MAX],
+                        ints[ln, I_N_THETA], ints[ln, I_XI_POWER], tau_1, e_f_1, theta_1)
+            elif law == 1:
                 K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
-                    e, e_dot, T, K[ln], Om, K_bar[ln], K_max[ln], epsilon[ln], beta[ln], tau_1,
-                    e_f_1)
+                    e, e_dot, T, K[ln], Om, ctrl[ln, L_K_BAR], ctrl[ln, L_K_MAX],
+                    ctrl[ln, L_EPSILON], ctrl[ln, L_BETA], tau_1, e_f_1)
             else:
                 norm_e, norm_xi, clipped = _pid_update(
-                    e, e_dot, T, (integral[ln, 0], integral[ln, 1]), (kp[ln, 0], kp[ln, 1]),
-                    (ki[ln, 0], ki[ln, 1]), (kd[ln, 0], kd[ln, 1]),
-                    (i_clamp[ln, 0], i_clamp[ln, 1]), pid_limit[ln], tau_1, integral_1, e_f_1)
+                    e, e_dot, T, (integral[ln, 0], integral[ln, 1]), _pair(ctrl, ln, L_KP),
+                    _pair(ctrl, ln, L_KI), _pair(ctrl, ln, L_KD), _pair(ctrl, ln, L_I_CLAMP),
+                    ctrl[ln, L_PID_LIMIT], tau_1, integral_1, e_f_1)
                 branch = 3
-            tau[ln, 0], tau[ln, 1] = tau_1[0], tau_1[1]
-            e_f[ln, 0], e_f[ln, 1] = e_f_1[0], e_f_1[1]
-            if not (math.isfinite(tau[ln, 0]) and math.isfinite(tau[ln, 1])):
+            if not (math.isfinite(tau_1[0]) and math.isfinite(tau_1[1])):
                 status[ln], live[ln] = k, False
                 continue
-            saturated = False
-            for i in range(2):
-                if abs(tau[ln, i]) > lim_cmd[ln, i]:
-                    saturated = True
-            if saturated:
-                for i in range(2):
-                    tau[ln, i] = min(max(tau[ln, i], -lim_cmd[ln, i]), lim_cmd[ln, i])
+            saturated = _clip_torque(tau_1, _pair(ctrl, ln, L_LIM))
+            tau[ln, 0], tau[ln, 1] = tau_1[0], tau_1[1]
+            e_f[ln, 0], e_f[ln, 1] = e_f_1[0], e_f_1[1]
             # -- the record, in the session's order
-            row[0] = t_seq[k]
-            for i in range(2):
-                row[1 + i] = qd[ln, k, i]
-                row[3 + i] = qd_dot[ln, k, i]
-                row[5 + i] = q_meas[ln, i]
-                row[7 + i] = rates[ln, i]
-                row[9 + i] = e[i]
-                row[11 + i] = e_dot[i]
-                row[13 + i] = e_f[ln, i]
-                row[18 + i] = tau[ln, i]
-            row[15] = norm_e
-            row[16] = math.hypot(e_f[ln, 0], e_f[ln, 1])
-            row[17] = norm_xi
-            row[20] = math.hypot(tau[ln, 0], tau[ln, 1])
-            if law[ln] == 0:
-                nt = n_theta[ln]
+            _record_base(row, t_seq[k], qd_k, qd_dot_k, q, q_dot, e, e_dot,
+                         (e_f_1[0], e_f_1[1]), norm_e, math.hypot(e_f_1[0], e_f_1[1]),
+                         norm_xi, (tau_1[0], tau_1[1]), math.hypot(tau_1[0], tau_1[1]))
+            if law == 0:
+                nt = ints[ln, I_N_THETA]
                 for i in range(nt):
-                    row[c_law + i] = theta[ln, i]
+                    row[_C_LAW + i] = theta[ln, i]
                     theta[ln, i] = theta_1[i]
-                row[c_law + nt] = gamma[ln]
-                row[c_law + nt + 1] = rho_hat
-                row[c_law + nt + 2] = branch
-                row[c_law + nt + 3] = t_e
-                row[c_law + nt + 4] = t_th
-                row[c_law + nt + 5] = t_g
-                row[c_law + nt + 6] = clipped
+                row[_C_LAW + nt] = gamma[ln]
+                row[_C_LAW + nt + 1] = rho_hat
+                row[_C_LAW + nt + 2] = branch
+                row[_C_LAW + nt + 3] = t_e
+                row[_C_LAW + nt + 4] = t_th
+                row[_C_LAW + nt + 5] = t_g
+                row[_C_LAW + nt + 6] = clipped
                 gamma[ln] = gamma_new
-            elif law[ln] == 1:
-                row[c_law] = K[ln]
-                row[c_law + 1] = branch
-                row[c_law + 2] = clipped
+            elif law == 1:
+                row[_C_LAW] = K[ln]
+                row[_C_LAW + 1] = branch
+                row[_C_LAW + 2] = clipped
                 K[ln] = K_new
             else:
                 for i in range(2):
                     integral[ln, i] = integral_1[i]
-                    row[c_law + i] = integral[ln, i]
-                row[c_law + 2] = branch
-                row[c_law + 3] = clipped
-            row[c_sess] = 1.0                       # enabled
-            row[c_sess + 1] = 0.0                   # rejected samples
-            row[c_sess + 2] = 0.0                   # stale
-            row[c_sess + 3] = saturated
-            row[c_sess + 4] = 0.0                   # skipped samples
-            row[c_sess + 5] = 0.0                   # re-anchors
-            for c in range(n_cols[ln]):             # the columns the lane's table keeps
-                tables[ln, k, c] = row[cols[ln, c]]
-            # -- the plant's step (Pioneer3.step), the command held for one period
-            ur, ul = tau[ln, 0] / kappa[ln], tau[ln, 1] / kappa[ln]     # N m on the wire
-            lim = lim_nm[ln]
-            if abs(ur) > lim or abs(ul) > lim:                           # the motors saturate
-                ur, ul = min(max(ur, -lim), lim), min(max(ul, -lim), lim)
-            slip_r[ln] = min(slip_ratio[ln] + slip_per_nm[ln] * abs(ur), slip_max[ln])
-            slip_l[ln] = min(slip_ratio[ln] + slip_per_nm[ln] * abs(ul), slip_max[ln])
-            u_r[ln], u_l[ln] = ur, ul
+                    row[_C_LAW + i] = integral[ln, i]
+                row[_C_LAW + 2] = branch
+                row[_C_LAW + 3] = clipped
+            # enabled, no sample rejected, not stale, no sample skipped, no re-anchor
+            _record_session(row, c_sess, 1.0, 0.0, 0.0, saturated, 0.0, 0.0)
+            for i in range(ints[ln, I_N_COLS]):      # the columns the lane's table keeps
+                tables[ln, k, i] = row[cols[ln, i]]
+            # -- the plant's step (Pioneer3.step): the command held for one period, in N m
+            u_r[ln], u_l[ln], _, slip_r[ln], slip_l[ln] = _hold(
+                tau_1[0] / ctrl[ln, L_KAPPA], tau_1[1] / ctrl[ln, L_KAPPA], prm, ln)
             gr[ln], gl[ln] = 1.0 - slip_r[ln], 1.0 - slip_l[ln]
         if vector:
             # the lanes' state and parameters into the flat lanes (row v of lane ln at
@@ -267,7 +267,6 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
             for ln in range(LANES):
                 if ln < L and live[ln]:
                     t0 = tp[ln]
-                    t1 = t0 + 0 * h
                     jj = j[ln]
                     lanes[(_ST + 0) * LANES + ln] = wr[ln]
                     lanes[(_ST + 1) * LANES + ln] = wl[ln]
@@ -276,21 +275,22 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                     lanes[(_ST + 4) * LANES + ln] = x[ln]
                     lanes[(_ST + 5) * LANES + ln] = y[ln]
                     lanes[(_ST + 6) * LANES + ln] = phi[ln]
-                    # t1 is t0 (t0 >= 0): u - d_s at the start from the phase's (sin, cos)
-                    s_r, c_r = math.sin(om_r[ln] * t1), math.cos(om_r[ln] * t1)
-                    s_l, c_l = math.sin(om_l[ln] * t1), math.cos(om_l[ln] * t1)
-                    lanes[(_ST + 7) * LANES + ln] = u_r[ln] - a_r[ln] * s_r
-                    lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l[ln] * c_l
+                    a_r, a_l = prm[ln, P_A_R], prm[ln, P_A_L]
+                    s_r, c_r = math.sin(prm[ln, P_OM_R] * t0), math.cos(prm[ln, P_OM_R] * t0)
+                    s_l, c_l = math.sin(prm[ln, P_OM_L] * t0), math.cos(prm[ln, P_OM_L] * t0)
+                    lanes[(_ST + 7) * LANES + ln] = u_r[ln] - a_r * s_r
+                    lanes[(_ST + 8) * LANES + ln] = u_l[ln] - a_l * c_l
                     lanes[(_ST + 9) * LANES + ln], lanes[(_ST + 10) * LANES + ln] = s_r, c_r
                     lanes[(_ST + 11) * LANES + ln], lanes[(_ST + 12) * LANES + ln] = s_l, c_l
                     lanes[(_ST + 13) * LANES + ln] = c_phi[ln]      # cos, sin of phi: its
                     lanes[(_ST + 14) * LANES + ln] = s_phi[ln]      # record's this sample
-                    prm = (u_r[ln], u_l[ln], a_r[ln], a_l[ln], ds_r[ln], dc_r[ln], ds_l[ln],
-                           dc_l[ln], st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj],
-                           fs[ln], inv_vs[ln], inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln],
-                           r[ln] / b[ln])
+                    v_prm = (u_r[ln], u_l[ln], a_r, a_l, ds_r[ln], dc_r[ln], ds_l[ln],
+                             dc_l[ln], sched[ln, S_M11, jj], sched[ln, S_M12, jj],
+                             prm[ln, P_CV], sched[ln, S_FC, jj], prm[ln, P_FS],
+                             prm[ln, P_INV_VS], prm[ln, P_INV_VE], sched[ln, S_SAT, jj], gr[ln],
+                             gl[ln], prm[ln, P_R], prm[ln, P_R] / prm[ln, P_B])
                     for v in range(20):
-                        lanes[(_PRM + v) * LANES + ln] = prm[v]
+                        lanes[(_PRM + v) * LANES + ln] = v_prm[v]
                 else:
                     for v in range(_ROWS):
                         lanes[v * LANES + ln] = 0.0
@@ -302,39 +302,21 @@ def _loop(n, n_lanes, vector, T, period_s, gap, t_seq, n_sub, h, hist_len, law, 
                 continue
             t0 = tp[ln]
             jj = j[ln]
-            if vector and ln < LANES and rows[_SLOW, ln] > st_sat[ln, jj] \
+            if vector and ln < LANES and rows[_SLOW, ln] > sched[ln, S_SAT, jj] \
                     and rows[_HALF, ln] < _SERIES_HALF \
-                    and t0 + (n_sub - 1) * h < sw_t[ln, jj] - 1e-9:
+                    and t0 + (n_sub - 1) * h < sched[ln, S_END, jj] - 1e-9:
                 wr[ln], wl[ln] = rows[_ST + 0, ln], rows[_ST + 1, ln]
                 qr, ql = rows[_ST + 2, ln], rows[_ST + 3, ln]
                 x[ln], y[ln], phi[ln] = rows[_ST + 4, ln], rows[_ST + 5, ln], \
                     rows[_ST + 6, ln]
+                while t0 + T >= sched[ln, S_END, jj] - 1e-9:    # a change due at its end
+                    jj += 1
             else:
-                ur, ul = u_r[ln], u_l[ln]
-                pr1 = ur - a_r[ln] * math.sin(om_r[ln] * t0)
-                pl1 = ul - a_l[ln] * math.cos(om_l[ln] * t0)
-                qr, ql = q_true[ln, 0], q_true[ln, 1]
-                i = 0
-                while i < n_sub:
-                    kk = n_sub
-                    if t0 + (n_sub - 1) * h >= sw_t[ln, jj] - 1e-9:
-                        kk = i
-                        while t0 + kk * h < sw_t[ln, jj] - 1e-9:
-                            kk += 1
-                    if kk > i:
-                        wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], pr1, pl1 = _integrate(
-                            i, kk, t0, h, wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], pr1,
-                            pl1, ur, ul, a_r[ln], a_l[ln], om_r[ln], om_l[ln],
-                            st_m11[ln, jj], st_m12[ln, jj], cv[ln], st_fc[ln, jj], fs[ln],
-                            inv_vs[ln], inv_ve[ln], st_sat[ln, jj], gr[ln], gl[ln], r[ln],
-                            b[ln])
-                    if kk < n_sub:
-                        while t0 + kk * h >= sw_t[ln, jj] - 1e-9:
-                            jj += 1
-                    i = kk
-            tp[ln] = t0 + period_s
-            while tp[ln] >= sw_t[ln, jj] - 1e-9:
-                jj += 1
+                wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], jj = _held_period(
+                    t0, T, n_sub, h, wr[ln], wl[ln], q_true[ln, 0], q_true[ln, 1], x[ln],
+                    y[ln], phi[ln], u_r[ln], u_l[ln], gr[ln], gl[ln], prm, sched, ln, jj,
+                    False)
+            tp[ln] = t0 + T
             j[ln] = jj
             if not (math.isfinite(qr) and math.isfinite(ql) and math.isfinite(wr[ln]) and
                     math.isfinite(wl[ln]) and math.isfinite(x[ln]) and
@@ -380,11 +362,12 @@ def _vector_period(n_sub, h, lanes):
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
-LOOP = Kernel(_loop, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
-                              _half_turn_series, _half_turn, _substep, _integrate, _encoder_read,
-                              _filtered_error, _error_norms, _asrc_update, _asmc_update,
-                              _pid_update, _vector_period),
-              outline=(_integrate, _vector_period))     # 31 arguments; vectorized
+LOOP = Kernel(_loop, helpers=(*HELD.helpers, _held_period, _hold, _record_signals,
+                              _encoder_read, _filtered_error, _error_norms, _asrc_update,
+                              _asmc_update, _pid_update, _joint_jump, _tracking_errors,
+                              _clip_torque, _record_base, _record_session, _pair, _triple,
+                              _matrix2, _vector_period),
+              outline=(*HELD.outline, _vector_period))     # 31 arguments; vectorized
 
 
 def eligible(session, plant) -> bool:
@@ -419,54 +402,6 @@ def _reference(trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return qd, np.array([r[1] for r in rows], dtype=float)
 
 
-def _payload_schedule(params, duration: float):
-    """Return each payload state in turn (the plant's own schedule) until ``duration``."""
-    scratch = Pioneer3(params)
-    thresholds, states = [], []
-
-    def state():
-        px = scratch.payload_x
-        return (scratch._minv[0], scratch._minv[1], scratch._coulomb, scratch._w_sat,
-                scratch.mass.m, float(scratch.payload_on), math.nan if px is None else px)
-    states.append(state())
-    while scratch._next_switch <= duration + 1.0:
-        thresholds.append(scratch._next_switch)
-        scratch._switch_payload()
-        states.append(state())
-    thresholds.append(math.inf)
-    cols = [np.array(c, dtype=float) for c in zip(*states)]
-    return np.array(thresholds, dtype=float), cols
-
-
-def _matrix(m) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(m, dtype=float).reshape(2, 2))
-
-
-#: the longest law state a lane holds (ASRC's theta_hat: 1, ||xi||, ||xi||^2)
-_N_THETA = 3
-#: a lane's inputs in the order of :func:`_loop`'s arguments after ``law``, and their kinds:
-#: 'i' an integer, 'f' a float, 'a' an array, 's' a payload schedule, 'c' the columns kept
-#: (both padded per lane)
-_LANE = (('law', 'i'), ('jump', 'f'), ('qd', 'a'), ('qd_dot', 'a'), ('kappa', 'f'),
-         ('lim_cmd', 'a'), ('G', 'a'), ('Omega', 'a'), ('varpi', 'f'), ('alpha', 'a'),
-         ('alpha3', 'f'), ('varsigma', 'f'), ('beta', 'f'), ('theta_max', 'a'),
-         ('gamma_max', 'f'), ('n_theta', 'i'), ('xi_power', 'i'), ('theta0', 'a'),
-         ('gamma0', 'f'), ('K_bar', 'f'), ('K_max', 'f'), ('epsilon', 'f'), ('K0', 'f'),
-         ('kp', 'a'), ('ki', 'a'), ('kd', 'a'), ('i_clamp', 'a'), ('pid_limit', 'f'),
-         ('per_rad', 'f'), ('window', 'f'), ('lim_nm', 'f'), ('slip_ratio', 'f'),
-         ('slip_per_nm', 'f'), ('slip_max', 'f'), ('a_r', 'f'), ('a_l', 'f'), ('om_r', 'f'),
-         ('om_l', 'f'), ('cv', 'f'), ('fs', 'f'), ('inv_vs', 'f'), ('inv_ve', 'f'), ('r', 'f'),
-         ('b', 'f'), ('d', 'f'), ('sw_t', 's'), ('st_m11', 's'), ('st_m12', 's'),
-         ('st_fc', 's'), ('st_sat', 's'), ('st_mass', 's'), ('st_on', 's'), ('st_px', 's'),
-         ('n_law', 'i'), ('n_cols', 'i'), ('cols', 'c'))
-
-
-def _padded(values, size: int) -> np.ndarray:
-    out = np.zeros(size)
-    out[:len(values)] = values
-    return out
-
-
 def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     """
     Return one run's inputs to :func:`_loop` (a lane) and what the lanes of a call share.
@@ -487,57 +422,57 @@ def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     t_seq = np.zeros(n)
     np.add.accumulate(np.full(n - 1, session.period_ns / 1e9), out=t_seq[1:])
     qd, qd_dot = _reference(session.controller.reference.trajectory, t_seq)
-    sw_t, (m11, m12, fc, sat, mass, on, px) = _payload_schedule(p, n * period)
     n_sub = max(1, math.ceil(period / (1.0 / p.integration_rate_hz) - 1e-9))
     law = session.law
     asrc = law.kind == AsrcLaw.kind
-    f = 2.0 * math.pi
-    lane = dict(
-        law=_LAW_CODE[law.kind], jump=cfg.session.max_joint_jump, qd=qd, qd_dot=qd_dot,
-        kappa=session.controller.units_per_nm, lim_cmd=np.array(session.controller.limits,
-                                                                dtype=float),
-        G=_matrix(a.G), Omega=_matrix(a.Omega if asrc else m.Omega), varpi=a.varpi,
-        alpha=_padded(a.alpha, _N_THETA), alpha3=a.alpha3, varsigma=a.varsigma,
-        beta=a.beta if asrc else m.beta, theta_max=_padded(a.theta_hat_max, _N_THETA),
-        gamma_max=a.gamma_max, n_theta=a.n_theta, xi_power=a.xi_power,
-        theta0=_padded(law.state.theta_hat if asrc else a.theta_hat0, _N_THETA),
-        gamma0=a.gamma0, K_bar=m.K_bar, K_max=m.K_max, epsilon=m.epsilon, K0=m.K0,
-        kp=np.array(pd.kp, dtype=float), ki=np.array(pd.ki, dtype=float),
-        kd=np.array(pd.kd, dtype=float), i_clamp=np.array(pd.i_clamp, dtype=float),
-        pid_limit=pd.torque_limit, per_rad=p.counts_per_rev / (2.0 * math.pi),
-        window=p.velocity_window, lim_nm=p.torque_limit_nm, slip_ratio=p.slip_ratio,
-        slip_per_nm=p.slip_per_nm, slip_max=p.slip_max, a_r=p.disturbance_amplitude[0],
-        a_l=p.disturbance_amplitude[1], om_r=f * p.disturbance_frequency[0],
-        om_l=f * p.disturbance_frequency[1], cv=p.viscous_friction, fs=p.stribeck_friction,
-        inv_vs=1.0 / p.stribeck_velocity, inv_ve=1.0 / p.friction_smoothing_velocity,
-        r=p.wheel_radius, b=p.track_width, d=p.cm_offset, sw_t=sw_t, st_m11=m11,
-        st_m12=m12, st_fc=fc, st_sat=sat, st_mass=mass, st_on=on, st_px=px,
-        n_law=len(law.signal_names()), n_cols=len(cols), cols=cols, width=len(cols),
-        hist_len=int(math.ceil(p.velocity_window / period)) + 4, t_seq=t_seq)
+    ints = np.zeros(N_INTS, dtype=np.int64)
+    ints[[I_LAW, I_N_LAW, I_N_COLS, I_N_THETA, I_XI_POWER]] = (
+        _LAW_CODE[law.kind], len(law.signal_names()), len(cols), a.n_theta, a.xi_power)
+    ctrl = np.zeros(N_CTRL)
+    for at, value in ((L_JUMP, cfg.session.max_joint_jump),
+                      (L_KAPPA, session.controller.units_per_nm),
+                      (L_LIM, session.controller.limits), (L_G, a.G),
+                      (L_OMEGA, a.Omega if asrc else m.Omega), (L_VARPI, a.varpi),
+                      (L_ALPHA, a.alpha), (L_ALPHA3, a.alpha3), (L_VARSIGMA, a.varsigma),
+                      (L_BETA, a.beta if asrc else m.beta), (L_THETA_MAX, a.theta_hat_max),
+                      (L_GAMMA_MAX, a.gamma_max),
+                      (L_THETA0, law.state.theta_hat if asrc else a.theta_hat0),
+                      (L_GAMMA0, a.gamma0), (L_K_BAR, m.K_bar), (L_K_MAX, m.K_max),
+                      (L_EPSILON, m.epsilon), (L_K0, m.K0), (L_KP, pd.kp), (L_KI, pd.ki),
+                      (L_KD, pd.kd), (L_I_CLAMP, pd.i_clamp), (L_PID_LIMIT, pd.torque_limit)):
+        flat = np.ravel(np.asarray(value, dtype=float))
+        ctrl[at:at + len(flat)] = flat
+    # the plant's payload schedule over the run: a scratch plant's own switches
+    sched = Pioneer3(p)._schedule(n * period + 1.0)[0]
+    lane = dict(ints=ints, ctrl=ctrl, prm=plant.packed()[0], sched=sched, qd=qd,
+                qd_dot=qd_dot, cols=cols, t_seq=t_seq,
+                hist_len=int(math.ceil(p.velocity_window / period)) + 4)
     return lane, (n, period, session.period_ns, n_sub, period / n_sub)
+
+
+def _stack(values, pad) -> np.ndarray:
+    """Return the lanes' arrays as one, each padded along its last axis by ``pad`` of it."""
+    size = max(v.shape[-1] for v in values)
+    return np.ascontiguousarray(np.stack([np.concatenate(
+        [v, np.repeat(pad(v), size - v.shape[-1], axis=-1)], axis=-1) for v in values]))
 
 
 def _run(lanes: list[dict], shared: tuple, vector: bool) -> tuple[list, np.ndarray]:
     """Run ``lanes`` (sharing ``shared``) in one call; return their tables and statuses."""
     n, period, period_ns, n_sub, h = shared
-    args = []
-    for name, kind in _LANE:
-        values = [lane[name] for lane in lanes]
-        if kind == 's':                  # pad each schedule with its last entry
-            size = max(len(v) for v in values)
-            values = [np.concatenate([v, np.full(size - len(v), v[-1])]) for v in values]
-        elif kind == 'c':                # pad each lane's columns (the lane reads its own)
-            size = max(len(v) for v in values)
-            values = [np.concatenate([v, np.zeros(size - len(v), dtype=np.int64)])
-                      for v in values]
-        arr = np.array(values, dtype=np.int64 if kind in 'ic' else float)
-        args.append(np.ascontiguousarray(arr))
-    width = max(lane['width'] for lane in lanes)
+    ints, ctrl, prm, qd, qd_dot = (np.stack([lane[name] for lane in lanes])
+                                   for name in ('ints', 'ctrl', 'prm', 'qd', 'qd_dot'))
+    # a schedule padded with its last state (lasting for ever); the columns with zeros, each
+    # lane reading only its own
+    sched = _stack([lane['sched'] for lane in lanes], lambda v: v[..., -1:])
+    cols = _stack([lane['cols'] for lane in lanes], lambda v: np.zeros(1, dtype=np.int64))
+    width = max(len(lane['cols']) for lane in lanes)
     tables = np.empty((len(lanes), n, width))
     status = np.empty(len(lanes), dtype=np.int64)
-    LOOP(n, len(lanes), vector, period, period, period_ns, lanes[0]['t_seq'], n_sub, h,
-         max(lane['hist_len'] for lane in lanes), *args, tables, status)
-    return [tables[i, :, :lane['width']] for i, lane in enumerate(lanes)], status
+    LOOP(n, len(lanes), vector, period, period_ns, lanes[0]['t_seq'], n_sub, h,
+         max(lane['hist_len'] for lane in lanes), ints, ctrl, prm, sched, qd, qd_dot, cols,
+         tables, status)
+    return [tables[i, :, :len(lane['cols'])] for i, lane in enumerate(lanes)], status
 
 
 def run_fast(session, plant, n: int) -> np.ndarray | None:

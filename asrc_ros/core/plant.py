@@ -48,6 +48,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
+import numpy as np
+
 from .checks import from_values, joint_names, param, payload_schedule, validate_fields
 from .encoders import Encoders
 from .errors import AsrcError, InputError, ParameterError
@@ -332,10 +334,90 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
     return wr, wl, qr, ql, x, y, phi, pr1, pl1
 
 
-#: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
-INTEGRATE = Kernel(_integrate, helpers=(_friction, _saturated_friction, _wheel_friction,
-                                        _accel, _half_turn_series, _half_turn, _substep),
-                   warm=(0, 0) + (1.0,) * 29)
+#: the entries of a plant's packed parameters (:meth:`Pioneer3.packed`, a row per plant)
+(P_A_R, P_A_L, P_OM_R, P_OM_L, P_CV, P_FS, P_INV_VS, P_INV_VE, P_R, P_B, P_D, P_LIM,
+ P_SLIP_RATIO, P_SLIP_PER_NM, P_SLIP_MAX, P_PER_RAD, P_WINDOW, N_PLANT) = range(18)
+#: the rows of a payload schedule (:meth:`Pioneer3._schedule`, ``[plant, row, state]``): the
+#: time the state ends (the next change; inf for the last), its ``M_R^-1``, Coulomb friction,
+#: friction's saturation speed, ``C_R``'s factor, mass, whether the payload is on, where
+(S_END, S_M11, S_M12, S_FC, S_SAT, S_CRB, S_MASS, S_ON, S_PX, N_SCHED) = range(10)
+
+
+def _record_signals(row, c, qr, ql, wr, wl, x, y, phi, d, c_phi, s_phi, on, px, mass, slip_r,
+                    slip_l):
+    """Write :attr:`Pioneer3.SIGNALS` into ``row`` from column ``c`` on, in their order."""
+    row[c] = qr
+    row[c + 1] = ql
+    row[c + 2] = wr
+    row[c + 3] = wl
+    row[c + 4] = x + d * c_phi                      # the point cm_offset ahead of the axle
+    row[c + 5] = y + d * s_phi
+    row[c + 6] = phi
+    row[c + 7] = on
+    row[c + 8] = px
+    row[c + 9] = mass
+    row[c + 10] = slip_r
+    row[c + 11] = slip_l
+
+
+def _hold(tau_r, tau_l, prm, ln):
+    """
+    Return the wheel torques the motors hold, ``(u_r, u_l, saturated, slip_r, slip_l)``.
+
+    A torque beyond ``torque_limit_nm`` is clipped to it; the slip ratio is the held
+    torque's. ``prm[ln]`` is the plant's packed parameters.
+    """
+    lim = prm[ln, P_LIM]
+    saturated = abs(tau_r) > lim or abs(tau_l) > lim
+    u_r, u_l = tau_r, tau_l
+    if saturated:                                   # the motors saturate
+        u_r, u_l = min(max(u_r, -lim), lim), min(max(u_l, -lim), lim)
+    slip_r = min(prm[ln, P_SLIP_RATIO] + prm[ln, P_SLIP_PER_NM] * abs(u_r), prm[ln, P_SLIP_MAX])
+    slip_l = min(prm[ln, P_SLIP_RATIO] + prm[ln, P_SLIP_PER_NM] * abs(u_l), prm[ln, P_SLIP_MAX])
+    return u_r, u_l, saturated, slip_r, slip_l
+
+
+def _held_period(t0, dt, n_sub, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, gr, gl, prm, sched, ln,
+                 jj, coupled):
+    """
+    Integrate one step of ``dt`` = ``n_sub`` substeps of ``h`` with ``u`` held from ``t0``.
+
+    The payload's state is ``sched[ln, :, jj]``; a change due at a substep's start applies
+    to that substep, one due at the step's end from then on. Returns the state and the
+    payload state's index at the end (:meth:`Pioneer3.step`, and the compiled loop's).
+    """
+    a_r, a_l = prm[ln, P_A_R], prm[ln, P_A_L]
+    om_r, om_l = prm[ln, P_OM_R], prm[ln, P_OM_L]
+    cv, fs, inv_vs, inv_ve = prm[ln, P_CV], prm[ln, P_FS], prm[ln, P_INV_VS], prm[ln, P_INV_VE]
+    r, b = prm[ln, P_R], prm[ln, P_B]
+    # drive minus disturbance, u - d_s(t), at the step's start (then carried on)
+    pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
+    i = 0
+    while i < n_sub:
+        # the substeps before the next payload change
+        k = n_sub
+        if t0 + (n_sub - 1) * h >= sched[ln, S_END, jj] - 1e-9:
+            k = i
+            while t0 + k * h < sched[ln, S_END, jj] - 1e-9:
+                k += 1
+        m11, m12 = sched[ln, S_M11, jj], sched[ln, S_M12, jj]
+        fc, sat = sched[ln, S_FC, jj], sched[ln, S_SAT, jj]
+        if k > i and coupled:                       # the exact reduced model
+            wr, wl, qr, ql, x, y, phi = _integrate_coupled(
+                i, k, t0, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, a_r, a_l, om_r, om_l, m11,
+                m12, cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, b, sched[ln, S_CRB, jj])
+        elif k > i:
+            wr, wl, qr, ql, x, y, phi, pr1, pl1 = _integrate(
+                i, k, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l, om_r,
+                om_l, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, b)
+        if k < n_sub:
+            while t0 + k * h >= sched[ln, S_END, jj] - 1e-9:
+                jj += 1
+        i = k
+    t = t0 + dt
+    while t >= sched[ln, S_END, jj] - 1e-9:         # a change due now shows from now on
+        jj += 1
+    return wr, wl, qr, ql, x, y, phi, jj
 
 
 def _accel_coupled(wr, wl, pr, pl, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, c_rb, r_b):
@@ -353,7 +435,7 @@ def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: flo
                        inv_ve: float, sat: float, gr: float, gl: float, r: float, b: float,
                        c_rb: float):
     """
-    :func:`_integrate` with the exact reduced dynamics (``velocity_coupling``), in Python.
+    :func:`_integrate` with the exact reduced dynamics (``velocity_coupling``).
 
     Classical RK4 on the wheel rates with ``C_R(q_dot) q_dot`` (:func:`_accel_coupled`), ``d_s``
     at the stage times; the ground truth on exact arcs as :func:`_integrate`'s.
@@ -363,17 +445,20 @@ def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: flo
     h2, h6 = 0.5 * h, h / 6.0
     for i in range(i0, i1):
         t = t0 + i * h
-        p1 = u_r - a_r * math.sin(om_r * t), u_l - a_l * math.cos(om_l * t)
-        p2 = u_r - a_r * math.sin(om_r * (t + h2)), u_l - a_l * math.cos(om_l * (t + h2))
-        p4 = u_r - a_r * math.sin(om_r * (t + h)), u_l - a_l * math.cos(om_l * (t + h))
-        acc = (m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, c_rb, r_b)
-        ar1, al1 = _accel_coupled(wr, wl, *p1, *acc)
+        pr1, pl1 = u_r - a_r * math.sin(om_r * t), u_l - a_l * math.cos(om_l * t)
+        pr2, pl2 = u_r - a_r * math.sin(om_r * (t + h2)), u_l - a_l * math.cos(om_l * (t + h2))
+        pr4, pl4 = u_r - a_r * math.sin(om_r * (t + h)), u_l - a_l * math.cos(om_l * (t + h))
+        ar1, al1 = _accel_coupled(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat,
+                                  c_rb, r_b)
         wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-        ar2, al2 = _accel_coupled(wr2, wl2, *p2, *acc)
+        ar2, al2 = _accel_coupled(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve,
+                                  sat, c_rb, r_b)
         wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-        ar3, al3 = _accel_coupled(wr3, wl3, *p2, *acc)
+        ar3, al3 = _accel_coupled(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve,
+                                  sat, c_rb, r_b)
         wr4, wl4 = wr + h * ar3, wl + h * al3
-        ar4, al4 = _accel_coupled(wr4, wl4, *p4, *acc)
+        ar4, al4 = _accel_coupled(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve,
+                                  sat, c_rb, r_b)
         dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
         dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
         wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
@@ -390,6 +475,16 @@ def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: flo
         s_phi = s_mid * c_half + c_mid * s_half
         qr, ql, phi = qr + dqr, ql + dql, phi + dphi
     return wr, wl, qr, ql, x, y, phi
+
+
+#: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
+INTEGRATE = Kernel(_integrate, helpers=(_friction, _saturated_friction, _wheel_friction,
+                                        _accel, _half_turn_series, _half_turn, _substep),
+                   warm=(0, 0) + (1.0,) * 29)
+#: the plant's step between payload changes, compiled (:meth:`Pioneer3.step`)
+HELD = Kernel(_held_period, helpers=(*INTEGRATE.helpers, _integrate, _accel_coupled,
+                                     _integrate_coupled),
+              outline=(_integrate, _integrate_coupled))     # 31 arguments
 
 
 class Pioneer3:
@@ -421,7 +516,7 @@ class Pioneer3:
                  pose0: Pose = Pose(0.0, 0.0, 0.0)) -> None:
         self.params = params if params is not None else PlantParams()
         self._pose0 = pose0
-        self._integrate = INTEGRATE.ready()      # compiled (or loaded) now, not mid-run
+        self._held = HELD.ready()               # compiled (or loaded) now, not mid-run
         self.reset()
 
     @property
@@ -435,11 +530,13 @@ class Pioneer3:
 
     def signals(self) -> list[float]:
         """Return the values of :data:`SIGNALS` now (the slip: of the last step)."""
-        pose = self.pose
         px = self.payload_x
-        return [self.q[0], self.q[1], self.w[0], self.w[1], pose.x, pose.y, pose.phi,
-                float(self.payload_on), px if px is not None else math.nan, self.mass.m,
-                self.slip[0], self.slip[1]]
+        row = [0.0] * len(self.SIGNALS)
+        _record_signals(row, 0, self.q[0], self.q[1], self.w[0], self.w[1], self.x, self.y,
+                        self.phi, self.params.cm_offset, math.cos(self.phi), math.sin(self.phi),
+                        float(self.payload_on), px if px is not None else math.nan,
+                        self.mass.m, self.slip[0], self.slip[1])
+        return row
 
     def payload(self) -> tuple[bool, float, float]:
         """``(on, mass [kg], deck position [m] or NaN)``."""
@@ -468,6 +565,25 @@ class Pioneer3:
         self._fs = p.stribeck_friction
         self._inv_vs = 1.0 / p.stribeck_velocity
         self._inv_ve = 1.0 / p.friction_smoothing_velocity
+        self._packed = self.packed()
+
+    def packed(self) -> np.ndarray:
+        """Return the parameters the step's kernels read, one row (named by ``P_*``)."""
+        p = self.params
+        row = np.zeros((1, N_PLANT))
+        row[0, P_A_R], row[0, P_A_L] = p.disturbance_amplitude
+        row[0, P_OM_R] = 2.0 * math.pi * p.disturbance_frequency[0]
+        row[0, P_OM_L] = 2.0 * math.pi * p.disturbance_frequency[1]
+        row[0, P_CV], row[0, P_FS] = p.viscous_friction, p.stribeck_friction
+        row[0, P_INV_VS] = 1.0 / p.stribeck_velocity
+        row[0, P_INV_VE] = 1.0 / p.friction_smoothing_velocity
+        row[0, P_R], row[0, P_B], row[0, P_D] = p.wheel_radius, p.track_width, p.cm_offset
+        row[0, P_LIM] = p.torque_limit_nm
+        row[0, P_SLIP_RATIO], row[0, P_SLIP_PER_NM] = p.slip_ratio, p.slip_per_nm
+        row[0, P_SLIP_MAX] = p.slip_max
+        row[0, P_PER_RAD] = p.counts_per_rev / (2.0 * math.pi)
+        row[0, P_WINDOW] = p.velocity_window
+        return row
 
     def reset(self) -> None:
         """Back to rest at ``t = 0``, wheels at 0, no payload."""
@@ -522,6 +638,30 @@ class Pioneer3:
             sat = max(sat, 1.01 * p.stribeck_velocity
                       * math.sqrt(max(math.log(p.stribeck_friction / tiny), 0.0)))
         self._w_sat = sat
+
+    def _schedule(self, until: float) -> np.ndarray:
+        """
+        Switch the payload through every change due by ``until``; return the states passed.
+
+        The schedule of :func:`_held_period` (one plant, rows ``S_*``): the state now, then
+        each state a change starts, the last one lasting for ever.
+        """
+        states = [self._payload_state()]
+        while until >= self._next_switch - 1e-9:
+            states[-1][S_END] = self._next_switch
+            self._switch_payload()
+            states.append(self._payload_state())
+        return np.array(states).T.reshape(1, N_SCHED, len(states))
+
+    def _payload_state(self) -> list[float]:
+        """The payload state's entries of a schedule (rows ``S_*``), lasting for ever."""
+        px = self.payload_x
+        state = [0.0] * N_SCHED
+        state[S_END], state[S_M11], state[S_M12] = math.inf, self._minv[0], self._minv[1]
+        state[S_FC], state[S_SAT], state[S_CRB] = self._coulomb, self._w_sat, self._c_rb
+        state[S_MASS], state[S_ON] = self.mass.m, float(self.payload_on)
+        state[S_PX] = math.nan if px is None else px
+        return state
 
     def _switch_payload(self) -> None:
         p = self.params
@@ -611,54 +751,20 @@ class Pioneer3:
             raise InputError(f'dt = {dt!r}: must be a finite number > 0')
         p = self.params
         n_sub = max(1, math.ceil(dt / self._step - 1e-9))
-        h = dt / n_sub
-        u_r, u_l = tau_r, tau_l                            # wheel torques [N m]
-        lim = p.torque_limit_nm                            # the motors saturate
-        self.saturated = abs(u_r) > lim or abs(u_l) > lim
+        u_r, u_l, saturated, slip_r, slip_l = _hold(tau_r, tau_l, self._packed, 0)
+        self.saturated = bool(saturated)
         if self.saturated:
-            u_r, u_l = min(max(u_r, -lim), lim), min(max(u_l, -lim), lim)
             self.saturated_steps += 1
+        u_r, u_l = float(u_r), float(u_l)                  # wheel torques [N m]
         self.tau_applied = [u_r, u_l]
-        slip_r = min(p.slip_ratio + p.slip_per_nm * abs(u_r), p.slip_max)
-        slip_l = min(p.slip_ratio + p.slip_per_nm * abs(u_l), p.slip_max)
-        self.slip = [slip_r, slip_l]
-        gr, gl = 1.0 - slip_r, 1.0 - slip_l
-        r, b = p.wheel_radius, p.track_width
-        a_r, a_l = p.disturbance_amplitude
-        om_r, om_l = 2.0 * math.pi * p.disturbance_frequency[0], \
-            2.0 * math.pi * p.disturbance_frequency[1]
-        (qr, ql), (wr, wl) = self.q, self.w
-        x, y, phi = self.x, self.y, self.phi
+        self.slip = [float(slip_r), float(slip_l)]
         t0 = self.t
-        # drive minus disturbance, u - d_s(t), at the step's start (then carried on)
-        pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
-        integrate = self._integrate
-        i = 0
-        while i < n_sub:
-            # the substeps before the next payload change (a change due at a substep's
-            # start applies to that substep)
-            k = n_sub
-            if t0 + (n_sub - 1) * h >= self._next_switch - 1e-9:
-                k = i
-                while t0 + k * h < self._next_switch - 1e-9:
-                    k += 1
-            if k > i and p.velocity_coupling:                 # the exact reduced model
-                wr, wl, qr, ql, x, y, phi = _integrate_coupled(
-                    i, k, t0, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, a_r, a_l, om_r, om_l,
-                    self._minv[0], self._minv[1], self._cv, self._coulomb, self._fs,
-                    self._inv_vs, self._inv_ve, self._w_sat, gr, gl, r, b, self._c_rb)
-            elif k > i:
-                wr, wl, qr, ql, x, y, phi, pr1, pl1 = integrate(
-                    i, k, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l,
-                    om_r, om_l, self._minv[0], self._minv[1], self._cv, self._coulomb,
-                    self._fs, self._inv_vs, self._inv_ve, self._w_sat, gr, gl, r, b)
-            if k < n_sub:
-                while t0 + k * h >= self._next_switch - 1e-9:
-                    self._switch_payload()
-            i = k
         self.t = t0 + dt
-        while self.t >= self._next_switch - 1e-9:     # a change due now shows from now on
-            self._switch_payload()
+        # the payload's states over the step (the plant's own switches, all due by its end)
+        sched = self._schedule(self.t)
+        wr, wl, qr, ql, x, y, phi, _ = self._held(
+            t0, dt, n_sub, dt / n_sub, *self.w, *self.q, self.x, self.y, self.phi, u_r, u_l,
+            1.0 - slip_r, 1.0 - slip_l, self._packed, sched, 0, 0, p.velocity_coupling)
         if not all(map(math.isfinite, (qr, ql, wr, wl, x, y, phi))):
             # never keep (or publish) a state that is not finite: stay where the step started,
             # wheels stopped, and say so
@@ -668,6 +774,6 @@ class Pioneer3:
             raise PlantFault(f'the step to t = {self.t:.3f} s gave a state that is not finite '
                              f'(q = {[qr, ql]}, w = {[wr, wl]}); the wheels are stopped where '
                              'they were')
-        self.q = [qr, ql]
-        self.w = [wr, wl]
-        self.x, self.y, self.phi = x, y, phi
+        self.q = [float(qr), float(ql)]
+        self.w = [float(wr), float(wl)]
+        self.x, self.y, self.phi = float(x), float(y), float(phi)

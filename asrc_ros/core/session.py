@@ -88,6 +88,70 @@ SESSION_SIGNALS: tuple[str, ...] = ('enabled', 'rejected_samples', 'stale', 'sat
                                     'skipped_samples', 'reanchors')
 
 
+# ---------------------------------------------------------------------------------------------
+# the session's regular sample, once: plain Python on sequences, also compiled into the
+# headless loop (asrc_ros.core.fastloop); index loops, so both give the same floats
+
+def _joint_jump(gap_ns, q, q_dot, q_prev, q_dot_prev):
+    """Return how far the joints moved beyond what their rates explain over ``gap_ns`` [rad]."""
+    h = 0.5e-9 * gap_ns
+    moved = 0.0
+    for i in range(len(q)):
+        m = abs(q[i] - q_prev[i] - h * (q_dot[i] + q_dot_prev[i]))
+        if m > moved:
+            moved = m
+    return moved
+
+
+def _tracking_errors(q, q_dot, qd, qd_dot, e, e_dot):
+    """Write the tracking errors ``e = q - q^d`` and ``e_dot = q_dot - q^d_dot``."""
+    for i in range(len(q)):
+        e[i] = q[i] - qd[i]
+        e_dot[i] = q_dot[i] - qd_dot[i]
+
+
+def _clip_torque(tau, limits):
+    """Clip ``tau`` to ``+-limits`` in place; return whether any entry was beyond its limit."""
+    saturated = False
+    for i in range(len(tau)):
+        if abs(tau[i]) > limits[i]:
+            saturated = True
+    if saturated:
+        for i in range(len(tau)):
+            tau[i] = min(max(tau[i], -limits[i]), limits[i])
+    return saturated
+
+
+def _record_base(row, t, qd, qd_dot, q, q_dot, e, e_dot, e_f, norm_e, norm_e_f, norm_xi, tau,
+                 norm_tau):
+    """Write a sample's :func:`base_signals` into ``row``, in their order, for n joints."""
+    n = len(q)
+    row[0] = t
+    for i in range(n):                  # the groups of JOINT_GROUPS, one column per joint
+        row[1 + i] = qd[i]
+        row[1 + n + i] = qd_dot[i]
+        row[1 + 2 * n + i] = q[i]
+        row[1 + 3 * n + i] = q_dot[i]
+        row[1 + 4 * n + i] = e[i]
+        row[1 + 5 * n + i] = e_dot[i]
+        row[1 + 6 * n + i] = e_f[i]
+        row[4 + 7 * n + i] = tau[i]
+    row[1 + 7 * n] = norm_e
+    row[2 + 7 * n] = norm_e_f
+    row[3 + 7 * n] = norm_xi
+    row[4 + 8 * n] = norm_tau
+
+
+def _record_session(row, c, enabled, rejected, stale, saturated, skipped, reanchors):
+    """Write the :data:`SESSION_SIGNALS` into ``row`` from column ``c`` on, in their order."""
+    row[c] = enabled
+    row[c + 1] = rejected
+    row[c + 2] = stale
+    row[c + 3] = saturated
+    row[c + 4] = skipped
+    row[c + 5] = reanchors
+
+
 @dataclass(frozen=True)
 class SessionParams:
     """The controller's own parameters: which law, its rate, limits and life cycle."""
@@ -286,8 +350,9 @@ class Controller:
         self.law: Law = make_law_from_params(config.kind, config.law_params)
         self.reference = Reference(self._trajectory(config))
         self.saturated = False
-        self.signal_names = base_signals(config.session.joint_labels) + \
-            self.law.signal_names()
+        base = base_signals(config.session.joint_labels)
+        self._n_base = len(base)
+        self.signal_names = base + self.law.signal_names()
         self._record = [math.nan] * len(self.signal_names)
 
     def update(self, config: ControllerConfig) -> None:
@@ -331,21 +396,21 @@ class Controller:
     def compute(self, t: float, q, q_dot, dt: float | None = None) -> list[float]:
         """One sample at trajectory time ``t``; the law advances by ``dt`` (default: T)."""
         qd, qd_dot, qd_ddot = self.reference.sample(t)
-        e = [a - b for a, b in zip(q, qd)]
-        e_dot = [a - b for a, b in zip(q_dot, qd_dot)]
+        e, e_dot = [0.0] * len(q), [0.0] * len(q)
+        _tracking_errors(q, q_dot, qd, qd_dot, e, e_dot)
         law = self.law
         if law.NEEDS_STATE:                 # a regressor of the dynamics: q, q_dot, q^d_ddot
             tau = law.step(e, e_dot, self.period if dt is None else dt, q=q, q_dot=q_dot,
                            qd_ddot=qd_ddot)
         else:
             tau = law.step(e, e_dot, self.period if dt is None else dt)
-        self.saturated = any(abs(x) > lim for x, lim in zip(tau, self.limits))
-        if self.saturated:
-            tau = [min(max(x, -lim), lim) for x, lim in zip(tau, self.limits)]
+        tau = list(tau)
+        self.saturated = _clip_torque(tau, self.limits)
         st, e_f = law.state, law.e_f                                      # eq. (r)
-        self._record = [t, *qd, *qd_dot, *q, *q_dot, *e, *e_dot, *e_f, st.norm_e,
-                        math.hypot(*e_f), st.norm_xi, *tau, math.hypot(*tau),
-                        *law.signals()]
+        row = [0.0] * self._n_base
+        _record_base(row, t, qd, qd_dot, q, q_dot, e, e_dot, e_f, st.norm_e, math.hypot(*e_f),
+                     st.norm_xi, tau, math.hypot(*tau))
+        self._record = row + law.signals()
         k = self.units_per_nm
         return [x / k for x in tau]                                       # N m on the wire
 
@@ -663,11 +728,8 @@ class ControlSession:
         if gap < -limit:
             return f'stamp {-gap * 1e-9:.3f} s before the last one: a restarted source'
         if gap > 0:
-            jump = self.config.session.max_joint_jump
-            h = 0.5e-9 * gap
-            moved = max(abs(a - b - h * (c + d))
-                        for a, b, c, d in zip(q, used.q, q_dot, used.q_dot))
-            if moved > jump:
+            moved = _joint_jump(gap, q, q_dot, used.q, used.q_dot)
+            if moved > self.config.session.max_joint_jump:
                 return f'joints moved {moved:.3g} rad more than their rates explain'
         return ''
 
@@ -695,6 +757,8 @@ class ControlSession:
 
     def record(self, stale: bool = False) -> list[float]:
         """Return the last sample's signals, named by :attr:`signal_names`."""
-        return self.controller.record() + [
-            float(self.enabled), float(self.rejected), float(stale),
-            float(self.controller.saturated), float(self.skipped), float(self.reanchors)]
+        row = [0.0] * len(SESSION_SIGNALS)
+        _record_session(row, 0, float(self.enabled), float(self.rejected), float(stale),
+                        float(self.controller.saturated), float(self.skipped),
+                        float(self.reanchors))
+        return self.controller.record() + row
