@@ -132,6 +132,23 @@ def test_the_saturating_case_does_saturate():
     assert np.max(np.abs(r.signals['tau_r'])) > 0.3 * 300.0     # the law asked for more
 
 
+def test_the_compiled_loop_clips_at_the_controllers_torque_limit_as_the_session_does():
+    # 0.3 N m is below what ASRC1 asks in its first seconds, above what it asks later
+    params = _params(('pioneer3', 'asrc1'), ('torque_limit=[0.3]',))
+    session, plant = ControlSession(params['asrc_controller']), make_plant('pioneer3')
+    assert fastloop.run_fast(session, plant, 1500) is not None         # the compiled loop ran
+    a = experiment.run(params['asrc_controller'], params['asrc_simulator'], 30.0)
+    b = experiment.run(params['asrc_controller'], params['asrc_simulator'], 30.0,
+                       compiled=False)
+    saturated = b.signals['saturated']
+    assert 0 < saturated.sum() < len(saturated) / 2           # clipped in some samples only
+    limit = 0.3 * params['asrc_controller']['command_units_per_nm']
+    assert np.max(np.abs(b.signals['tau_r'])) == pytest.approx(limit, rel=1e-12)
+    for name, x in b.signals.items():
+        np.testing.assert_allclose(a.signals[name], x, rtol=1e-9, atol=1e-12, err_msg=name)
+    assert a.metrics['rms_ep_m'] == pytest.approx(b.metrics['rms_ep_m'], rel=1e-9)
+
+
 def test_the_loop_steps_aside_where_the_session_would_re_anchor():
     # rates averaged over 1 s lag the angles' motion by far more than 1 mrad: a "jump"
     params = _params(('pioneer3', 'asrc1'), ('max_joint_jump=0.001',
