@@ -55,7 +55,7 @@ PERTURB = tuple(Perturbation.parse(p) for p in (
 
 
 def best_run(repeat: int, python: bool) -> float:
-    kernel = plant_module.INTEGRATE
+    kernel = plant_module.HELD
     saved = kernel.ready()
     kernel._fn = kernel.py if python else saved      # the same function, not compiled
     try:

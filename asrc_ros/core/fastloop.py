@@ -517,12 +517,14 @@ def run_fast_many(runs, n: int, columns=None) -> list[np.ndarray | None]:
 
 def warm() -> bool:
     """Compile the kernels now (or load them from the cache); return whether they compiled."""
-    from .experiment import run
-    from .schema import defaults
-    sim = defaults('asrc_simulator')
+    from .plants import make_plant
+    from .schema import defaults, validate
+    from .session import ControlSession
+    sim = validate('asrc_simulator', defaults('asrc_simulator'))
     for kind in _LAW_CODE:
-        run({**defaults('asrc_controller'), 'controller': kind}, sim, 0.1)
-    return LOOP.compiled
+        session = ControlSession({**defaults('asrc_controller'), 'controller': kind})
+        run_fast(session, make_plant(sim.plant), 5)
+    return LOOP.compiled and HELD.compiled
 
 
 if __name__ == '__main__':       # scripts/venv.sh: compile once at set-up, not in a first run

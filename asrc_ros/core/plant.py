@@ -311,7 +311,7 @@ def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: 
     Classical RK4 on the wheel rates, eq. (sys w2), ``d_s`` at the stage times; the ground
     truth on exact arcs, the contact moving ``(1 - slip)`` of the wheel's turn
     (:func:`_substep`). ``pr1, pl1`` is ``u - d_s`` at the first substep's start; returns the
-    state and it at the end. The plant's hot loop: compiled by :data:`INTEGRATE` (one
+    state and it at the end. The plant's hot loop: compiled within :data:`HELD` (one
     source, see ``kernels``).
     """
     # d_s at the substeps' midpoints and ends, a_r sin(om_r t) and a_l cos(om_l t): (sin, cos)
@@ -477,14 +477,13 @@ def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: flo
     return wr, wl, qr, ql, x, y, phi
 
 
-#: the hot loop, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
-INTEGRATE = Kernel(_integrate, helpers=(_friction, _saturated_friction, _wheel_friction,
-                                        _accel, _half_turn_series, _half_turn, _substep),
-                   warm=(0, 0) + (1.0,) * 29)
-#: the plant's step between payload changes, compiled (:meth:`Pioneer3.step`)
-HELD = Kernel(_held_period, helpers=(*INTEGRATE.helpers, _integrate, _accel_coupled,
-                                     _integrate_coupled),
-              outline=(_integrate, _integrate_coupled))     # 31 arguments
+#: the plant's step, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
+HELD = Kernel(_held_period, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
+                                     _half_turn_series, _half_turn, _substep, _integrate,
+                                     _accel_coupled, _integrate_coupled),
+              outline=(_integrate, _integrate_coupled),     # 31 arguments
+              warm=(0.0, 0.02, 20, 0.001, *(0.0,) * 9, 1.0, 1.0, np.zeros((1, N_PLANT)),
+                    np.full((1, N_SCHED, 1), math.inf), 0, 0, False))
 
 
 class Pioneer3:
@@ -654,7 +653,7 @@ class Pioneer3:
         return np.array(states).T.reshape(1, N_SCHED, len(states))
 
     def _payload_state(self) -> list[float]:
-        """The payload state's entries of a schedule (rows ``S_*``), lasting for ever."""
+        """Return the payload state's entries of a schedule (rows ``S_*``), lasting for ever."""
         px = self.payload_x
         state = [0.0] * N_SCHED
         state[S_END], state[S_M11], state[S_M12] = math.inf, self._minv[0], self._minv[1]
