@@ -2,15 +2,16 @@
 The headless closed loop of the wheeled robot, compiled: what ``asrc_run`` and every sweep run.
 
 The loop of :func:`asrc_ros.core.experiment.run`, sample for sample, in one numba kernel: the
-encoders (:func:`~asrc_ros.core.encoders._encoder_read`), the law
-(:func:`~asrc_ros.core.laws._asrc_update`, ``_asmc_update``, ``_pid_update``), the
-session's regular path (stamps one period apart, the errors, the torque limit, the units)
-and the plant (:func:`~asrc_ros.core.plant._integrate` between payload changes). Every
-equation is the one the Python path runs: the same functions, compiled
-(:mod:`asrc_ros.core.kernels`); this module only schedules them. What is not an equation is
-prepared in Python beforehand from the same objects: the session's sample times, the
-reference at those times (the trajectory's own ``sample``), the payload schedule (the plant's
-own ``_switch_payload``).
+encoders (:func:`~asrc_ros.core.encoders._encoder_read`), the session's regular sample
+(:func:`~asrc_ros.core.session._joint_jump`, ``_tracking_errors``, ``_clip_torque``), the law
+(:func:`~asrc_ros.core.laws._asrc_update`, ``_asmc_update``, ``_pid_update``), the record
+(``session._record_base``, ``_record_session``, ``plant._record_signals``) and the plant's
+step (:func:`~asrc_ros.core.plant._hold`, ``_held_period``). Every one of them is the function
+the Python path calls, compiled (:mod:`asrc_ros.core.kernels`); this module only schedules
+them and packs each run's parameters into arrays (``I_*``, ``L_*``, ``plant.P_*``). What is
+not an equation is prepared in Python beforehand from the same objects: the session's sample
+times, the reference at those times (the trajectory's own ``sample``), the payload schedule
+(the plant's own ``_schedule``).
 
 It covers the regular run only. Whenever the session would do anything else (re-anchor on a
 joint jump, refuse a sample, a non-finite torque or plant state, encoder history beyond its
@@ -23,7 +24,7 @@ lane. Side by side, the plant's substeps of :data:`LANES` lanes run at once in t
 forms of :func:`~asrc_ros.core.plant._substep` (the friction's saturated branch as a select,
 the heading's half-turn by its series), which the compiler vectorizes; a lane where those do
 not hold in a period, or whose payload changes within it, steps that period through
-``_integrate`` as it would alone. Every lane's record is the one it records alone, bit for
+``_held_period`` as it would alone. Every lane's record is the one it records alone, bit for
 bit (a test runs eleven profiles both ways).
 """
 
