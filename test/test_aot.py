@@ -12,7 +12,7 @@ from asrc_ros.core.schema import defaults
 
 pytestmark = pytest.mark.skipif(not jit_enabled(), reason='numba not installed')
 
-KERNELS = {'integrate': plant.INTEGRATE, 'poses': odometry.POSES,
+KERNELS = {'held': plant.HELD, 'poses': odometry.POSES,
            'ep_series': odometry.EP_SERIES, 'loop': fastloop.LOOP}
 
 
@@ -24,11 +24,14 @@ def test_the_set_up_built_a_twin_of_each_kernel_for_its_current_source(name):
 
 
 def test_the_plants_twin_gives_numbas_floats_bit_for_bit():
-    kernel = plant.INTEGRATE
+    kernel = plant.HELD
     twin, numba_fn = aot.load(kernel, kernel._numba), kernel._numba()
     rng = np.random.default_rng(3)
     for _ in range(20):
-        args = (0, 20, float(rng.uniform(0, 60)), 0.001) + tuple(rng.uniform(0.05, 2.0, 27))
+        prm = rng.uniform(0.05, 2.0, (1, plant.N_PLANT))
+        sched = rng.uniform(0.05, 2.0, (1, plant.N_SCHED, 2))
+        sched[0, plant.S_END] = 1.5, math.inf                # a payload change within the step
+        args = (1.49, 0.02, 20, 0.001, *rng.uniform(0.05, 2.0, 11), prm, sched, 0, 0, False)
         assert twin(*args) == numba_fn(*args)
 
 
