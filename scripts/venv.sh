@@ -39,7 +39,7 @@ if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ] || [ ! -x "$VENV/bin/asr
 fi
 # the kernels built ahead of time for their current source (core/aot.py: about a minute once,
 # then a check of a fraction of a second), so that no process pays numba's start
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.aot >&2
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.prebuild >&2
 # The editable install puts no data files under the prefix: lay out what `ros2 run` and
 # `ros2 launch` look for (the ament index marker, share/asrc_ros, lib/asrc_ros), pointing
 # into this checkout so that edits show at once.

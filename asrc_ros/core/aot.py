@@ -3,8 +3,8 @@ Ahead-of-time twins of the compiled kernels, which a process loads without impor
 
 numba's on-disk cache still needs numba imported and its compiler set up, about half a
 second of every process's start. A kernel built ahead of time with numba's ``pycc`` is a plain
-extension module that loads in milliseconds. ``python -m asrc_ros.core.aot`` builds one per
-kernel, for the argument types the kernel was compiled for in the set-up's warm-up
+extension module that loads in milliseconds. ``python -m asrc_ros.core.prebuild`` builds one
+per kernel, for the argument types the kernel was compiled for in the set-up's warm-up
 (``scripts/venv.sh`` runs it). The file's name holds the kernel's key (its sources and
 constants) and numpy's version, so an edited kernel has no twin until the next build, and
 numba compiles it as before.
@@ -20,7 +20,6 @@ import importlib.util
 import inspect
 import json
 import os
-import sys
 import sysconfig
 import warnings
 from pathlib import Path
@@ -144,29 +143,18 @@ def build(kernel) -> Path | None:
     return path
 
 
-def _kernels() -> list:
-    """Return every kernel of the core."""
-    from . import fastloop, kernels, odometry, plant  # noqa: F401  (they define the kernels)
-    return list(kernels.Kernel.instances)
+def main(kernels: list, warm: Callable[[], object], force: bool = False) -> int:
+    """Build the twins of ``kernels`` that are missing (``force``: all); print one line.
 
-
-def _warm() -> None:
-    """Compile every kernel with numba for the types a run calls it with."""
-    from . import fastloop, kernels
-    os.environ[_ENV] = '0'          # the warm-up compiles with numba, not from an old twin
-    fastloop.warm()
-    for kernel in kernels.Kernel.instances:
-        kernel.ready()
-
-
-def main() -> int:
-    """Build the twins that are missing (``--force``: all); print one line."""
-    force = '--force' in sys.argv[1:]
-    kernels = _kernels()
+    ``warm`` compiles them with numba for the types a run calls them with.
+    """
     if not force and all(path_of(k).is_file() for k in kernels):
         print(f'asrc_ros: the {len(kernels)} kernels built ahead of time are current')
         return 0                    # checked without importing numba: a fraction of a second
-    _warm()
+    os.environ[_ENV] = '0'          # the warm-up compiles with numba, not from an old twin
+    warm()
+    for kernel in kernels:
+        kernel.ready()
     built, kept, skipped = [], [], []
     for kernel in kernels:
         if not force and path_of(kernel).is_file():
@@ -179,7 +167,3 @@ def main() -> int:
           + (f', {", ".join(skipped)} left to numba (argument types pycc cannot take)'
              if skipped else ''))
     return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

@@ -526,7 +526,3 @@ def warm() -> bool:
         session = ControlSession({**defaults('asrc_controller'), 'controller': kind})
         run_fast(session, make_plant(sim.plant), 5)
     return LOOP.compiled and HELD.compiled
-
-
-if __name__ == '__main__':       # scripts/venv.sh: compile once at set-up, not in a first run
-    print(f'asrc_ros: compiled kernels {"ready" if warm() else "not available (no numba)"}')
