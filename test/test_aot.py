@@ -48,8 +48,9 @@ def test_a_paper_run_on_the_twins_is_the_run_on_numba(monkeypatch):
     sim = defaults('asrc_simulator')
     ctrl = {**defaults('asrc_controller'), 'controller': 'asrc'}
     twin = experiment.run(ctrl, sim, 20.0)
-    assert fastloop.LOOP.ready() is not fastloop.LOOP._numba()        # the twin ran
-    monkeypatch.setattr(fastloop.LOOP, '_fn', fastloop.LOOP._numba())
+    numba_fn = fastloop.LOOP._numba()
+    assert fastloop.LOOP.ready() is not numba_fn                      # the twin ran
+    monkeypatch.setattr(fastloop.LOOP, '_fn', numba_fn)
     assert experiment.run(ctrl, sim, 20.0).metrics == twin.metrics
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import html
 import json
 import math
+from concurrent.futures import Future
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from ..core.laws import AsmcLaw, AsrcLaw
 from ..core.paper import TABLE3
+from ..drawing import Drawing
 from . import figures
 from .bag import RecordedRun
 
@@ -118,30 +120,37 @@ def _rho_observation(run: RecordedRun) -> str:
 
 # --------------------------------------------------------------------------- the report
 
-def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> list[Path]:
-    """Write ``metrics.json``, the figures and ``report.md`` / ``report.html`` into ``out``."""
+def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md',
+                 drawing: Drawing | None = None) -> list[Path]:
+    """
+    Write ``metrics.json``, the figures and ``report.md`` / ``report.html`` into ``out``.
+
+    The figures are drawn by ``drawing`` (its worker processes), else here; the metrics are
+    written before they are waited for.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     robot = [r for r in runs if r.result.metrics.base is not None]
     others = [r for r in runs if r.result.metrics.base is None]
     roles = pick_roles(robot)
-    written: list[Path] = []
-    sections: list[tuple[str, str | None, list[str]]] = []    # title, figure, lines
+    queued: list[tuple[str, Future | None, list[str]]] = []    # title, figure, lines
 
-    def add(title: str, fig: Path | None, lines: list[str]) -> None:
-        if fig is not None:
-            written.append(fig)
-        sections.append((title, fig.name if fig else None, lines))
+    def add(title: str, fig: Future | None, lines: list[str]) -> None:
+        queued.append((title, fig, lines))
 
+    draw = (drawing or Drawing(0)).draw
     if robot:
-        _robot_sections(roles, out, add)
+        _robot_sections(roles, out, add, draw)
     if others:
-        _plant_sections(others, out, add)
+        _plant_sections(others, out, add, draw)
     t3 = table3(roles['sweep']) if roles['sweep'] else []
     metrics = {str(r.bag): r.metrics() for r in runs}
     (out / 'metrics.json').write_text(json.dumps({'runs': metrics, 'table3': t3},
                                                  sort_keys=True, indent=1))
-    written.append(out / 'metrics.json')
+    figs = [fig.result() if fig is not None else None for _, fig, _ in queued]
+    sections = [(title, fig.name if fig else None, lines)
+                for (title, _, lines), fig in zip(queued, figs)]
+    written = [fig for fig in figs if fig is not None] + [out / 'metrics.json']
     render = _html if fmt == 'html' else _markdown
     report = out / f'report.{fmt}'
     report.write_text(render(runs, sections, t3))
@@ -149,7 +158,7 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md') -> lis
     return written
 
 
-def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
+def _plant_sections(runs: Sequence[RecordedRun], out: Path, add, draw) -> None:
     """Write the sections of the runs on plants other than the robot (the arm).
 
     Each plant's joint errors and torques, then each run's gains.
@@ -162,23 +171,24 @@ def _plant_sections(runs: Sequence[RecordedRun], out: Path, add) -> None:
                  f'{r.result.metrics.max_e_rad:.4f} rad, RMS ‖τ‖ '
                  f'{r.result.metrics.rms_tau:.2f}, chattering '
                  f'{r.result.metrics.chatter_hz:.1f}/s' for r in group]
-        add(f'{plant}: joint errors and torques', figures.fig_joints(
+        add(f'{plant}: joint errors and torques', draw(figures.fig_joints,
             group, out / f'{plant}_joints.png', f'{plant}: joint errors and ‖τ‖'), lines)
         for i, r in enumerate(group):
             if 'gamma' in r.result.signals:
-                add(f'{plant}: gains of {r.name}', figures.fig_asrc_gains(
+                add(f'{plant}: gains of {r.name}', draw(figures.fig_asrc_gains,
                     r, out / f'{plant}_gains_{i}.png', f'switching gains of ASRC, {r.name}'),
                     [f'Here: {_asrc_observation(r)}.'])
             elif 'K' in r.result.signals:
-                add(f'{plant}: gain of {r.name}', figures.fig_asmc_gain(
+                add(f'{plant}: gain of {r.name}', draw(figures.fig_asmc_gain,
                     r, out / f'{plant}_gain_{i}.png'), [f'Here: {_asmc_observation(r)}.'])
 
 
-def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
+def _robot_sections(roles: dict[str, Any], out: Path, add, draw) -> None:
     """Draw the paper's figures of Section III from the robot's runs."""
     a1, asmc = roles['asrc1'], roles[AsmcLaw.kind]
     if a1 is not None:
-        add('Fig. 1: circular path tracking with ASRC', figures.fig_path(a1, out / 'fig1.png'),
+        add('Fig. 1: circular path tracking with ASRC',
+            draw(figures.fig_path, a1, out / 'fig1.png'),
             [f'Run {a1.name}: RMS E_p {a1.result.metrics["rms_ep_m"]:.4f} m (encoders), '
              f'{a1.result.metrics["rms_ep_truth_m"]:.4f} m against the ground truth.'])
     else:
@@ -192,21 +202,21 @@ def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
             better = a1.result.metrics['rms_ep_m'] < asmc.result.metrics['rms_ep_m']
             here = f' Here: {"yes" if better else "no"}.'
         lines.append('Paper: ASRC tracks better than ASMC.' + here)
-        add('Fig. 2: ASRC vs ASMC', figures.fig_compare(
+        add('Fig. 2: ASRC vs ASMC', draw(figures.fig_compare,
             compared, out / 'fig2.png', 'Fig. 2: performance comparison, ASRC vs ASMC'), lines)
     if asmc is not None:
-        add('Fig. 3: switching gain of ASMC', figures.fig_asmc_gain(asmc, out / 'fig3.png'),
+        add('Fig. 3: switching gain of ASMC', draw(figures.fig_asmc_gain, asmc, out / 'fig3.png'),
             ['Paper: K increases during 0-1.2 s although ‖s‖ falls (overestimation), '
              'decreases during 1.2-38.5 s while ‖s‖ < epsilon, and rises again after 38.5 s '
              '(underestimation).', f'Here: {_asmc_observation(asmc)}.'])
     else:
         add('Fig. 3', None, ['No ASMC run among the bags.'])
     if a1 is not None:
-        add('Fig. 4: switching gains of ASRC', figures.fig_asrc_gains(
+        add('Fig. 4: switching gains of ASRC', draw(figures.fig_asrc_gains,
             a1, out / 'fig4.png', f'Fig. 4: switching gains of ASRC, {a1.name}'),
             ['Paper: the gains decrease while ‖e_R‖ decreases (0-1 s) and stay unchanged '
              'after 1 s, when ‖e_f‖ < varpi.', f'Here: {_asrc_observation(a1)}.'])
-        add('Fig. 5: rho_hat of ASRC', figures.fig_rho(a1, out / 'fig5.png'),
+        add('Fig. 5: rho_hat of ASRC', draw(figures.fig_rho, a1, out / 'fig5.png'),
             ['Paper: rho_hat = theta_hat_0 + theta_hat_1 ‖ξ‖ + gamma is not constant after '
              '1 s although the gains are, because xi varies.', f'Here: {_rho_observation(a1)}.'])
     if roles['init']:
@@ -217,10 +227,10 @@ def _robot_sections(roles: dict[str, Any], out: Path, add) -> None:
                  f'{_window_rms(r, "E_p", 12.0):.4f} m' for r in init]
         lines.insert(0, 'Paper: ASRC2 (low initial gains) tracks worse at first, improves from '
                         '5 s and is similar to ASRC1 from 12 s on, much better than ASMC.')
-        add('Fig. 7: ASRC1 vs ASRC2', figures.fig_compare(
+        add('Fig. 7: ASRC1 vs ASRC2', draw(figures.fig_compare,
             init + ([asmc] if asmc else []), out / 'fig7.png',
             'Fig. 7: performance comparison between the controllers'), lines)
-        add('Fig. 8: switching gains of ASRC2', figures.fig_asrc_gains(
+        add('Fig. 8: switching gains of ASRC2', draw(figures.fig_asrc_gains,
             low, out / 'fig8.png', f'Fig. 8: switching gains of {low.name}'),
             [f'Here: {_asrc_observation(low)}.'])
     else:

@@ -33,15 +33,23 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ..analysis.bag import BagError, RecordedRun, find_bags, read_run
-from ..core.experiment import FINAL_GAINS, ExperimentResult
+from typing import TYPE_CHECKING
+
+from ..drawing import Drawing
 from .common import fail
 
-__all__ = ['main', 'analyze_bag', 'BagError', 'table']
+if TYPE_CHECKING:
+    from ..analysis.bag import RecordedRun
+    from ..core.experiment import ExperimentResult
+
+# the bag reader, numpy and the core are imported in main(), once the figures' workers have
+# forked: they import matplotlib meanwhile
+__all__ = ['main', 'analyze_bag', 'table']
 
 
 def analyze_bag(bag: Path, plant=None) -> ExperimentResult:
     """Signals and metrics of one recorded run (see :func:`asrc_ros.analysis.bag.read_run`)."""
+    from ..analysis.bag import read_run
     return read_run(Path(bag), plant).result
 
 
@@ -53,6 +61,7 @@ def _fmt(value, spec: str) -> str:
 
 def table(runs: Sequence[RecordedRun]) -> str:
     """Return the per-bag metrics as a fixed-width table."""
+    from ..core.experiment import FINAL_GAINS
     metrics = [run.metrics() for run in runs]
     # the final gains the runs report, in the laws' order (theta_hat_0 as theta_0)
     gains = [g for g in FINAL_GAINS if any(f'final_{g}' in m for m in metrics)]
@@ -86,6 +95,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.format and not args.out:
         return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
+    # the figures' workers fork now, importing matplotlib while the bags are read
+    with Drawing() if args.out else Drawing(0) as drawing:
+        return _analyze(args, drawing)
+
+
+def _analyze(args: argparse.Namespace, drawing: Drawing) -> int:
+    """Read, print and report the bags ``args`` name; return the exit code."""
+    from ..analysis.bag import BagError, find_bags, read_run
     bags, others = find_bags(args.bags)
     if not bags:
         if len(others) == 1:
@@ -113,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out and runs:
         from ..analysis.report import write_report
         try:
-            written = write_report(runs, args.out, fmt=args.format or 'md')
+            written = write_report(runs, args.out, fmt=args.format or 'md', drawing=drawing)
         except OSError as exc:
             return fail('asrc_analyze', f'--out {args.out}: cannot write ({exc.strerror})')
         if not args.json:
