@@ -48,9 +48,14 @@ ROWS = {
 }
 
 
+BIN = Path(PY).parent
+
+
 def _env(tree: Path, domain: int) -> dict:
     return dict(os.environ, PYTHONPATH=str(tree), ROS_DOMAIN_ID=str(domain),
-                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                PATH=f'{BIN}{os.pathsep}{os.environ.get("PATH", "")}',
+                AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH') or sys.prefix)
 
 
 def _timed(argv: list[str], tree: Path, env: dict) -> float:
@@ -70,6 +75,7 @@ class _Torques:
 
     def __init__(self, domain: int) -> None:
         os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        import asrc_ros  # noqa: F401  (its DDS set-up, as the nodes': loopback alone)
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import Float64MultiArray
@@ -88,8 +94,9 @@ class _Torques:
 
     def time_launch(self, tree: Path, env: dict, timeout: float = 30.0) -> float:
         """Start the launch; return the seconds to the first torque; stop it."""
-        launch = ['ros2', 'launch', 'asrc_ros', 'asrc_sim.launch.py'] if tree == ROOT else \
-            ['ros2', 'launch', str(tree / 'launch' / 'asrc_sim.launch.py')]
+        ros2 = str(BIN / 'ros2')
+        launch = [ros2, 'launch', 'asrc_ros', 'asrc_sim.launch.py'] if tree == ROOT else \
+            [ros2, 'launch', str(tree / 'launch' / 'asrc_sim.launch.py')]
         self.first = None
         start = time.perf_counter()
         proc = subprocess.Popen(launch, cwd=tree, env=env, stdout=subprocess.DEVNULL,
@@ -158,6 +165,8 @@ def main() -> int:
     trees = {'now': ROOT}
     if not args.no_baseline:
         trees['base'] = _baseline(args.baseline, scratch)
+    if 'launch' in rows and not (BIN / 'ros2').exists():
+        ap.error(f'the launch row needs ros2 in {BIN}: ../shared/ros2cli/install {BIN.parent}')
     torques = _Torques(args.domain) if 'launch' in rows else None
     got: dict[tuple[str, str], list[float]] = {(r, t): [] for r in rows for t in trees}
     try:
