@@ -1,0 +1,486 @@
+"""
+The faults of issue 7, deterministically: the controller's session and the plant in simulated time.
+
+Each fault sequence of ``test_faults.py`` (which keeps, over real DDS, only what is about
+processes and DDS) is driven here through what ``asrc_controller`` does with each JointState
+(:class:`~asrc_ros.core.session.ControlSession`: ``on_message``, ``reset``, ``set_enabled``,
+``check_update``, ``update``) and what ``asrc_simulator`` does with each command (the plant
+of :func:`~asrc_ros.core.plants.make_plant` holding the last one, zero after
+``command_timeout``), in a Python loop on a simulated clock: a 27 s wait or a 14 s disable
+costs nothing, and every run gives the same floats. Two parts of the nodes are not in the
+core and are restated by :class:`Bench` (a few lines each): the controller's wall-clock
+watchdog (``sensor_timeout`` without a valid sample: zero torque) and the simulator's
+``command_timeout``.
+
+The assertions are those of the ROS tests: every torque (commanded and applied) finite and
+within ``torque_limit``, every adaptive gain finite and within its projection bound, every
+joint state finite; and, after the fault ends, normal tracking within RECOVER seconds: the
+RMS of ``||e||`` over the next WINDOW seconds at most twice its fault-free value.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from asrc_ros.core.config import check_value, load_params
+from asrc_ros.core.errors import AsrcError, ParameterError
+from asrc_ros.core.experiment import run
+from asrc_ros.core.laws import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
+from asrc_ros.core.plants import make_plant
+from asrc_ros.core.schema import NODES, validate
+from asrc_ros.core.session import ControlSession
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+RECOVER = 3.0          # seconds after a fault ends until tracking must be normal again
+WINDOW = 2.0           # seconds over which "normal" is judged
+NS = 1_000_000_000
+#: the simulator stamps with the wall clock: a run starts at some large, odd time
+EPOCH_NS = 1_718_000_000 * NS + 123_456_789
+
+
+def paper_params(law: str = 'asrc') -> dict:
+    """The parameters of both nodes for ``law`` on the paper's robot (config/*.yaml)."""
+    return load_params([CONFIG / 'pioneer3.yaml',
+                        CONFIG / f"{'asrc1' if law == 'asrc' else law}.yaml"])
+
+
+def _fault_free() -> float:
+    """RMS ||e|| of the fault-free paper run (headless, same code) over t in [2, 20] s."""
+    params = paper_params()
+    s = run(params['asrc_controller'], params['asrc_simulator'], 20.0).signals
+    e = s['norm_e'][s['t'] >= 2.0]
+    return float(np.sqrt(np.mean(e ** 2)))
+
+
+FAULT_FREE = _fault_free()
+BOUND = 2.0 * FAULT_FREE
+
+
+def joint_state(stamp_ns: int, q, w=None, names=('right_wheel_joint', 'left_wheel_joint')):
+    """A sensor_msgs/JointState as the session reads it (name, position, velocity, stamp)."""
+    sec, nanosec = divmod(stamp_ns, NS)
+    return SimpleNamespace(name=list(names), position=list(q),
+                           velocity=list(w) if w is not None else [], effort=[],
+                           header=SimpleNamespace(stamp=SimpleNamespace(sec=sec,
+                                                                        nanosec=nanosec)))
+
+
+class Bench:
+    """
+    Both nodes' logic on one simulated clock: the session as the controller node drives it,
+    the plant as the simulator steps it.
+
+    Each :meth:`tick` is one simulator period: the plant is measured and its JointState
+    delivered to the controller (unless it is stopped, when the newest one waits, as the
+    node's depth-1 reader keeps it), the controller answers (the command is on the wire at
+    once), its watchdog looks at the age of the last valid sample, and the plant steps one
+    period with the command it holds. Records, with their simulated times: every state the
+    controller publishes (a dict by signal name, with ``_stamp``), every command, every joint
+    state.
+    """
+
+    def __init__(self, params: dict, simulator: bool = True, sim_rate_hz: float | None = None):
+        self.ctrl_values = dict(params['asrc_controller'])
+        self.sim_values = dict(params['asrc_simulator'])
+        if sim_rate_hz is not None:
+            self.sim_values['rate_hz'] = sim_rate_hz
+        self.session = ControlSession(validate('asrc_controller', self.ctrl_values))
+        self.sim_config = validate('asrc_simulator', self.sim_values)
+        self.names = self.session.signal_names
+        s = self.session.config.session
+        self.n = s.n
+        self.units = s.command_units_per_nm
+        self.now = 0                            # simulated wall time [ns]
+        self.cmd = (0.0,) * self.n              # the simulator's last command [N m]
+        self.cmd_at: int | None = None
+        self.last_valid: int | None = None      # the controller's last valid sample
+        self.stale = False
+        self.stopped = False                    # the controller process SIGSTOPped
+        self.held = None                        # the newest sample its reader keeps
+        self.states: list[tuple[float, dict]] = []
+        self.torques: list[tuple[float, tuple[float, ...]]] = []
+        self.joints: list[tuple[float, list[float], list[float]]] = []
+        self.outcomes: list[str] = []
+        self.plant = None
+        self.faults = 0
+        if simulator:
+            self.start_simulator()
+
+    # -- the simulator ---------------------------------------------------------------------
+
+    @property
+    def sim_period_ns(self) -> int:
+        return int(round(NS / self.sim_config.node.rate_hz))
+
+    def start_simulator(self) -> None:
+        """A new simulator process: the plant at rest at q = 0, no command yet."""
+        if self.plant is not None:
+            self.faults += self.plant.faults
+        self.plant = make_plant(self.sim_config.plant)
+        self.cmd, self.cmd_at = (0.0,) * self.n, None
+
+    def kill_simulator(self) -> None:
+        """SIGKILL: the plant stops publishing at once."""
+        self.faults += self.plant.faults
+        self.plant = None
+
+    def _applied(self) -> tuple[float, ...]:
+        """The simulator's command: the last one, zero after command_timeout without one."""
+        timeout = int(round(self.sim_config.node.command_timeout * NS))
+        if self.cmd_at is None or self.now - self.cmd_at > timeout:
+            return (0.0,) * self.n
+        return self.cmd
+
+    # -- the controller node ---------------------------------------------------------------
+
+    def deliver(self, msg) -> str:
+        """One JointState arriving at the controller node (``_on_joint_state``)."""
+        if self.stopped:
+            self.held = msg                     # depth 1: the newest replaces the one held
+            return 'held'
+        reanchors = self.session.reanchors
+        out = self.session.on_message(msg)
+        self.outcomes.append(out.kind)
+        if out.kind == 'rejected':
+            return out.kind
+        self.last_valid, self.stale = self.now, False
+        if out.kind in ('repeat', 'disabled', 'command'):
+            self.send(out.tau)
+        if out.kind == 'command':
+            state = dict(zip(self.names, self.session.record(self.stale)))
+            state['_stamp'] = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+            state['_reanchored'] = self.session.reanchors != reanchors
+            self.states.append((self.now / NS, state))
+        return out.kind
+
+    def send(self, tau) -> None:
+        """A command on the wire, taken by the simulator (if one runs) at once."""
+        tau = tuple(float(x) for x in tau)
+        self.torques.append((self.now / NS, tau))
+        self.cmd, self.cmd_at = tau, self.now
+
+    def watchdog(self) -> None:
+        """The node's ``_on_watchdog``: no valid sample for sensor_timeout -> zero torque."""
+        if self.last_valid is None or self.stopped:
+            return                              # nothing commanded yet (or not running)
+        timeout = self.session.config.session.sensor_timeout
+        if self.now - self.last_valid > int(round(timeout * NS)):
+            self.stale = True
+            self.send((0.0,) * self.n)
+
+    def stop_controller(self) -> None:
+        """SIGSTOP: the controller takes nothing, sends nothing; its reader keeps the newest."""
+        self.stopped = True
+
+    def continue_controller(self) -> None:
+        """SIGCONT: the one sample held is taken first."""
+        self.stopped = False
+        held, self.held = self.held, None
+        if held is not None:
+            self.deliver(held)
+
+    # -- the loop --------------------------------------------------------------------------
+
+    def tick(self) -> None:
+        """One period of the simulator (of the controller when no simulator runs)."""
+        period = self.sim_period_ns if self.plant is not None else self.session.period_ns
+        if self.plant is not None:
+            q, w = self.plant.measure()
+            self.deliver(joint_state(EPOCH_NS + self.now, q, w))
+        self.watchdog()
+        if self.plant is not None:
+            tau = self._applied()
+            self.plant.step(tau, period / NS)
+            q, w = self.plant.measure()
+            self.joints.append((self.now / NS, list(q) + list(w), list(self.plant.tau_applied)))
+        self.now += period
+
+    def run(self, seconds: float) -> None:
+        """Run ``seconds`` of simulated time."""
+        end = self.now + int(round(seconds * NS))
+        while self.now < end:
+            self.tick()
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self.now / NS
+
+    def since(self, t0: float, t1: float = math.inf) -> list[dict]:
+        """Return the controller states published in ``[t0, t1)`` (simulated seconds)."""
+        return [s for t, s in self.states if t0 <= t < t1]
+
+    def rms_e(self, t0: float, t1: float) -> float:
+        """RMS of ``||e||`` over the states published in ``[t0, t1)``."""
+        window = self.since(t0, t1)
+        assert window, f'no controller state between {t0:.2f} and {t1:.2f}'
+        return math.sqrt(sum(s['norm_e'] ** 2 for s in window) / len(window))
+
+    # -- parameters ------------------------------------------------------------------------
+
+    def set_parameters(self, node: str, changes: dict) -> str:
+        """
+        A parameter change as the node takes it: '' if accepted, else the refusal's reason.
+
+        rclpy refuses a value of the wrong ROS type and a read-only parameter before the
+        node's callback (here: the core's statement of the ROS types, ``check_value``, and the
+        schema's read-only flag); the callback then validates the whole set as at start-up
+        (``validate``) and, for the controller, whether it may replace the running one
+        (``check_update``), for the simulator whether the plant takes it (``set_params``).
+        """
+        specs = {s.name: s for s in NODES[node]}
+        for name, value in changes.items():
+            spec = specs.get(name)
+            if spec is None:
+                return f'{name}: no such parameter'
+            reason = ros_type_refusal(spec, value)
+            if reason:
+                return reason
+            if spec.read_only:
+                return f'{name}: read-only'
+        return self.core_refusal(node, changes)
+
+    def core_refusal(self, node: str, changes: dict, apply: bool = True) -> str:
+        """The node's callback alone: '' if it takes ``changes`` (then applied), else why not."""
+        values = self.ctrl_values if node == 'asrc_controller' else self.sim_values
+        candidate = {**values, **changes}
+        try:
+            config = validate(node, candidate)
+            if node == 'asrc_controller':
+                self.session.check_update(config)
+            elif apply and self.plant is not None:
+                self.plant.set_params(config.plant)
+        except AsrcError as exc:
+            return str(exc)
+        if apply:
+            values.update(changes)
+            if node == 'asrc_controller':
+                self.session.update(config)
+            else:
+                self.sim_config = config
+        return ''
+
+
+def ros_type_refusal(spec, value) -> str:
+    """Why ROS refuses ``value`` for ``spec``'s declared type ('' if the type is right)."""
+    if isinstance(value, list) and not value and spec.kind.endswith('_array'):
+        return ''                               # an empty array of the declared type
+    try:
+        check_value(spec, value)
+    except ValueError as exc:
+        return str(exc)
+    return ''
+
+
+def assert_healthy(bench: Bench, gamma_max: float = GAMMA_MAX) -> None:
+    """Every torque and gain bounded and finite, every joint state finite, no plant fault."""
+    assert bench.states and bench.torques and bench.joints
+    for _, s in bench.states:
+        for label in ('r', 'l'):
+            tau = s[f'tau_{label}']
+            assert math.isfinite(tau) and abs(tau) <= TORQUE_LIMIT, (label, tau)
+        gains = [name for name in ('theta_hat_0', 'theta_hat_1', 'gamma', 'K') if name in s]
+        assert gains or 'integral_0' in s, list(s)          # each law records its own gains
+        for name, bound in (('theta_hat_0', THETA_HAT_MAX), ('theta_hat_1', THETA_HAT_MAX),
+                            ('gamma', gamma_max), ('K', K_MAX)):
+            if name in s:
+                assert math.isfinite(s[name]) and s[name] <= bound, (name, s[name])
+    for _, tau in bench.torques:                          # N m on the wire
+        assert all(math.isfinite(x) and abs(x) <= TORQUE_LIMIT_NM for x in tau), tau
+    for _, qw, effort in bench.joints:
+        assert all(map(math.isfinite, qw + effort)), (qw, effort)
+        assert all(abs(x) <= TORQUE_LIMIT_NM for x in effort), effort
+    assert bench.faults + (bench.plant.faults if bench.plant is not None else 0) == 0
+
+
+def assert_recovers(bench: Bench, t_end: float) -> float:
+    """Normal tracking RECOVER s after ``t_end``: RMS ||e|| over WINDOW s within BOUND."""
+    bench.run(max(0.0, t_end + RECOVER + WINDOW - bench.t))
+    rms = bench.rms_e(t_end + RECOVER, t_end + RECOVER + WINDOW)
+    assert rms <= BOUND, f'RMS |e| {rms:.3f} rad {RECOVER:g} s after the fault, ' \
+                         f'fault-free {FAULT_FREE:.3f}'
+    return rms
+
+
+# ----------------------------------------------------------------------------- the bench
+
+def test_fault_free_reference_is_the_paper_robot_tracking():
+    # the yardstick itself: the paper's robot settles to about 0.46 rad of wheel error
+    assert 0.3 < FAULT_FREE < 0.7
+
+
+def test_the_bench_without_a_fault_is_the_headless_run():
+    # the bench is the loop asrc_run runs (measure, answer, step): the same record, so any
+    # difference in the fault tests below is the fault's
+    params = paper_params()
+    bench = Bench(params)
+    bench.run(20.0)
+    ref = run(params['asrc_controller'], params['asrc_simulator'], 20.0, compiled=False).signals
+    got = np.array([s['norm_e'] for _, s in bench.states])
+    assert len(got) == len(ref['norm_e']) == 1000
+    np.testing.assert_allclose(got, ref['norm_e'], rtol=1e-12, atol=1e-12)
+    assert bench.states[0][1]['norm_e'] == pytest.approx(math.pi / 10 * math.sqrt(2))
+    assert bench.rms_e(2.0, 20.0) == pytest.approx(FAULT_FREE, rel=1e-6)
+    assert_healthy(bench)
+
+
+# ----------------------------------------------------------------------------- the table rows
+
+def test_reset_then_disabled_14_s_then_enabled_tracks_again():
+    params = paper_params()
+    bench = Bench(params)
+    bench.run(3.0)
+    before = bench.session.reanchors
+    bench.session.reset()                      # ~/reset
+    bench.tick()
+    # the adaptive state back at its initial values (the record shows the gains the command
+    # used, before its update): gamma(t0), theta_hat(t0) of config/asrc1.yaml
+    first = bench.states[-1][1]
+    assert (first['gamma'], first['theta_hat_0'], first['theta_hat_1']) == (20.0, 20.0, 20.0)
+    n = len(bench.states)
+    bench.session.set_enabled(False)           # ~/enable false: the node sends a zero at once
+    bench.send((0.0, 0.0))
+    t_off = bench.t
+    bench.run(14.0)
+    # disabled: zero torque answers every sample, nothing is stepped, the motors get zero
+    assert len(bench.states) == n
+    assert all(tau == (0.0, 0.0) for t, tau in bench.torques if t >= t_off)
+    assert all(abs(e[0]) < 1e-9 and abs(e[1]) < 1e-9 for t, _, e in bench.joints if t >= t_off)
+    assert bench.outcomes[-700:] == ['disabled'] * 700
+    bench.session.set_enabled(True)
+    t_on = bench.t
+    assert_recovers(bench, t_on)
+    assert_healthy(bench)
+    after = bench.since(t_on)
+    assert after[0]['_reanchored'] and bench.session.reanchors == before + 1
+    assert after[-1]['enabled'] == 1.0
+    # bumpless: the first command after the re-anchor is small, no jump to the limit
+    assert max(abs(s['tau_r']) + abs(s['tau_l']) for s in after[:5]) < 300.0   # of 2 x 900
+
+
+def test_simulator_killed_and_started_again_while_the_controller_runs():
+    bench = Bench(paper_params())
+    bench.run(3.0)
+    last_valid = bench.last_valid / NS
+    bench.kill_simulator()
+    t_kill = bench.t
+    bench.run(2.0)
+    # the watchdog zeroes the torque at its first look after sensor_timeout without a valid
+    # sample (a look every period), and goes on zeroing it: nothing else is sent meanwhile
+    timeout, period = 0.1, 0.02
+    sent = [(t, tau) for t, tau in bench.torques if t >= t_kill]
+    assert sent and all(tau == (0.0, 0.0) for _, tau in sent)
+    assert timeout < sent[0][0] - last_valid <= timeout + period + 1e-9
+    assert len(sent) == pytest.approx((bench.t - sent[0][0]) / period, abs=1)
+    assert bench.stale
+    bench.start_simulator()                    # the plant restarts at q = 0, the clock runs on
+    t_back = bench.t
+    assert_recovers(bench, t_back)
+    assert_healthy(bench)
+    after = bench.since(t_back)
+    assert after[0]['_reanchored'] and not bench.stale and after[0]['stale'] == 0.0
+    assert bench.session.reanchors == 1
+    assert 'after the last one' in bench.session.reason
+
+
+def test_controller_started_27_s_before_the_simulator():
+    params = paper_params()
+    bench = Bench(params, simulator=False)
+    bench.run(27.0)
+    assert not bench.torques                   # nothing to command yet, nothing sent
+    bench.start_simulator()
+    t_first = bench.t
+    bench.tick()
+    first = bench.states[0][1]
+    assert first['t'] == 0.0 and first['norm_e'] == pytest.approx(math.pi / 10 * math.sqrt(2))
+    assert_recovers(bench, t_first)
+    assert_healthy(bench)
+    # the first sample anchors the session: from then on, the fault-free run exactly
+    ref = run(params['asrc_controller'], params['asrc_simulator'], 5.0, compiled=False).signals
+    got = np.array([s['norm_e'] for s in bench.since(t_first)][:250])
+    np.testing.assert_allclose(got, ref['norm_e'], rtol=1e-12, atol=1e-12)
+
+
+def test_one_joint_state_stamped_far_in_the_future():
+    bench = Bench(paper_params())
+    bench.run(3.0)
+    before = bench.session.reanchors
+    far = (2 ** 31 - 1) * NS
+    q, w = bench.plant.measure()
+    t_bad = bench.t
+    assert bench.deliver(joint_state(far, q, w)) == 'command'
+    assert bench.states[-1][1]['_stamp'] == far and bench.states[-1][1]['_reanchored']
+    assert_recovers(bench, t_bad)
+    assert_healthy(bench)
+    after = bench.since(t_bad)
+    # the far stamp and the first sample after it (far before it: a restarted source)
+    # re-anchor; nothing is refused for good, every sample after it is answered
+    assert bench.session.reanchors == before + 2 and after[1]['_reanchored']
+    assert bench.session.rejected == 0
+    assert len(after) == 1 + 50 * (RECOVER + WINDOW)
+
+
+@pytest.mark.parametrize('delivered, span', [(1.0, 20.0), (0.3, 6.0)])
+def test_joint_states_faster_than_the_control_rate(delivered, span):
+    """The simulator at 5 kHz for ``span`` s, the controller at its 50 Hz.
+
+    ``delivered``: the share of the samples that reach the controller's callback (its reader
+    keeps the newest only: on a loaded host most are overwritten before it takes them).
+    """
+    bench = Bench(paper_params(), sim_rate_hz=5000.0)
+    rng = np.random.default_rng(3)
+    deliver = bench.deliver
+    bench.deliver = lambda msg: deliver(msg) if rng.random() < delivered else 'dropped'
+    bench.run(0.5)
+    t0 = bench.t
+    s0 = bench.states[-1][1]
+    bench.run(span)
+    s1 = bench.states[-1][1]
+    # the law integrates the true elapsed time: 20 s of adaptation in 20 s (not 830 s)
+    assert s1['t'] - s0['t'] == pytest.approx(span, abs=0.011)
+    # at most one law step per half period: the stamps it stepped on are >= T/2 = 10 ms
+    # apart, and the samples between them were skipped, not stepped
+    after = bench.since(t0)
+    gaps = [b['_stamp'] - a['_stamp'] for a, b in zip(after, after[1:])]
+    assert min(gaps) >= 10_000_000, sorted(gaps)[:5]
+    steps = len(after)
+    if delivered == 1.0:                       # every sample: a step exactly every 10 ms
+        assert set(gaps) == {10_000_000} and steps == 100 * span
+        assert s1['skipped_samples'] - s0['skipped_samples'] == 5000 * span - steps
+    assert s1['skipped_samples'] - s0['skipped_samples'] > 0
+    assert steps <= 2 * 50 * span * 1.1
+    assert bench.session.rejected == 0 and bench.session.reanchors == 0
+    assert bench.rms_e(t0 + span / 2, t0 + span) <= BOUND
+    assert_healthy(bench)
+
+
+def test_controller_stopped_for_a_second_acts_on_fresh_samples():
+    bench = Bench(paper_params())
+    bench.run(3.0)
+    gamma_before = bench.states[-1][1]['gamma']
+    before = bench.session.reanchors
+    held = bench.cmd
+    bench.stop_controller()                    # SIGSTOP
+    t_stop = bench.t
+    bench.run(1.0)
+    # nothing sent; the simulator holds the last command for command_timeout, then zero
+    assert not [t for t, _ in bench.torques if t >= t_stop]
+    applied = [(t, e) for t, _, e in bench.joints if t >= t_stop]
+    assert all(e == pytest.approx(list(held)) for t, e in applied if t <= t_stop + 0.2 - 0.02)
+    assert all(e == [0.0, 0.0] for t, e in applied if t > t_stop + 0.2)
+    t_cont = bench.t
+    bench.continue_controller()                # SIGCONT: the sample held is taken first
+    assert_recovers(bench, t_cont)
+    assert_healthy(bench)
+    after = bench.since(t_cont)
+    # only the newest sample is kept (not a backlog of 50): the one held is the only one
+    # older than the wake-up, and the second-long stamp gap re-anchors the session
+    stale = [s for s in after if s['_stamp'] < EPOCH_NS + t_cont * NS]
+    assert len(stale) == 1 and stale[0]['_stamp'] == EPOCH_NS + int(t_cont * NS) - 20_000_000
+    assert after[0]['_reanchored'] and bench.session.reanchors == before + 1
+    assert abs(after[1]['gamma'] - gamma_before) < 1.0
