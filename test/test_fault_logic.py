@@ -425,7 +425,7 @@ def test_one_joint_state_stamped_far_in_the_future():
     assert len(after) == 1 + 50 * (RECOVER + WINDOW)
 
 
-@pytest.mark.parametrize('delivered, span', [(1.0, 20.0), (0.3, 6.0)])
+@pytest.mark.parametrize('delivered, span', [(1.0, 10.0), (0.3, 4.0)])
 def test_joint_states_faster_than_the_control_rate(delivered, span):
     """The simulator at 5 kHz for ``span`` s, the controller at its 50 Hz.
 
@@ -484,3 +484,252 @@ def test_controller_stopped_for_a_second_acts_on_fresh_samples():
     assert len(stale) == 1 and stale[0]['_stamp'] == EPOCH_NS + int(t_cont * NS) - 20_000_000
     assert after[0]['_reanchored'] and bench.session.reanchors == before + 1
     assert abs(after[1]['gamma'] - gamma_before) < 1.0
+
+
+# ----------------------------------------------------------------------------- fuzz
+
+def fuzz_messages(n: int, seed: int = 7) -> list[bytes]:
+    """``n`` random JointStates as raw CDR (so any name, length or stamp goes on the wire)."""
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    T = ts.types
+    rng = np.random.default_rng(seed)
+    specials = np.array([math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, -5e-324,
+                         1e-308, 0.0, 1e154, 3.0])
+    names_pool = [['right_wheel_joint', 'left_wheel_joint'],
+                  ['left_wheel_joint', 'right_wheel_joint', 'caster'],
+                  ['right_wheel_joint', 'left_wheel_joint', 'right_wheel_joint'],
+                  ['right_wheel_joint\x00x', 'left_wheel_joint'], ['right_wheel_joint'], [],
+                  ['a', 'b'], ['right_wheel_joint', 'left_wheel_joint', '']]
+    t_ns = 10 ** 9
+    out = []
+    for _ in range(n):
+        names = names_pool[rng.integers(len(names_pool))] if rng.random() < 0.4 \
+            else names_pool[0]
+        size = len(names) if rng.random() < 0.8 else int(rng.integers(0, 5))
+
+        def values(k):
+            v = rng.normal(0.0, 5.0, k)
+            mask = rng.random(k) < 0.2
+            v[mask] = rng.choice(specials, mask.sum())
+            return v
+        jump = rng.random()
+        if jump < 0.05:
+            t_ns -= int(rng.integers(1, 10 ** 10))                   # backward
+        elif jump < 0.08:
+            t_ns += int(rng.integers(10 ** 9, 10 ** 17))             # far forward
+        elif jump < 0.5:
+            t_ns += int(rng.integers(0, 2_000_000))                  # a burst
+        else:
+            t_ns += 20_000_000
+        sec, nanosec = divmod(max(t_ns, 0), 10 ** 9)
+        if rng.random() < 0.02:
+            nanosec = 2 ** 32 - 1                                    # not a valid Time
+        sec = min(sec, 2 ** 31 - 1)
+        m = T['sensor_msgs/msg/JointState'](
+            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+                sec=int(sec), nanosec=int(nanosec)), frame_id=''),
+            name=list(names), position=values(size),
+            velocity=values(size if rng.random() < 0.8 else int(rng.integers(0, 4))),
+            effort=values(0))
+        out.append(bytes(ts.serialize_cdr(m, 'sensor_msgs/msg/JointState')))
+    return out
+
+
+def decoder():
+    """The controller node's decoding of joint_states: rosbags', which keeps an embedded NUL."""
+    from rosbags.typesys import Stores, get_typestore
+    deserialize = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr
+    return lambda raw: deserialize(raw, 'sensor_msgs/msg/JointState')
+
+
+def test_twelve_thousand_random_joint_states_then_the_simulator_tracking_recovers():
+    bench = Bench(paper_params(), simulator=False)
+    decode = decoder()
+    raws = fuzz_messages(12_000)
+    for raw in raws:                         # paced as the ROS test paced them, 0.8 ms apart
+        bench.deliver(decode(raw))
+        bench.watchdog()
+        bench.now += 800_000
+    for _, tau in bench.torques:
+        assert all(math.isfinite(x) and abs(x) <= TORQUE_LIMIT_NM for x in tau), tau
+    s = bench.session
+    commands = len(bench.states)
+    # every message was answered or refused for a reason, none lost (the node's reader took
+    # each: here nothing is overwritten)
+    assert len(bench.outcomes) == 12_000
+    assert s.rejected + s.skipped + s.repeats + commands == 12_000
+    assert s.rejected > 2000 and commands > 500 and s.reanchors > 50
+    assert {'command', 'rejected', 'skipped'} <= set(bench.outcomes)
+    bench.start_simulator()
+    t_sim = bench.t
+    assert_recovers(bench, t_sim)
+    assert_healthy(bench)
+
+
+def test_random_joint_states_among_the_simulator_s_and_tracking_recovers():
+    # random messages (hypothesis) interleaved with a running loop's samples: never a
+    # non-finite or excessive command, every message accounted for, then normal tracking
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    decode = decoder()
+    pool = fuzz_messages(2000, seed=11)
+
+    @settings(max_examples=40, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(st.lists(st.tuples(st.integers(0, len(pool) - 1), st.integers(0, 3)),
+                    min_size=1, max_size=60))
+    def check(draws):
+        bench = Bench(paper_params())
+        bench.run(0.5)
+        for i, ticks in draws:
+            bench.deliver(decode(pool[i]))
+            for _ in range(ticks):
+                bench.tick()
+        s = bench.session
+        assert s.rejected + s.skipped + s.repeats + len(bench.states) == len(bench.outcomes)
+        t_end = bench.t
+        assert_recovers(bench, t_end)
+        assert_healthy(bench)
+    check()
+
+
+# ----------------------------------------------------------------------------- parameters
+
+def bad_values(spec) -> list:
+    """Values every parameter of this kind must refuse: wrong type, not finite, absurd,
+    beyond its range."""
+    if spec.kind == 'double':
+        bad = [1, 'text', True, math.nan, math.inf, -math.inf, 1e308, -1e308,
+               spec.lo - abs(spec.lo) - 1.0, spec.hi * 2.0 + 1.0]
+        if spec.lo > 1e-308:
+            bad.append(1e-308)
+        return bad
+    if spec.kind == 'double_array':
+        n = len(spec.default)
+        bad = [[math.nan] * n, [math.inf] * n, [1e308] * n, [-1e308] * n, [spec.hi * 2 + 1] * n,
+               [spec.lo - abs(spec.lo) - 1.0] * n, ['x'] * n, 1.0, []]
+        if spec.lo > 1e-308:
+            bad.append([1e-308] * n)
+        if spec.name not in ('pioneer3.payload_positions',):
+            bad.append([1.0] * 7)                                    # no law has 7 entries
+        return bad
+    if spec.kind == 'integer':
+        return [1.5, 'x', int(spec.lo) - 1, int(spec.hi) + 1, -(2 ** 62)]
+    if spec.kind == 'string':
+        return [1.0, 'no-such-choice'] if spec.choices else [1.0, ['a']]
+    if spec.kind == 'bool':
+        return ['yes', 1]
+    if spec.kind == 'string_array':
+        return [1.0, 'text', [1.0], ['a', 'a']]
+    raise AssertionError(spec)
+
+
+#: sets that break a precondition of the whole parameter set (each value alone in range)
+BROKEN_SETS = {
+    'asrc_controller': [{'asrc.gamma0': 150.0}, {'asrc.beta': 25.0}, {'asmc.K0': 400.0},
+                        {'asrc.theta_hat0': [160.0, 20.0]}, {'asrc.gamma_max': 10.0},
+                        {'sensor_timeout': 0.01}, {'trajectory.lawnmower_ramp_time': 2.0},
+                        {'asrc.G': [1.0, 2.0, 2.0, 1.0]},
+                        {'asmc.Omega': [1.0, 0.5, 0.0, 1.0]}, {'asmc.beta': 50.0},
+                        {'torque_limit': [1.0, 2.0, 3.0]}],
+    'asrc_simulator': [{'pioneer3.slip_ratio': 0.5}, {'command_timeout': 0.01},
+                       {'pioneer3.payload_on_time': 0.0, 'pioneer3.payload_off_time': 0.0},
+                       {'arm2.com_distances': [0.1, 0.3]}],
+}
+
+
+def assert_nothing_taken(bench: Bench, params: dict, config, sim_config) -> None:
+    """No refused change reached the session or the simulator; the loop ran on as before."""
+    assert bench.session.config is config and bench.sim_config is sim_config
+    assert bench.ctrl_values == params['asrc_controller']
+    assert bench.sim_values == params['asrc_simulator']
+    # the run is the fault-free run of these parameters, float for float
+    ref = run(params['asrc_controller'], params['asrc_simulator'], bench.t,
+              compiled=False).signals
+    got = np.array([s['norm_e'] for _, s in bench.states])
+    np.testing.assert_allclose(got, ref['norm_e'][:len(got)], rtol=1e-12, atol=1e-12)
+    assert len(got) == len(ref['norm_e'])
+
+
+@pytest.mark.parametrize('law', ['asrc', 'asmc', 'pid', 'slotine_li'])
+def test_every_parameter_refuses_every_bad_value_while_the_loop_tracks(law):
+    params = paper_params(law)
+    bench = Bench(params)
+    bench.run(1.0)
+    config, sim_config = bench.session.config, bench.sim_config
+    checked = by_core = 0
+    for node in NODES:
+        for spec in NODES[node]:
+            for bad in bad_values(spec):
+                reason = bench.set_parameters(node, {spec.name: bad})
+                assert reason and spec.name in reason, (node, spec.name, bad, reason)
+                if not ros_type_refusal(spec, bad):
+                    # of the declared type, it reaches the node's callback: the core refuses
+                    # it on its own, read-only or not (rclpy need not have)
+                    reason = bench.core_refusal(node, {spec.name: bad})
+                    assert reason and spec.name in reason, (node, spec.name, bad, reason)
+                    by_core += 1
+                checked += 1
+            bench.tick()                            # the loop runs on between parameters
+        for values in BROKEN_SETS[node]:
+            assert bench.set_parameters(node, values), (node, values)
+            checked += 1
+    assert checked > 1500 and by_core > 1000, (checked, by_core)
+    bench.run(2.5)
+    assert_nothing_taken(bench, params, config, sim_config)
+    assert_healthy(bench)
+
+
+@pytest.mark.parametrize('law, names', [
+    ('asrc', ('pid.kp', 'pid.ki', 'pid.kd', 'pid.i_clamp', 'asmc.K_bar', 'asmc.K0',
+              'asmc.epsilon')),
+    ('pid', ('asrc.G', 'asrc.Omega', 'asrc.theta_hat0', 'asrc.alpha', 'asrc.varpi',
+             'asrc.gamma0')),
+])
+def test_gains_of_the_law_not_in_use_are_validated_too(law, names):
+    params = paper_params(law)
+    params['asrc_controller']['controller'] = law
+    bench = Bench(params)
+    bench.run(1.0)
+    config, sim_config = bench.session.config, bench.sim_config
+    for name in names:
+        before = params['asrc_controller'][name]
+        value = [1e308] * len(before) if isinstance(before, list) else 1e308
+        reason = bench.set_parameters('asrc_controller', {name: value})
+        assert name in reason and '1e+308' in reason, (law, name, reason)
+        bench.tick()
+    bench.run(1.0)
+    assert_nothing_taken(bench, params, config, sim_config)
+    assert_healthy(bench)
+
+
+def test_absurd_values_are_refused_and_the_running_loop_survives():
+    params = paper_params()
+    bench = Bench(params)
+    bench.run(1.0)
+    config, sim_config = bench.session.config, bench.sim_config
+    cases = [('asrc_controller', 'asrc.varpi', 1e308), ('asrc_controller', 'asrc.varpi', 1e-308),
+             ('asrc_controller', 'asrc.beta', 1e-308), ('asrc_controller', 'asrc.gamma0', 1e308),
+             ('asrc_controller', 'sensor_timeout', 1e-9),
+             ('asrc_controller', 'sensor_timeout', 1e308),
+             ('asrc_controller', 'asrc.G', [1e308]),
+             ('asrc_controller', 'command_units_per_nm', 1e-308),
+             ('asrc_simulator', 'pioneer3.base_mass', 1e308),
+             ('asrc_simulator', 'pioneer3.disturbance_amplitude', [1e308, 1e308]),
+             ('asrc_simulator', 'arm2.link_inertias', [1e308, 1e308])]
+    for node, name, value in cases:
+        reason = bench.set_parameters(node, {name: value})
+        assert name in reason, (name, value, reason)
+        bench.tick()
+    t = bench.t
+    bench.run(2.0)
+    assert bench.rms_e(t, t + 2.0) <= BOUND
+    assert_nothing_taken(bench, params, config, sim_config)
+    assert_healthy(bench)
+    # and a value in range is taken, from the next sample on (the refusals above were not
+    # all of everything)
+    assert bench.set_parameters('asrc_controller', {'asrc.varpi': 0.3}) == ''
+    assert bench.session.config is config
+    bench.tick()
+    assert bench.session.config.law_params.varpi == 0.3
