@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from asrc_ros.core.config import check_value, load_params
-from asrc_ros.core.errors import AsrcError, ParameterError
+from asrc_ros.core.errors import AsrcError
 from asrc_ros.core.experiment import run
 from asrc_ros.core.laws import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
 from asrc_ros.core.plants import make_plant
