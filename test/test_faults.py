@@ -133,6 +133,17 @@ def test_controller_stopped_for_a_second_acts_on_fresh_samples(ros):
     assert abs(after[len(stale)]['gamma'] - gamma_before) < 1.0
 
 
+def answered(ros, loop: Loop, pub) -> None:
+    """Send valid samples, stamped now on, until the controller answers one."""
+    t0 = t_ns = time.time_ns()                 # later than any of the fuzz's stamps
+    deadline = time.monotonic() + START
+    while not any(s['_stamp'] >= t0 * 1e-9 for _, s in loop.states):
+        assert time.monotonic() < deadline, 'no answer to a valid sample'
+        pub.publish(joint_state(t_ns))
+        t_ns += 20_000_000
+        ros.spin_for(0.02)
+
+
 def test_random_joint_states_over_dds_leave_the_controller_answering(ros):
     # the wiring of the fuzz: raw CDR (any name, even one with a NUL, any length or stamp)
     # through the node's reader and decoder; test_fault_logic sends 12,000 through the
@@ -141,24 +152,20 @@ def test_random_joint_states_over_dds_leave_the_controller_answering(ros):
     loop.start_controller()
     pub = ros.node.create_publisher(JointState, 'joint_states', 10)
     ros.spin_until(lambda: pub.get_subscription_count() >= 1, START, 'the controller')
+    answered(ros, loop, pub)                   # commanding (its writers matched) before the fuzz
+    n0, r0 = len(loop.states), loop.states[-1][1]['rejected_samples']
     for raw in fuzz_messages(300):             # paced: the controller keeps the newest
         pub.publish(raw)
         ros.spin_for(0.002)
-    t0 = t_ns = time.time_ns()                 # later than any of the fuzz's stamps
-    deadline = time.monotonic() + START
-    while not any(s['_stamp'] >= t0 * 1e-9 for _, s in loop.states):
-        assert time.monotonic() < deadline, 'no answer to a valid sample after the fuzz'
-        pub.publish(joint_state(t_ns))
-        t_ns += 20_000_000
-        ros.spin_for(0.02)
+    answered(ros, loop, pub)                   # and still answering after it
     assert loop.ctrl.poll() is None
     for _, tau in loop.torques:
         assert all(math.isfinite(x) and abs(x) <= TORQUE_LIMIT_NM for x in tau), tau
     for _, s in loop.states:
         assert math.isfinite(s['tau_r']) and math.isfinite(s['tau_l']), s
-    last = loop.states[-1][1]
-    assert last['rejected_samples'] > 10 and len(loop.states) > 10, \
-        (last['rejected_samples'], len(loop.states))
+    # the fuzz reached the session: some of it refused, some of it answered
+    rejected, commands = loop.states[-1][1]['rejected_samples'] - r0, len(loop.states) - n0
+    assert rejected > 10 and commands > 10, (rejected, commands)
 
 
 # ----------------------------------------------------------------------------- parameters
