@@ -9,7 +9,8 @@
   UDP socket, listening or sending, is bound to it). Discovery: unicast to and from 127.0.0.1,
   no multicast (an explicit metatraffic unicast locator leaves out the default multicast
   one), the initial peers 127.0.0.1 on the ports of participants 0-31 of the domain, as
-  rmw_fastrtps's LOCALHOST does (maxInitialPeersRange 32). User data: the transports' default
+  rmw_fastrtps's LOCALHOST does (maxInitialPeersRange 32), each participant announcing
+  itself every 0.25 s. User data: the transports' default
   locators, shared memory and 127.0.0.1. Processes with rmw_fastrtps's own LOCALHOST, or the
   default SUBNET, on this machine still find these: they send to 127.0.0.1 too.
 -->
@@ -37,6 +38,14 @@
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
+          <discovery_config>
+            <!-- a participant that joins is answered at the others' next announcement:
+                 every 0.25 s, not Fast DDS's 3 s (a node's topics were seen 2.2 s late) -->
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>250000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator>
               <udpv4>
