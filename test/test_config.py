@@ -192,6 +192,18 @@ def test_every_parameter_refuses_what_is_out_of_its_range_by_name(node):
 
 
 @pytest.mark.parametrize('node', sorted(schema.NODES))
+def test_a_value_of_another_kind_is_refused_by_name_never_a_type_error(node):
+    # validate's other callers (a what-if, a sweep) are not behind rclpy's type check
+    others = {'double': 'x', 'integer': 'x', 'bool': 'x', 'string': 1.0, 'string_array': 1.0,
+              'double_array': 'x', 'integer_array': 'x'}
+    for spec in schema.NODES[node]:
+        if spec.kind in others:
+            with pytest.raises(ParameterError) as info:
+                schema.validate(node, {spec.name: others[spec.kind]})
+            assert info.value.name == spec.name, (spec.name, str(info.value))
+
+
+@pytest.mark.parametrize('node', sorted(schema.NODES))
 def test_every_default_is_normalized_to_its_kind(node):
     """Arrays become tuples of floats, doubles floats, whatever the file wrote (a list, an int)."""
     from dataclasses import fields, is_dataclass

@@ -269,7 +269,7 @@ def validate_fields(obj) -> None:
             if spec.choices and value not in spec.choices:
                 raise ParameterError(name, value, f'must be one of {list(spec.choices)}')
         elif spec.kind == 'string_array':
-            if isinstance(value, str) or not all(isinstance(v, str) for v in value):
+            if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
                 raise ParameterError(name, value, 'must be a list of strings')
             value = tuple(value)
         elif spec.kind == 'bool':
