@@ -32,6 +32,7 @@ class Drawing:
 
     def __init__(self, processes: int = 2) -> None:
         self._pool: ProcessPoolExecutor | None = None
+        self._queued = 0
         if processes > 0 and 'fork' in multiprocessing.get_all_start_methods():
             self._pool = ProcessPoolExecutor(processes, initializer=_warm,
                                              mp_context=multiprocessing.get_context('fork'))
@@ -41,16 +42,21 @@ class Drawing:
     def draw(self, fn: Callable[..., Any], *args: Any) -> Future:
         """Queue ``fn(*args)``; return the future of its result."""
         if self._pool is not None:
+            self._queued += 1
             return self._pool.submit(fn, *args)
         done: Future = Future()
         done.set_result(fn(*args))
         return done
 
     def close(self) -> None:
-        """Wait for the figures queued, then stop the workers."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        """Wait for the figures queued, then stop the workers (at once if none was)."""
+        if self._pool is None:
+            return
+        if not self._queued:            # an error or Ctrl-C: no wait for matplotlib's import
+            for proc in list(getattr(self._pool, '_processes', {}).values()):
+                proc.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = None
 
     def __enter__(self) -> Drawing:
         return self

@@ -25,9 +25,9 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
-import yaml
 
 from . import contract as c
+from .core.config import safe_dump
 from .core.errors import AsrcError
 from .core.experiment import ExperimentResult, result_from_arrays, settling_band
 from .core.odometry import yaw_from_quaternion
@@ -43,7 +43,7 @@ TRUTH = '/' + c.GROUND_TRUTH.name
 def write_params(params: dict, path: Path) -> None:
     """``node -> {name: value}`` as a ROS 2 parameter file."""
     doc = {node: {'ros__parameters': values} for node, values in params.items()}
-    path.write_text(yaml.safe_dump(doc, sort_keys=True))
+    path.write_text(safe_dump(doc, sort_keys=True))
 
 
 def spawn(module: str, params_file: Path, extra: Sequence[str], env: dict, log,

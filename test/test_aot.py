@@ -2,6 +2,9 @@
 
 import json
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -112,3 +115,25 @@ def test_a_kernel_builds_loads_and_answers_as_its_python(tmp_path, monkeypatch):
     monkeypatch.setenv('ASRC_AOT', '1')
     twin = aot.load(kernel, lambda: pytest.fail('the twin takes floats'))
     assert twin(3.0, 4.0) == _hyp(3.0, 4.0) == 6.0
+
+
+def test_a_paper_run_and_a_simulated_minute_never_leave_the_twins():
+    # a call of types the twin was not built for imports numba and compiles mid-run (the
+    # payload's first switch did, at t = 5 s: a lockstep simulator then missed its timeout)
+    code = '''
+import sys
+from asrc_ros.core.experiment import run
+from asrc_ros.core.plants import make_plant
+from asrc_ros.core.schema import defaults, validate
+sim = defaults('asrc_simulator')
+run({**defaults('asrc_controller'), 'controller': 'asrc'}, sim, 60.0)
+plant = make_plant(validate('asrc_simulator', sim).plant)
+for _ in range(3000):
+    plant.step([0.5, 0.4], 0.02)
+print('numba' in sys.modules)
+'''
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE':
+                                            'LOCALHOST'})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == 'False'

@@ -234,11 +234,9 @@ def test_bad_parameters_over_the_parameter_services_are_refused_and_the_loop_tra
      'asrc_simulator: error: --params-file /nonexistent/missing.yaml: cannot read (No such '
      'file or directory)'),
     ('asrc_ros.nodes.controller', ['--params-file', '{bad}'],
-     "asrc_controller: error: --params-file {bad}: malformed YAML at line 3: expected ',' or "
-     "']', but got '<stream end>'"),
+     "asrc_controller: error: --params-file {bad}: malformed YAML at line 3: "),
     ('asrc_ros.nodes.simulator', ['--params-file', '{bad}'],
-     "asrc_simulator: error: --params-file {bad}: malformed YAML at line 3: expected ',' or "
-     "']', but got '<stream end>'"),
+     "asrc_simulator: error: --params-file {bad}: malformed YAML at line 3: "),
     ('asrc_ros.nodes.controller', ['-p', 'asrc.varpi:=0.5', '-r'],
      'asrc_controller: error: invalid ROS arguments: Failed to parse ROS arguments: '),
 ])
@@ -254,6 +252,8 @@ def test_a_bad_start_up_is_one_line_and_exit_2(tmp_path, module, args, message):
     assert proc.returncode == 2, proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert proc.stderr.strip().startswith(message), proc.stderr
+    if 'malformed' in message:                  # the parser's own words (libyaml's or PyYAML's)
+        assert "expected ',' or ']'" in proc.stderr, proc.stderr
 
 
 def test_asrc_run_memory_is_its_record_alone_and_what_cannot_fit_is_refused(tmp_path, capsys):

@@ -16,10 +16,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .. import contract as c
 from ..contract import PARAMETERS_KEY, stamp_label
+from ..core.config import safe_dump
 from ..core.experiment import ExperimentResult, joint_labels
 from ..core.plant import PlantParams
 from .bag import STATE_TOPIC, TRUTH_TOPIC
@@ -56,7 +56,7 @@ def write_run_bag(result: ExperimentResult, params: dict[str, dict[str, Any]], b
     writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
     if compression == 'zstd':
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-    writer.set_custom_data(PARAMETERS_KEY, yaml.safe_dump(
+    writer.set_custom_data(PARAMETERS_KEY, safe_dump(
         {node: {'ros__parameters': v} for node, v in params.items()}, sort_keys=True))
     writer.open()
 

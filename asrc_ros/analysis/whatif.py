@@ -228,21 +228,21 @@ def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
     The what-if controller, and the simulator the run was recorded with (else the one of
     ``params``).
     """
-    import yaml
+    from ..core.config import safe_dump
 
     try:
         sim = recorded_params(read_metadata(bag)).get('asrc_simulator')
     except BagError:
         sim = None
-    return yaml.safe_dump({'asrc_controller': {'ros__parameters': params['asrc_controller']},
-                           'asrc_simulator': {'ros__parameters':
-                                              sim or params.get('asrc_simulator', {})}},
-                          sort_keys=True)
+    return safe_dump({'asrc_controller': {'ros__parameters': params['asrc_controller']},
+                      'asrc_simulator': {'ros__parameters':
+                                         sim or params.get('asrc_simulator', {})}},
+                     sort_keys=True)
 
 
 def _replay(reader, session: ControlSession, topics: Topics, out: Path,
             note: dict[str, Any], parameters: str) -> Summary:
-    import yaml
+    from ..core.config import safe_dump
     from rosbags.rosbag2 import ReaderError
 
     copied = [conn for conn in reader.connections if conn.topic in (topics.joints,
@@ -255,7 +255,7 @@ def _replay(reader, session: ControlSession, topics: Topics, out: Path,
     units = session.config.session.command_units_per_nm
     tau_at = tau_columns(session.signal_names)
     try:
-        bag.writer.set_custom_data(WHATIF_KEY, yaml.safe_dump(
+        bag.writer.set_custom_data(WHATIF_KEY, safe_dump(
             {**note, 'source': str(reader.paths[0])}, sort_keys=False))
         bag.writer.set_custom_data(c.PARAMETERS_KEY, parameters)   # asrc_analyze reads it
         for conn, t_ns, raw in reader.messages(connections=copied + recorded):

@@ -32,6 +32,7 @@ from typing import Sequence
 
 from ..core.errors import AsrcError
 from ..core.plants import DEFAULT_PLANT
+from ..drawing import Drawing
 from ..sweep.execute import Executor, default_workers
 from ..sweep.plan import Axis, Perturbation, Range, SweepPlan
 from ..sweep.remote import connection_security, parse_scheduler
@@ -151,6 +152,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail(PROG, f'--bound {args.bound:g}: must be > 0')
     if not args.scheduler_timeout > 0.0:
         return fail(PROG, f'--scheduler-timeout {args.scheduler_timeout:g}: must be > 0')
+    # the figures' workers fork now and import matplotlib while the sweep runs
+    with Drawing(2 if args.out else 0) as drawing:
+        return _sweep(args, argv, workers, drawing)
+
+
+def _sweep(args: argparse.Namespace, argv: Sequence[str] | None, workers: int,
+           drawing: Drawing) -> int:
+    """Plan, run and write the sweep ``args`` describe; return the exit code."""
     security, scheduler = None, None
     try:
         if args.scheduler is not None:
@@ -222,7 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         command = shlex.join(['asrc_sweep', *(sys.argv[1:] if argv is None else argv)])
         summary = finish(store, plan, total, args.format, figures=bool(args.out),
-                         tuning=tuning, title=args.title, command=command)
+                         tuning=tuning, title=args.title, command=command, drawing=drawing)
     except AsrcError as exc:
         return fail(PROG, str(exc))
     except KeyboardInterrupt:            # the runs are kept in parts/; the files are atomic

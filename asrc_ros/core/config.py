@@ -54,9 +54,22 @@ def safe_load(text: str) -> Any:
     return yaml.load(text, Loader=_LOADER)
 
 
+class _Dumper(getattr(yaml, 'CSafeDumper', yaml.SafeDumper)):
+    """A safe dumper that writes a value used twice twice: rcl's parser refuses aliases."""
+
+    def ignore_aliases(self, data) -> bool:
+        """Never an anchor and an alias."""
+        return True
+
+
+def safe_dump(data: Any, **options) -> str:
+    """Return ``data`` as YAML, as :func:`yaml.safe_dump`, without anchors (rcl reads it)."""
+    return yaml.dump(data, Dumper=_Dumper, **options)
+
+
 __all__ = ['config_dirs', 'config_path', 'load_params', 'apply_override', 'resolve_name',
            'check_value', 'upgrade', 'legacy_names', 'flatten', 'unknown_name',
-           'LegacyParameterWarning', 'safe_load']
+           'LegacyParameterWarning', 'safe_load', 'safe_dump']
 
 
 class LegacyParameterWarning(UserWarning):

@@ -650,7 +650,9 @@ class Pioneer3:
             states[-1][S_END] = self._next_switch
             self._switch_payload()
             states.append(self._payload_state())
-        return np.array(states).T.reshape(1, N_SCHED, len(states))
+        # C-contiguous, as the kernel was compiled for: a transposed view is another type to
+        # numba (a compile mid-run, at the first switch) and no type of the built twin
+        return np.ascontiguousarray(np.array(states).T.reshape(1, N_SCHED, len(states)))
 
     def _payload_state(self) -> list[float]:
         """Return the payload state's entries of a schedule (rows ``S_*``), lasting for ever."""

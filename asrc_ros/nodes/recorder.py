@@ -307,11 +307,11 @@ class ParameterSnapshot:
 
     def as_yaml(self) -> str:
         """Return a ROS 2 parameter file of what was fetched ('' if nothing)."""
-        import yaml
+        from ..core.config import safe_dump
         if not self.values:
             return ''
-        return yaml.safe_dump({name: {'ros__parameters': values}
-                               for name, values in self.values.items()}, sort_keys=True)
+        return safe_dump({name: {'ros__parameters': values}
+                          for name, values in self.values.items()}, sort_keys=True)
 
 
 def main(args=None) -> int:

@@ -10,21 +10,25 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt     # noqa: E402  (after the backend)
-import numpy as np                  # noqa: E402
-
-from .report import label, pareto_front   # noqa: E402
+from .report import label, pareto_front
 
 __all__ = ['heatmaps', 'bands', 'distribution', 'pareto', 'draw_all']
+
+
+def _plt():
+    """Return pyplot on Agg, imported at the first figure (a Drawing's workers import it)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
 
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _plt().close(fig)
     return path
 
 
@@ -39,6 +43,7 @@ def heatmaps(rows: Sequence[dict], axes: Sequence[str], metric: str, out: Path) 
         return None
     xs = sorted({r[ax_x] for r in ok})
     ys = sorted({r[ax_y] for r in ok})
+    plt = _plt()
     fig, panels = plt.subplots(1, len(laws), figsize=(4.6 * len(laws), 3.8), squeeze=False)
     for panel, law in zip(panels[0], laws):
         grid = np.full((len(ys), len(xs)), np.nan)
@@ -71,6 +76,7 @@ def bands(rows: Sequence[dict], series: dict[int, dict], out: Path,
     laws = sorted({label(r) for r in rows if r['run'] in series})
     if not laws:
         return None
+    plt = _plt()
     fig, (ax_e, ax_t) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     colors = plt.rcParams['axes.prop_cycle'].by_key()['color']
     for color, law in zip(colors * 4, laws):
@@ -97,6 +103,7 @@ def distribution(rows: Sequence[dict], metric: str, out: Path) -> Path | None:
     laws = sorted({label(r) for r in ok})
     if not laws:
         return None
+    plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3.8))
     data = [np.asarray([r[metric] for r in ok if label(r) == law]) for law in laws]
     ax.violinplot(data, showmedians=True)
@@ -116,6 +123,7 @@ def pareto(rows: Sequence[dict], metric: str, out: Path) -> Path | None:
         return None
     pts = np.array([[r[metric], r['rms_tau']] for r in ok])
     front = pareto_front(pts)
+    plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     laws = sorted({label(r) for r in ok})
     markers = 'os^Dv<>'
@@ -140,9 +148,11 @@ def pareto(rows: Sequence[dict], metric: str, out: Path) -> Path | None:
 
 
 def draw_all(rows: Sequence[dict], series: dict[int, dict], axes: Sequence[str], metric: str,
-             out: Path) -> list[Path]:
-    """Draw every figure that applies; return the files written."""
+             out: Path, drawing=None) -> list[Path]:
+    """Draw every figure that applies (by ``drawing``'s workers if given); return the files."""
+    from ..drawing import Drawing
+    draw = (drawing or Drawing(0)).draw
     error_label = 'E_p [m]' if metric == 'rms_ep_m' else '||e|| [rad]'
-    made = [heatmaps(rows, axes, metric, out), bands(rows, series, out, error_label),
-            distribution(rows, metric, out), pareto(rows, metric, out)]
-    return [p for p in made if p is not None]
+    made = [draw(heatmaps, rows, axes, metric, out), draw(bands, rows, series, out, error_label),
+            draw(distribution, rows, metric, out), draw(pareto, rows, metric, out)]
+    return [p for p in (m.result() for m in made) if p is not None]

@@ -51,8 +51,12 @@ def preflight(plan: SweepPlan) -> None:
 
 def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
            figures: bool, tuning: list | None = None, title: str = 'Sweep report',
-           command: str = '') -> dict:
-    """Write the table, the series, the summary, the report and (``figures``) the pictures."""
+           command: str = '', drawing=None) -> dict:
+    """
+    Write the table, the series, the summary, the report and (``figures``) the pictures.
+
+    The pictures are drawn by ``drawing`` (a :class:`~asrc_ros.drawing.Drawing`), else here.
+    """
     rows = store.rows()
     table = store.write_table(rows, fmt)
     series = store.series()
@@ -68,7 +72,7 @@ def finish(store: SweepStore, plan: SweepPlan, planned: int, fmt: str,
     if figures and rows:
         from .figures import draw_all
         drawn = draw_all(rows, series, [a.name for a in plan.axes], summary['metric'],
-                         store.root)
+                         store.root, drawing)
         summary['figures'] = [p.name for p in drawn]
     store.write_json('summary.json', summary)
     (store.root / 'report.md').write_text(report.markdown(summary, title))
