@@ -311,6 +311,11 @@ def kilohertz(args):
         print(f'  the host\'s floor, a bare time.sleep loop at {args.khz_rate:g} Hz in a process '
               f'of the same scheduling, {args.khz_floor_seconds:g} s before and after: '
               f'{before:.3f} % and {after:.3f} % of its ticks more than half a period late')
+        floor_pct = 0.5 * (before + after)
+        late_pct = 100 * overrun / max(1, periods)
+        print('  late ticks against the host\'s floor: '
+              + (f'{late_pct / floor_pct:.2f}x ({late_pct:.3f} % against {floor_pct:.3f} %)'
+                 if floor_pct > 0 else f'{late_pct:.3f} % against a floor of 0 (no ratio)'))
 
 
 def floor(args, quiet: bool = False) -> float:

@@ -228,6 +228,11 @@ def main() -> None:
           f'ceiling in the same rounds, two plain processes (no Dask) against one: '
           f'{median(ceiling):.2f}x (rounds {", ".join(f"{r:.2f}" for r in ceiling)}; one '
           f'alone {median(walls["alone"]):.2f} s)')
+    # the figure that this host can show: two workers as a share of its own two-process
+    # ceiling, round by round (its vCPUs slow each other, and its speed drifts)
+    share = [a / b for a, b in zip(speedup, ceiling)]
+    print(f'   2 workers against the host\'s ceiling: {100 * median(share):.0f} % (rounds '
+          f'{", ".join(f"{100 * r:.0f}" for r in share)} %)')
 
     plan = SweepPlan(params_files=('asrc1',), draws=250, perturb=PERTURB, seed=2)
     data, parts = plan.to_dict(), chunks(plan.runs(), 50)     # as a worker gets them

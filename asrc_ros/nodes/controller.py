@@ -274,7 +274,9 @@ class AsrcController(SchemaNames, LifecycleNode):
         """Return the node of a best-effort joint_states writer the graph shows ('': none)."""
         from rclpy.qos import ReliabilityPolicy
         for info in self.get_publishers_info_by_topic(self._js_topic):
-            if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT:
+            # an endpoint whose node the graph does not name yet is named at the next look
+            if info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT and \
+                    info.node_name != UNKNOWN:
                 return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
         return ''
 
