@@ -163,6 +163,11 @@ def main(kernels: list, warm: Callable[[], object], force: bool = False) -> int:
             skipped.append(kernel.py.__name__)
         else:
             built.append(kernel)
+    for kernel in built:                # the twins of the sources before: never loaded again
+        path = path_of(kernel)
+        for old in path.parent.glob(f'{_module_name(kernel)}_*'):
+            if old.name.split('.')[0] != path.name.split('.')[0]:
+                old.unlink(missing_ok=True)
     print(f'asrc_ros: {len(built)} kernels built ahead of time, {len(kept)} current'
           + (f', {", ".join(skipped)} left to numba (argument types pycc cannot take)'
              if skipped else ''))

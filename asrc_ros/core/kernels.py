@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import inspect
 import os
 import types
 from typing import Callable, Sequence
@@ -52,6 +51,7 @@ class Kernel:
         self.outline = tuple(outline)   #: helpers compiled as functions, not inlined
         self.warm = warm            #: arguments of a call that compiles it (types as in use)
         self._fn: Callable | None = None
+        self._key: str | None = None
         Kernel.instances.append(self)
 
     def ready(self) -> Callable:
@@ -78,14 +78,18 @@ class Kernel:
 
     @property
     def key(self) -> str:
-        """The hash of the sources and constants the kernel compiles (it names the cache)."""
-        fns = (self.py, *self.helpers)
-        text = ''.join(inspect.getsource(f) for f in fns)
-        # and the module constants they read (numba compiles their values in)
-        text += repr(sorted({(n, v) for f in fns for n in f.__code__.co_names
-                             if isinstance(v := f.__globals__.get(n), (int, float, bool))}))
-        text += 'inlined except ' + repr([f.__name__ for f in self.outline])   # how it compiles
-        return hashlib.sha1(text.encode()).hexdigest()[:12]
+        """The hash of the code and constants the kernel compiles (it names the cache)."""
+        if self._key is None:
+            fns = (self.py, *self.helpers)
+            # the bytecode, not the source: as exact, without reading and tokenizing the files
+            # (a comment's edit keeps the twin)
+            text = ''.join(_code_text(f.__code__) + repr(f.__defaults__) for f in fns)
+            # and the module constants they read (numba compiles their values in)
+            text += repr(sorted({(n, v) for f in fns for n in f.__code__.co_names
+                                 if isinstance(v := f.__globals__.get(n), (int, float, bool))}))
+            text += 'inlined except ' + repr([f.__name__ for f in self.outline])  # how it compiles
+            self._key = hashlib.sha1(text.encode()).hexdigest()[:12]
+        return self._key
 
     def _compile(self) -> Callable:
         import numba
@@ -108,6 +112,12 @@ class Kernel:
     def __call__(self, *args):
         """Call the kernel."""
         return (self._fn or self.ready())(*args)
+
+
+def _code_text(code: types.CodeType) -> str:
+    """Return what the code object ``code`` computes, as text: its bytecode, names, constants."""
+    consts = (_code_text(c) if isinstance(c, types.CodeType) else repr(c) for c in code.co_consts)
+    return '|'.join((code.co_code.hex(), repr(code.co_names), repr(code.co_varnames), *consts))
 
 
 def _rebind(fn: Callable, glob: dict, key: str) -> Callable:
