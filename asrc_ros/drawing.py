@@ -11,7 +11,9 @@ each figure is drawn at once in this process.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
 import signal
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any, Callable
@@ -19,9 +21,15 @@ from typing import Any, Callable
 __all__ = ['Drawing']
 
 
-def _warm() -> None:
-    """Start a worker: Ctrl-C is the command's to handle, matplotlib imported now."""
+def _warm(parent: int) -> None:
+    """Start a worker: it ends with the command; Ctrl-C is the command's; matplotlib now."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:                                # Linux: killed when the command dies, even by SIGKILL
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:          # the command died before the line above ran
+        os._exit(0)
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot  # noqa: F401
@@ -35,6 +43,7 @@ class Drawing:
         self._queued = 0
         if processes > 0 and 'fork' in multiprocessing.get_all_start_methods():
             self._pool = ProcessPoolExecutor(processes, initializer=_warm,
+                                             initargs=(os.getpid(),),
                                              mp_context=multiprocessing.get_context('fork'))
             for _ in range(processes):
                 self._pool.submit(int)          # one task each: every worker forks now

@@ -96,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.format and not args.out:
         return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
     # the figures' workers fork now, importing matplotlib while the bags are read
-    with Drawing() if args.out else Drawing(0) as drawing:
+    with Drawing(2) if args.out else Drawing(0) as drawing:
         return _analyze(args, drawing)
 
 
