@@ -277,10 +277,10 @@ def ros_type_refusal(spec, value) -> str:
     return ''
 
 
-def assert_healthy(bench: Bench, gamma_max: float = GAMMA_MAX) -> None:
-    """Every torque and gain bounded and finite, every joint state finite, no plant fault."""
-    assert bench.states and bench.torques and bench.joints
-    for _, s in bench.states:
+def assert_bounded(states, torques, joints, gamma_max: float = GAMMA_MAX) -> None:
+    """Every torque and gain bounded and finite, every joint state finite (both tests')."""
+    assert states and torques and joints
+    for _, s in states:
         for label in ('r', 'l'):
             tau = s[f'tau_{label}']
             assert math.isfinite(tau) and abs(tau) <= TORQUE_LIMIT, (label, tau)
@@ -290,11 +290,16 @@ def assert_healthy(bench: Bench, gamma_max: float = GAMMA_MAX) -> None:
                             ('gamma', gamma_max), ('K', K_MAX)):
             if name in s:
                 assert math.isfinite(s[name]) and s[name] <= bound, (name, s[name])
-    for _, tau in bench.torques:                          # N m on the wire
+    for _, tau in torques:                              # N m on the wire
         assert all(math.isfinite(x) and abs(x) <= TORQUE_LIMIT_NM for x in tau), tau
-    for _, qw, effort in bench.joints:
+    for _, qw, effort in joints:
         assert all(map(math.isfinite, qw + effort)), (qw, effort)
         assert all(abs(x) <= TORQUE_LIMIT_NM for x in effort), effort
+
+
+def assert_healthy(bench: Bench, gamma_max: float = GAMMA_MAX) -> None:
+    """Every torque and gain bounded and finite, every joint state finite, no plant fault."""
+    assert_bounded(bench.states, bench.torques, bench.joints, gamma_max)
     assert bench.faults + (bench.plant.faults if bench.plant is not None else 0) == 0
 
 

@@ -31,10 +31,10 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from asrc_ros.core.laws import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
+from asrc_ros.core.laws import GAMMA_MAX, TORQUE_LIMIT_NM
 
 from rosutil import Loop, RosSession
-from test_fault_logic import BOUND, FAULT_FREE, RECOVER, WINDOW, fuzz_messages
+from test_fault_logic import BOUND, FAULT_FREE, RECOVER, WINDOW, assert_bounded, fuzz_messages
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 #: generous waits for what DDS and process start-up take on a loaded host (discovery >= 5 s)
@@ -45,21 +45,7 @@ def assert_healthy(loop: Loop, gamma_max: float = GAMMA_MAX) -> None:
     """Every torque and gain bounded and finite, every joint state finite, both nodes alive."""
     problem = loop.problem()
     assert not problem, problem
-    assert loop.states and loop.torques and loop.joints
-    for _, s in loop.states:
-        for name in ('tau_r', 'tau_l'):
-            assert math.isfinite(s[name]) and abs(s[name]) <= TORQUE_LIMIT, (name, s[name])
-        gains = [name for name in ('theta_hat_0', 'theta_hat_1', 'gamma', 'K') if name in s]
-        assert gains or 'integral_0' in s, list(s)          # each law records its own gains
-        for name, bound in (('theta_hat_0', THETA_HAT_MAX), ('theta_hat_1', THETA_HAT_MAX),
-                            ('gamma', gamma_max), ('K', K_MAX)):
-            if name in s:
-                assert math.isfinite(s[name]) and s[name] <= bound, (name, s[name])
-    for _, tau in loop.torques:                          # N m on the wire
-        assert all(math.isfinite(x) and abs(x) <= TORQUE_LIMIT_NM for x in tau), tau
-    for _, q, effort in loop.joints:
-        assert all(map(math.isfinite, q + effort)), (q, effort)
-        assert all(abs(x) <= TORQUE_LIMIT_NM for x in effort), effort
+    assert_bounded(loop.states, loop.torques, loop.joints, gamma_max)
 
 
 def stamped(loop: Loop, t0: float, t1: float = math.inf) -> list[dict]:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .checks import from_values, joint_names, param, payload_schedule, validate_fields
-from .encoders import Encoders
+from .encoders import EncodedJoints, Encoders
 from .errors import InputError, ParameterError
 from .plant import PlantFault
 
@@ -134,7 +134,14 @@ def inertia_parameters(p: Arm2Params, payload: bool) -> tuple[float, float, floa
     return th1, th2, th3, (m1 * lc1 + m2 * l1) * G0, m2 * lc2 * G0
 
 
-class Arm2:
+def tip_of(link_lengths: Sequence[float], q: Sequence[float]) -> tuple[float, float]:
+    """Return the tip's ``(x, y)`` [m] at joint angles ``q``: the shoulder at the origin, y up."""
+    (l1, l2), (q1, q2) = link_lengths, q
+    return (l1 * math.sin(q1) + l2 * math.sin(q1 + q2),
+            -l1 * math.cos(q1) - l2 * math.cos(q1 + q2))
+
+
+class Arm2(EncodedJoints):
     """The simulated arm: dynamics, payload schedule, encoders, motor limits (see above)."""
 
     kind = 'arm2'
@@ -249,21 +256,9 @@ class Arm2:
     # -- sensing --------------------------------------------------------------------------
 
     @property
-    def counts(self) -> tuple[int, ...]:
-        """Encoder counts of both joints."""
-        return self.encoders.counts(self.q)
-
-    def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Read the encoders: angles and rates (count differences over ``velocity_window``)."""
-        self.encoders.window = self.params.velocity_window      # a live parameter
-        return self.encoders.read(self.t, self.q)
-
-    @property
     def tip(self) -> tuple[float, float]:
         """The tip's ``(x, y)`` [m], the shoulder at the origin, y up."""
-        (l1, l2), (q1, q2) = self.params.link_lengths, self.q
-        return (l1 * math.sin(q1) + l2 * math.sin(q1 + q2),
-                -l1 * math.cos(q1) - l2 * math.cos(q1 + q2))
+        return tip_of(self.params.link_lengths, self.q)
 
     def signals(self) -> list[float]:
         """Return the values of :data:`SIGNALS` now."""

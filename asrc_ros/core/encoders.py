@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-__all__ = ['Encoders']
+__all__ = ['Encoders', 'EncodedJoints']
 
 
 def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_out):
@@ -54,6 +54,20 @@ def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_
     for i in range(n):
         q_out[i] = math.floor(q[i] * per_rad) * rad
     return start, count, False
+
+
+class EncodedJoints:
+    """A plant's sensing through its ``encoders``: the counts and the read of ``q`` at ``t``."""
+
+    @property
+    def counts(self) -> tuple[int, ...]:
+        """Encoder counts of every joint."""
+        return self.encoders.counts(self.q)
+
+    def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Read the encoders: angles and rates (count differences over ``velocity_window``)."""
+        self.encoders.window = self.params.velocity_window      # a live parameter
+        return self.encoders.read(self.t, self.q)
 
 
 class Encoders:

@@ -35,9 +35,9 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Sequence
 
-from .arm import G0, Arm2Params
+from .arm import G0, Arm2Params, tip_of
 from .checks import from_values, joint_names, param, payload_schedule, validate_fields
-from .encoders import Encoders
+from .encoders import EncodedJoints, Encoders
 from .errors import InputError, ParameterError
 from .odometry import Pose
 from .plant import PlantFault, PlantParams, _friction
@@ -223,7 +223,7 @@ def arm2_mjcf(p: Arm2Params) -> str:
 '''
 
 
-class _MujocoPlant:
+class _MujocoPlant(EncodedJoints):
     """What both MuJoCo plants share: the model, the held command, faults, payload timer."""
 
     labels: tuple[str, ...] = ()
@@ -296,16 +296,6 @@ class _MujocoPlant:
     def w(self) -> list[float]:
         """True joint rates [rad/s]."""
         return [float(self.data.qvel[a]) for a in self._dadr]
-
-    @property
-    def counts(self) -> tuple[int, ...]:
-        """Encoder counts of both joints."""
-        return self.encoders.counts(self.q)
-
-    def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Read the encoders: angles and rates (count differences over ``velocity_window``)."""
-        self.encoders.window = self.params.velocity_window      # a live parameter
-        return self.encoders.read(self.t, self.q)
 
     def _switch_payload(self) -> None:
         p = self.params
@@ -586,9 +576,7 @@ class Arm2Mujoco(_MujocoPlant):
     @property
     def tip(self) -> tuple[float, float]:
         """The tip's ``(x, y)`` [m], the shoulder at the origin, y up."""
-        (l1, l2), (q1, q2) = self.params.link_lengths, self.q
-        return (l1 * math.sin(q1) + l2 * math.sin(q1 + q2),
-                -l1 * math.cos(q1) - l2 * math.cos(q1 + q2))
+        return tip_of(self.params.link_lengths, self.q)
 
     def signals(self) -> list[float]:
         """Return the values of :data:`SIGNALS` now."""
