@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 import yaml
@@ -300,11 +300,23 @@ def find_topics(connections) -> tuple[str, str]:
     return state, f'{namespace}/{c.GROUND_TRUTH.name}'
 
 
-def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object, str, str]:
+def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], Callable, str, str]:
     """Read the raw messages of the topics the analysis needs.
 
-    Also their types, the bag's typestore, and the names of its state and ground-truth topics.
+    Also their types, a deserializer of each topic's messages (``deserializer(topic)(raw)``),
+    and the names of the bag's state and ground-truth topics. A bag of one indexed MCAP file
+    is read by its summary and the mcap library alone; any other, by rosbags' reader.
     """
+    files = sorted(bag.glob('*.mcap'))
+    if len(files) == 1:
+        try:
+            fast = _summary_raw(files[0])
+        except BagError as exc:
+            raise BagError(f'{bag}: {exc}') from None
+        except Exception:  # noqa: BLE001 - anything odd: rosbags' reader below says what
+            fast = None
+        if fast is not None:
+            return fast
     from rosbags.highlevel import AnyReader
 
     try:
@@ -333,9 +345,47 @@ def _read_raw(bag: Path) -> tuple[dict[str, list[bytes]], dict[str, str], object
             except Exception as exc:  # noqa: BLE001 - rosbags has several; any damage: one line
                 raise BagError(f'{bag}: truncated or damaged ({exc}); try asrc_recover') \
                     from None
-        return raws, types, reader.typestore, state, truth   # close() empties the typestore
+        typestore = reader.typestore        # close() empties the reader, not this store
+        return raws, types, lambda topic: (lambda raw: typestore.deserialize_cdr(
+            raw, types[topic])), state, truth
     finally:
         reader_cm.__exit__(None, None, None)
+
+
+class _Channel(NamedTuple):
+    """A topic of an MCAP summary, as :func:`find_topics` reads a rosbags connection."""
+
+    topic: str
+    msgtype: str
+
+
+def _summary_raw(file: Path):
+    """Return what :func:`_read_raw` does for one MCAP file with an index, else None.
+
+    The types and their decoders come from the file's own schemas (``mcap_ros2``): rosbags'
+    reader, its typestore and its parse of metadata.yaml are not needed.
+    """
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with file.open('rb') as fh:
+        summary = make_reader(fh).get_summary()
+    if summary is None or not summary.chunk_indexes:
+        return None
+    chans = [ch for ch in summary.channels.values() if ch.schema_id in summary.schemas]
+    state, truth = find_topics([_Channel(ch.topic, summary.schemas[ch.schema_id].name)
+                                for ch in chans])
+    topics = (state, truth, c.PARAMETER_EVENTS.name)
+    wanted = {ch.topic: ch for ch in chans if ch.topic in topics}
+    types = {t: summary.schemas[ch.schema_id].name for t, ch in wanted.items()}
+    factory = DecoderFactory()
+    decoders = {t: factory.decoder_for(ch.message_encoding, summary.schemas[ch.schema_id])
+                for t, ch in wanted.items()}
+    if any(d is None for d in decoders.values()):
+        return None
+    raws = _indexed_raw(file, set(types))
+    if raws is None:
+        return None
+    return raws, types, lambda topic: (lambda raw: decoders[topic](raw)), state, truth
 
 
 def _indexed_raw(file: Path, topics: set[str]) -> dict[str, list[bytes]] | None:
@@ -426,10 +476,7 @@ def read_run(bag: Path, plant=None) -> RecordedRun:
         raise BagError(f'{bag}: not a bag directory (a rosbag2 bag is a directory with '
                        'metadata.yaml)')
     params = recorded_params(read_metadata(bag))
-    raws, types, typestore, state, truth = _read_raw(bag)
-
-    def deserializer(topic):
-        return lambda raw: typestore.deserialize_cdr(raw, types[topic])
+    raws, types, deserializer, state, truth = _read_raw(bag)
     try:
         s_ns, names, table = decode_states(raws[state], deserializer(state))
         t_ns, poses = decode_poses(raws.get(truth, []), deserializer(truth)) \
