@@ -36,6 +36,19 @@ def _plt():
     return plt
 
 
+def _column(plt, rows: int, figsize: tuple[float, float]):
+    """Return a figure and a column of ``rows`` axes sharing t, the margins fixed in inches.
+
+    A stack of time plots needs no layout solver (constrained_layout took about a third of a
+    figure's drawing): room for the y labels at the left, the title above, t below.
+    """
+    w, h = figsize
+    fig, axes = plt.subplots(rows, 1, figsize=figsize, sharex=True)
+    fig.subplots_adjust(left=0.8 / w, right=1.0 - 0.2 / w, top=1.0 - 0.35 / h,
+                        bottom=0.5 / h, hspace=0.12 * rows / 2)
+    return fig, axes
+
+
 def _save(fig, out: Path, axes=()) -> Path:
     """Grid on ``axes``, write the PNG, close the figure."""
     for ax in axes:
@@ -65,8 +78,7 @@ def fig_path(run, out: Path) -> Path:
 def fig_compare(runs: Sequence, out: Path, title: str) -> Path:
     """Figs. 2 and 7: ``E_p`` and ``||tau||`` over time for several runs."""
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
-                                 constrained_layout=True)
+    fig, (a1, a2) = _column(plt, 2, (7.0, 5.0))
     for i, run in enumerate(runs):
         s = run.result.columns()
         a1.plot(s['t'], s['E_p'], f'C{i}', lw=1.0, label=run.name)
@@ -82,8 +94,7 @@ def fig_asmc_gain(run, out: Path) -> Path:
     plt = _plt()
     s = run.result.columns()
     eps = run.controller.get('asmc.epsilon')
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 4.6), sharex=True,
-                                 constrained_layout=True)
+    fig, (a1, a2) = _column(plt, 2, (7.0, 4.6))
     a1.plot(s['t'], s['K'], 'C3', lw=1.0)
     a1.set(ylabel='$K$', title=f'Fig. 3: switching gain of ASMC, {run.name}')
     a2.plot(s['t'], s['norm_e_f'], 'C0', lw=0.8, label=r'$\|s\|$')
@@ -100,8 +111,7 @@ def fig_asrc_gains(run, out: Path, title: str) -> Path:
     s = run.result.columns()
     t = s['t']
     varpi = run.controller.get('asrc.varpi')
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
-                                 constrained_layout=True)
+    fig, (a1, a2) = _column(plt, 2, (7.0, 5.0))
     for i in range(3):
         if f'theta_hat_{i}' in s:
             a1.plot(t, s[f'theta_hat_{i}'], f'C{i}', lw=1.0, label=rf'$\hat\theta_{i}$')
@@ -145,8 +155,7 @@ def fig_joints(runs: Sequence, out: Path, title: str) -> Path:
     from ..core.experiment import joint_labels
     plt = _plt()
     labels = joint_labels(list(runs[0].result.signals))
-    fig, axes = plt.subplots(len(labels) + 1, 1, figsize=(7.0, 2.0 + 1.6 * len(labels)),
-                             sharex=True, constrained_layout=True)
+    fig, axes = _column(plt, len(labels) + 1, (7.0, 2.0 + 1.6 * len(labels)))
     for i, run in enumerate(runs):
         s = run.result.signals
         for ax, label in zip(axes, labels):
