@@ -78,18 +78,23 @@ def main() -> int:
              'docs/testing.md', '',
              f'{judged} mutants judged: {killed} killed (incl. {counts["timeout"]} time-outs), '
              f'{counts["survived"]} survived: {score:.1f} %; '
-             f'{counts["no tests"]} on lines no selected test reaches.', '']
+             f'{counts["no tests"]} on lines no selected test reaches, '
+             f'{counts["not checked"]} not run (the run was stopped).', '']
     for kind, why in KINDS.items():
         if not by_kind[kind]:
             continue
         lines += [f'## {kind} ({by_kind[kind]}): {why}', '']
         for k, name, diff in sorted(survivors):
-            if k == kind:
-                changed = [d for d in diff.splitlines()[2:] if d[:1] in '-+']
-                lines += [name, *(f'    {d}' for d in changed), '']
+            if k == kind:            # one line a survivor: its name and its changed line
+                changed = [d[1:].strip() for d in diff.splitlines()[2:] if d[:1] == '+']
+                lines.append(f'{name.replace("asrc_ros.", "")}: {" / ".join(changed)[:160]}')
+        lines.append('')
     (ROOT / 'docs' / 'mutants.txt').write_text('\n'.join(lines))
     print(f'{judged} judged, {killed} killed, {counts["survived"]} survived: {score:.1f} %; '
           + ', '.join(f'{k} {by_kind[k]}' for k in KINDS if by_kind[k]))
+    by_file = Counter(name.split('.x')[0].split('.xǁ')[0] for _, name, _ in survivors)
+    print('survivors by module: ' + ', '.join(f'{m.replace("asrc_ros.", "")} {n}'
+                                              for m, n in by_file.most_common()))
     return 0
 
 
