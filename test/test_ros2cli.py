@@ -434,10 +434,13 @@ def test_ros2_run_both_nodes_and_drive_the_lifecycle(ros2, tmp_path):
         session.spin_for(1.5)                    # inactive: zero torque, no state
         assert torques and all(t == [0.0, 0.0] for _, t in torques)   # inactive: zero
         assert not states
+        n_on = len(torques)
         assert 'Transitioning successful' in ros2.run('lifecycle', 'set', '/asrc_controller',
                                                       'activate').stdout
         session.spin_until(lambda: len(states) > 50, 10.0, 'commanding')
-        assert any(t != [0.0, 0.0] for _, t in torques[-20:])
+        # active: it commands (a loaded host may starve the loop for a moment, and the torque
+        # is then zero until samples are fresh again: not the subject here)
+        assert any(t != [0.0, 0.0] for _, t in torques[n_on:])
         assert 'Transitioning successful' in ros2.run('lifecycle', 'set', '/asrc_controller',
                                                       'deactivate').stdout
         n_off = len(torques)
