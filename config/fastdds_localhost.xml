@@ -39,8 +39,8 @@
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
-            <!-- a participant that joins is answered at the others' next announcement:
-                 every 0.25 s, not Fast DDS's 3 s (a node's topics were seen 2.2 s late) -->
+            <!-- a participant that joins is matched at the others' next announcement:
+                 every 0.25 s, not Fast DDS's default 3 s -->
             <leaseAnnouncement>
               <sec>0</sec>
               <nanosec>250000000</nanosec>

@@ -118,8 +118,8 @@ def test_a_kernel_builds_loads_and_answers_as_its_python(tmp_path, monkeypatch):
 
 
 def test_a_paper_run_and_a_simulated_minute_never_leave_the_twins():
-    # a call of types the twin was not built for imports numba and compiles mid-run (the
-    # payload's first switch did, at t = 5 s: a lockstep simulator then missed its timeout)
+    # a call of types the twin was not built for imports numba and compiles mid-run, which
+    # a lockstep simulator's timeout cannot absorb
     code = '''
 import sys
 from asrc_ros.core.experiment import run

@@ -29,10 +29,9 @@ OnDone = Callable[[list], None]
 LOOPBACK = '127.0.0.1'
 
 
-#: glibc's heap for our local workers. Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_`` to 64 KiB,
-#: which also fixes the mmap threshold at 128 KiB: every run's 1.4 MB table was then mapped
-#: anew and faulted in (318 page faults a run; 7.2-7.5 against 6.7 ms a run on one worker,
-#: side by side). At 32 MiB both, the table comes from the heap and stays there
+#: glibc's heap for our local workers: Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_`` to 64 KiB,
+#: which fixes the mmap threshold at 128 KiB, so every run's 1.4 MB table would be mapped and
+#: faulted in anew; at 32 MiB both, it comes from the heap and stays there
 WORKER_MALLOC = {f'distributed.nanny.pre-spawn-environ.{name}': 32 << 20
                  for name in ('MALLOC_TRIM_THRESHOLD_', 'MALLOC_MMAP_THRESHOLD_')}
 
@@ -116,20 +115,13 @@ class Executor:
             old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
             environ = dict(os.environ)   # the nanny leaves its workers' variables in ours
             try:
-                # the workers' statistical profiler samples every stack each 10 ms; side by
-                # side, two workers ran 1.54x one with it, 1.81x without (runs of 7 ms)
+                # the workers' statistical profiler costs two workers a sixth of their speed
                 with dask.config.set({'distributed.worker.profile.enabled': False,
                                       **WORKER_MALLOC}):
-                    # what a local worker has to say reaches the driver as its task's
-                    # exception (a dead worker's chunk runs again, then KilledWorker); what
-                    # it logs on its own is the cluster closing under it: after Ctrl-C a
-                    # worker's heartbeat to the closed scheduler printed an ERROR and 30
-                    # lines of traceback on the terminal (seen once in CI)
-                    # no dashboard; the scheduler's HTTP routes (health, metrics) on a free
-                    # port, not on 8787: a second sweep at once warned "Port 8787 is already
-                    # in use" on the terminal (seen when a test ran beside another sweep).
-                    # Every socket on loopback: the comms, and those routes too (':0' put
-                    # them on 0.0.0.0, so any host could reach them; docs/security.md)
+                    # a worker's errors reach the driver as its task's exception, so its own
+                    # logs are silenced (after Ctrl-C they are the closed cluster's tracebacks);
+                    # no dashboard, the scheduler's HTTP routes on a free port (two sweeps at
+                    # once), every socket on loopback (docs/security.md)
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                                 processes=True, host=LOOPBACK,
                                                 dashboard_address=None,
