@@ -301,6 +301,15 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
     ``intra_process`` the process takes ``--intra-process on|off`` (default on): the nodes'
     linked topics are delivered in the process (:mod:`asrc_ros.nodes.intra`).
     """
+    # our own SIGINT/SIGTERM handling, first of all (a launch stops a node that is still
+    # starting): the node then finalizes (a recorder its bag) and logs while its context is
+    # still up, and exits 0 without a traceback
+    stop: list[int] = []
+
+    def on_signal(signum, frame) -> None:
+        stop.append(signum)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, on_signal)
     import argparse
 
     from rclpy.exceptions import ParameterException
@@ -327,15 +336,6 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
                         help='deliver joint_states and wheel_torques between the nodes in the '
                              'process as well as on DDS (default on)')
     opts = ap.parse_args(rest)
-    # our own SIGINT/SIGTERM handling, from before ROS starts (a launch stops a node that is
-    # still starting): the node then finalizes (a recorder its bag) and logs while its context
-    # is still up, and exits 0 without a traceback
-    stop: list[int] = []
-
-    def on_signal(signum, frame) -> None:
-        stop.append(signum)
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, on_signal)
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001
