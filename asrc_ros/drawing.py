@@ -1,12 +1,13 @@
 """
-Figures drawn in worker processes forked at a command's start, each with matplotlib imported.
+Figures drawn in worker processes forked from one that imported matplotlib at the start.
 
 matplotlib's import and a figure's drawing are most of what a report costs. A
-:class:`Drawing` forks its workers at once: they import matplotlib on the other core while
-the command reads its bags or runs its sweep, and then draw the figures side by side.
-``draw(fn, *args)`` queues one figure (a module-level function and picklable arguments) and
-returns a future of what ``fn`` returns. With ``processes=0``, or where there is no ``fork``,
-each figure is drawn at once in this process.
+:class:`Drawing` forks a server process at once: it imports matplotlib (:mod:`asrc_ros._agg`)
+on the other core while the command reads its bags or runs its sweep, then forks its figure
+workers from itself, matplotlib in place (one import, not one per worker, and no new
+interpreter to start). ``draw(fn, *args)`` sends one figure (a module-level function and
+picklable arguments) and returns a future of what ``fn`` returns. With ``processes=0``, or
+where there is no ``fork``, each figure is drawn at once in this process.
 """
 
 from __future__ import annotations
@@ -15,60 +16,144 @@ import ctypes
 import multiprocessing
 import os
 import signal
+import threading
+import traceback
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from functools import partial
+from multiprocessing.connection import Connection
 from typing import Any, Callable
 
 __all__ = ['Drawing']
 
 
-def _warm(parent: int) -> None:
-    """Start a worker: it ends with the command; Ctrl-C is the command's; matplotlib now."""
+def _detach() -> None:
+    """In a server or worker: Ctrl-C is the command's; it ends with its parent, even on SIGKILL."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:                                # Linux: killed when the command dies, even by SIGKILL
+    try:                                # Linux
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    if os.getppid() != parent:          # the command died before the line above ran
-        os._exit(0)
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot  # noqa: F401
+
+
+def _serve(conn: Connection, processes: int, parent: int) -> None:
+    """Serve as the figures' server: import matplotlib, then draw what ``conn`` sends."""
+    _detach()
+    if os.getppid() != parent:          # the command died before PR_SET_PDEATHSIG was set
+        return
+    import asrc_ros._agg  # noqa: F401
+    sending = threading.Lock()
+
+    def reply(key: int, done: Future) -> None:
+        error = done.exception()
+        try:
+            with sending:
+                conn.send((key, error, None if error else done.result()))
+        except Exception as exc:        # an error that does not pickle: its text
+            with sending:
+                conn.send((key, RuntimeError(f'{type(error).__name__}: {error} ({exc})'),
+                           None))
+
+    context = multiprocessing.get_context('fork')
+    with ProcessPoolExecutor(processes, mp_context=context, initializer=_detach) as pool:
+        while True:
+            try:
+                job = conn.recv()
+            except (EOFError, OSError):
+                break
+            if job is None:
+                break
+            key, fn, args = job
+            pool.submit(fn, *args).add_done_callback(partial(reply, key))
 
 
 class Drawing:
-    """Worker processes that draw figures; a context manager (its exit waits for them)."""
+    """A figure server and its workers; a context manager (its exit waits for the figures)."""
 
     def __init__(self, processes: int = 2) -> None:
-        self._pool: ProcessPoolExecutor | None = None
-        self._queued = 0
+        self._conn: Connection | None = None
+        self._pid = 0
+        self._futures: dict[int, Future] = {}
+        self._sent = 0
         if processes > 0 and 'fork' in multiprocessing.get_all_start_methods():
-            self._pool = ProcessPoolExecutor(processes, initializer=_warm,
-                                             initargs=(os.getpid(),),
-                                             mp_context=multiprocessing.get_context('fork'))
-            for _ in range(processes):
-                self._pool.submit(int)          # one task each: every worker forks now
+            self._conn, theirs = multiprocessing.Pipe()
+            parent = os.getpid()
+            self._pid = os.fork()
+            if self._pid == 0:          # the server; os._exit: none of the command's exit
+                code = 1
+                try:
+                    self._conn.close()
+                    _serve(theirs, processes, parent)
+                    code = 0
+                except BaseException:
+                    traceback.print_exc()
+                finally:
+                    os._exit(code)
+            theirs.close()
+            self._reader = threading.Thread(target=self._read, name='drawing', daemon=True)
+            self._reader.start()
+
+    def _read(self) -> None:
+        """Settle each figure's future as its result comes; fail the rest if the server ends."""
+        assert self._conn is not None
+        while True:
+            try:
+                key, error, value = self._conn.recv()
+            except (EOFError, OSError):
+                break
+            done = self._futures.pop(key)
+            if error is not None:
+                done.set_exception(error)
+            else:
+                done.set_result(value)
+        for done in list(self._futures.values()):
+            if not done.done():
+                done.set_exception(BrokenProcessPool('the figures\' server ended'))
 
     def draw(self, fn: Callable[..., Any], *args: Any) -> Future:
-        """Queue ``fn(*args)``; return the future of its result."""
-        if self._pool is not None:
-            self._queued += 1
-            return self._pool.submit(fn, *args)
+        """Send ``fn(*args)`` to a worker; return the future of its result."""
         done: Future = Future()
-        done.set_result(fn(*args))
+        if self._conn is None:
+            done.set_result(fn(*args))
+            return done
+        key = self._sent
+        self._sent += 1
+        self._futures[key] = done
+        try:
+            self._conn.send((key, fn, args))
+        except OSError as exc:
+            self._futures.pop(key, None)
+            done.set_exception(BrokenProcessPool(f'the figures\' server ended ({exc})'))
+        except Exception as exc:        # arguments that do not pickle
+            self._futures.pop(key, None)
+            done.set_exception(exc)
         return done
 
-    def close(self) -> None:
-        """Wait for the figures queued, then stop the workers (at once if none was)."""
-        if self._pool is None:
+    def close(self, at_once: bool = False) -> None:
+        """Wait for the figures sent, then stop the server and its workers.
+
+        With ``at_once`` (an error, Ctrl-C) or when no figure was sent, the server is stopped
+        without waiting (its workers end with it); the figures still due then fail.
+        """
+        if self._conn is None:
             return
-        if not self._queued:            # an error or Ctrl-C: no wait for matplotlib's import
-            for proc in list(getattr(self._pool, '_processes', {}).values()):
-                proc.terminate()
-        self._pool.shutdown(wait=True, cancel_futures=True)
-        self._pool = None
+        if at_once or not self._sent:
+            os.kill(self._pid, signal.SIGTERM)
+        else:
+            try:
+                self._conn.send(None)
+            except OSError:
+                pass
+        self._reader.join()
+        self._conn.close()
+        self._conn = None
+        try:
+            os.waitpid(self._pid, 0)
+        except ChildProcessError:       # reaped by someone else
+            pass
 
     def __enter__(self) -> Drawing:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, *exc) -> None:
+        self.close(at_once=kind is not None)

@@ -124,7 +124,7 @@ class _Torques:
 
 
 def _baseline(rev: str, keep: Path) -> Path:
-    """Check ``rev`` out in a worktree under ``keep``; build its kernels; return its root."""
+    """Check ``rev`` out in a worktree under ``keep``; set it up as its venv.sh does; return it."""
     tree = keep / f'baseline-{rev.replace("/", "_")}'
     if not tree.exists():
         subprocess.run(['git', 'worktree', 'add', '--detach', str(tree), rev], cwd=ROOT,
@@ -132,6 +132,9 @@ def _baseline(rev: str, keep: Path) -> Path:
     prebuild = 'prebuild' if (tree / 'asrc_ros/core/prebuild.py').exists() else 'fastloop'
     subprocess.run([PY, '-m', f'asrc_ros.core.{prebuild}'], cwd=tree, check=True,
                    env=_env(tree, 0), capture_output=True)
+    if 'compileall' in (tree / 'scripts/venv.sh').read_text():      # as its set-up does
+        subprocess.run([PY, '-m', 'compileall', '-q', '-j', '0', 'asrc_ros'], cwd=tree,
+                       check=True, capture_output=True)
     return tree
 
 

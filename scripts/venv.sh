@@ -40,6 +40,9 @@ fi
 # the kernels built ahead of time for their current source (core/aot.py: about a minute once,
 # then a check of a fraction of a second), so that no process pays numba's start
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.prebuild >&2
+# the package's bytecode: pip compiles what it installs, but not an editable install, and with
+# PYTHONDONTWRITEBYTECODE=1 (common in containers) every command would compile it again
+"$VENV/bin/python" -m compileall -q -j 0 "$ROOT/asrc_ros" >/dev/null
 # The editable install puts no data files under the prefix: lay out what `ros2 run` and
 # `ros2 launch` look for (the ament index marker, share/asrc_ros, lib/asrc_ros), pointing
 # into this checkout so that edits show at once.

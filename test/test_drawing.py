@@ -1,16 +1,36 @@
-"""The figures' worker processes: results as in this process, and never outliving the command."""
+"""The figures' server and workers: results as here, errors back, never outliving the command."""
 
 import os
+import pickle
 import signal
 import subprocess
 import sys
+import threading
 import time
+from concurrent.futures.process import BrokenProcessPool
+
+import psutil
+import pytest
 
 from asrc_ros.drawing import Drawing
 
 
 def _area(w, h):
     return w * h
+
+
+def _where():
+    """This process, its parent and whether matplotlib is already imported here."""
+    return os.getpid(), os.getppid(), 'matplotlib.pyplot' in sys.modules
+
+
+def _fail(text):
+    raise ValueError(text)
+
+
+def _wait(seconds):
+    time.sleep(seconds)
+    return seconds
 
 
 def test_a_figure_drawn_by_a_worker_is_what_this_process_would_draw():
@@ -20,27 +40,65 @@ def test_a_figure_drawn_by_a_worker_is_what_this_process_would_draw():
                                               for w in range(5)] == [0, 3, 6, 9, 12]
 
 
-def test_the_workers_end_when_the_command_is_killed():
-    code = ('import os, time\nfrom asrc_ros.drawing import Drawing\nd = Drawing(2)\n'
-            'print(" ".join(str(p) for p in d._pool._processes), flush=True)\ntime.sleep(60)\n')
+def test_the_workers_fork_from_one_server_that_imported_matplotlib():
+    with Drawing(2) as pool:
+        seen = [pool.draw(_where).result(timeout=60) for _ in range(4)]
+    pids, parents, imported = zip(*seen)
+    assert all(imported)                    # before the figure: the server's import, forked
+    assert os.getpid() not in pids
+    server, = set(parents)                  # one server, not this process, forked them all
+    assert server != os.getpid()
+    assert len(set(pids)) <= 2
+
+
+def test_a_failing_figure_raises_its_error_and_the_others_are_still_drawn():
+    with Drawing(2) as pool:
+        bad, good = pool.draw(_fail, 'no such column: E_p'), pool.draw(_area, 2, 3)
+        with pytest.raises(ValueError, match='no such column: E_p'):
+            bad.result(timeout=60)
+        assert good.result(timeout=60) == 6
+
+
+def test_arguments_that_do_not_pickle_fail_their_future_alone():
+    with Drawing(2) as pool:
+        bad = pool.draw(_area, threading.Lock(), 1)
+        with pytest.raises((TypeError, pickle.PicklingError)):
+            bad.result(timeout=5)
+        assert pool.draw(_area, 4, 1).result(timeout=60) == 4
+
+
+def test_an_error_in_the_command_stops_the_figures_still_due():
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        with Drawing(2) as pool:
+            slow = pool.draw(_wait, 30.0)
+            raise KeyboardInterrupt
+    assert time.monotonic() - start < 20.0      # not the 30 s figure's end
+    with pytest.raises(BrokenProcessPool):
+        slow.result(timeout=5)
+
+
+def test_the_server_and_workers_end_when_the_command_is_killed():
+    code = ('import os, psutil, time\nfrom asrc_ros.drawing import Drawing\n'
+            'if __name__ == "__main__":\n'
+            '    d = Drawing(2)\n'
+            '    d.draw(os.getpid).result(60)\n'
+            '    kids = psutil.Process().children(recursive=True)\n'
+            '    print(" ".join(str(p.pid) for p in kids), flush=True)\n'
+            '    time.sleep(60)\n')
     proc = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE, text=True)
-    workers = [int(p) for p in proc.stdout.readline().split()]
-    assert len(workers) == 2
+    pids = [int(p) for p in proc.stdout.readline().split()]
+    assert len(pids) == 3                   # the server and its two workers
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     deadline = time.monotonic() + 10.0
-    while time.monotonic() < deadline and any(_alive(p) for p in workers):
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
         time.sleep(0.05)
-    assert not any(_alive(p) for p in workers), workers
+    assert not any(_alive(p) for p in pids), pids
 
 
 def _alive(pid: int) -> bool:
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:
-        with open(f'/proc/{pid}/stat') as fh:       # a zombie is gone, only not reaped
-            return fh.read().split(') ')[-1][0] != 'Z'
-    except FileNotFoundError:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
         return False

@@ -382,6 +382,15 @@ def _same_rows(rows, ref):
                 assert row[key] == value, (run, key)
 
 
+def test_the_local_cluster_starts_only_for_work_that_outlasts_its_cost():
+    from asrc_ros.sweep.execute import LOCAL_CLUSTER_S, WORKER_SHARE, cluster_pays
+    # two workers: the cluster pays once here > LOCAL_CLUSTER_S + here / (2 WORKER_SHARE)
+    even = LOCAL_CLUSTER_S / (1.0 - 1.0 / (2 * WORKER_SHARE))
+    assert not cluster_pays(0.99 * even, 2) and cluster_pays(1.01 * even, 2)
+    assert cluster_pays(1.01 * LOCAL_CLUSTER_S / (1.0 - 1.0 / (4 * WORKER_SHARE)), 4)
+    assert not cluster_pays(1e6, 0)                     # no worker: never
+
+
 def test_a_local_dask_cluster_gives_the_same_rows(reference, tmp_path):
     ref, _ = reference
     out = tmp_path / 'sweep'

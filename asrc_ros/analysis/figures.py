@@ -1,8 +1,8 @@
 """
 The paper's figures from analysed runs, as PNG files (matplotlib, Agg: no display needed).
 
-Each function takes :class:`~asrc_ros.analysis.bag.RecordedRun` objects (or anything with
-``name``, ``result.signals`` and ``controller``) and a path, draws one figure and returns
+Each function takes :class:`Trace` objects (what a figure reads of a run: small to send to a
+worker process, and no import of the core there) and a path, draws one figure and returns
 the path. What each figure shows follows Section III of the paper:
 
 - Fig. 1: desired vs actual path of an ASRC run (the actual from the encoders, as the paper,
@@ -21,12 +21,40 @@ error and ``||tau||`` of several runs; the gains are drawn as Figs. 3 and 4.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
-__all__ = ['fig_path', 'fig_compare', 'fig_asmc_gain', 'fig_asrc_gains', 'fig_rho',
-           'fig_joints']
+__all__ = ['PLOTTED', 'Trace', 'fig_path', 'fig_compare', 'fig_asmc_gain', 'fig_asrc_gains',
+           'fig_rho', 'fig_joints']
+
+
+#: the series the figures read, those of each joint (``e_r``) besides
+PLOTTED = ('t', 'x_des', 'y_des', 'x_enc', 'y_enc', 'x_truth', 'y_truth', 'E_p', 'norm_tau',
+           'norm_e', 'norm_e_f', 'K', 'theta_hat_0', 'theta_hat_1', 'theta_hat_2', 'gamma',
+           'rho_hat')
+
+
+class Trace(NamedTuple):
+    """What the figures draw of one run."""
+
+    name: str
+    #: the controller's recorded parameters (``asrc.varpi``, ``asmc.epsilon``, ...)
+    controller: dict[str, Any]
+    #: the run's series among :data:`PLOTTED` and the joints' errors, by name
+    columns: dict[str, np.ndarray]
+    #: the joint labels (``('r', 'l')``)
+    joints: tuple[str, ...]
+
+    @classmethod
+    def of(cls, run) -> Trace:
+        """Return the trace of a :class:`~asrc_ros.analysis.bag.RecordedRun`."""
+        from ..core.experiment import joint_labels
+        joints = joint_labels(list(run.result.signals))
+        columns = run.result.columns()
+        return cls(run.name, dict(run.controller),
+                   {n: columns[n] for n in (*PLOTTED, *(f'e_{j}' for j in joints))
+                    if n in columns}, joints)
 
 
 def _plt():
@@ -60,10 +88,10 @@ def _save(fig, out: Path, axes=()) -> Path:
     return out
 
 
-def fig_path(run, out: Path) -> Path:
+def fig_path(run: Trace, out: Path) -> Path:
     """Fig. 1: the desired and the actual (x_c, y_c) of one run."""
     plt = _plt()
-    s = run.result.columns()
+    s = run.columns
     fig, ax = plt.subplots(figsize=(5.0, 4.4), constrained_layout=True)
     ax.plot(s['x_des'], s['y_des'], 'k--', lw=1.2, label='desired')
     ax.plot(s['x_enc'], s['y_enc'], 'C0', lw=1.0, label='actual (encoders)')
@@ -75,12 +103,12 @@ def fig_path(run, out: Path) -> Path:
     return _save(fig, out, (ax,))
 
 
-def fig_compare(runs: Sequence, out: Path, title: str) -> Path:
+def fig_compare(runs: Sequence[Trace], out: Path, title: str) -> Path:
     """Figs. 2 and 7: ``E_p`` and ``||tau||`` over time for several runs."""
     plt = _plt()
     fig, (a1, a2) = _column(plt, 2, (7.0, 5.0))
     for i, run in enumerate(runs):
-        s = run.result.columns()
+        s = run.columns
         a1.plot(s['t'], s['E_p'], f'C{i}', lw=1.0, label=run.name)
         a2.plot(s['t'], s['norm_tau'], f'C{i}', lw=0.8, label=run.name)
     a1.set(ylabel='$E_p$ [m]', title=title)
@@ -89,10 +117,10 @@ def fig_compare(runs: Sequence, out: Path, title: str) -> Path:
     return _save(fig, out, (a1, a2))
 
 
-def fig_asmc_gain(run, out: Path) -> Path:
+def fig_asmc_gain(run: Trace, out: Path) -> Path:
     """Fig. 3: the ASMC switching gain ``K`` with ``||s||`` and ``epsilon``."""
     plt = _plt()
-    s = run.result.columns()
+    s = run.columns
     eps = run.controller.get('asmc.epsilon')
     fig, (a1, a2) = _column(plt, 2, (7.0, 4.6))
     a1.plot(s['t'], s['K'], 'C3', lw=1.0)
@@ -105,10 +133,10 @@ def fig_asmc_gain(run, out: Path) -> Path:
     return _save(fig, out, (a1, a2))
 
 
-def fig_asrc_gains(run, out: Path, title: str) -> Path:
+def fig_asrc_gains(run: Trace, out: Path, title: str) -> Path:
     """Figs. 4 and 8: ``theta_hat_i`` and ``gamma`` with ``||e_R||``; B_varpi shaded."""
     plt = _plt()
-    s = run.result.columns()
+    s = run.columns
     t = s['t']
     varpi = run.controller.get('asrc.varpi')
     fig, (a1, a2) = _column(plt, 2, (7.0, 5.0))
@@ -131,10 +159,10 @@ def fig_asrc_gains(run, out: Path, title: str) -> Path:
     return _save(fig, out, (a1, a2))
 
 
-def fig_rho(run, out: Path) -> Path:
+def fig_rho(run: Trace, out: Path) -> Path:
     """Fig. 5: ``rho_hat`` over the run, magnified at 1-5 s and 20-25 s."""
     plt = _plt()
-    s = run.result.columns()
+    s = run.columns
     t, rho = s['t'], s['rho_hat']
     fig = plt.figure(figsize=(7.0, 4.6), constrained_layout=True)
     grid = fig.add_gridspec(2, 2)
@@ -150,14 +178,13 @@ def fig_rho(run, out: Path) -> Path:
     return _save(fig, out, fig.axes)
 
 
-def fig_joints(runs: Sequence, out: Path, title: str) -> Path:
+def fig_joints(runs: Sequence[Trace], out: Path, title: str) -> Path:
     """Each joint's tracking error ``e_i`` and ``||tau||`` over time, for several runs."""
-    from ..core.experiment import joint_labels
     plt = _plt()
-    labels = joint_labels(list(runs[0].result.signals))
+    labels = runs[0].joints
     fig, axes = _column(plt, len(labels) + 1, (7.0, 2.0 + 1.6 * len(labels)))
     for i, run in enumerate(runs):
-        s = run.result.signals
+        s = run.columns
         for ax, label in zip(axes, labels):
             ax.plot(s['t'], s[f'e_{label}'], f'C{i}', lw=0.8, label=run.name)
         axes[-1].plot(s['t'], s['norm_tau'], f'C{i}', lw=0.8, label=run.name)

@@ -126,7 +126,7 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md',
     Write ``metrics.json``, the figures and ``report.md`` / ``report.html`` into ``out``.
 
     The figures are drawn by ``drawing`` (its worker processes), else here; the metrics are
-    written before they are waited for.
+    written before they are sent.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -138,15 +138,27 @@ def write_report(runs: Sequence[RecordedRun], out: Path, fmt: str = 'md',
     def add(title: str, fig: Future | None, lines: list[str]) -> None:
         queued.append((title, fig, lines))
 
-    draw = (drawing or Drawing(0)).draw
-    if robot:
-        _robot_sections(roles, out, add, draw)
-    if others:
-        _plant_sections(others, out, add, draw)
+    drawing = drawing or Drawing(0)
+    traces: dict[int, figures.Trace] = {}
+
+    def trace(r: RecordedRun) -> figures.Trace:
+        if id(r) not in traces:
+            traces[id(r)] = figures.Trace.of(r)
+        return traces[id(r)]
+
+    def draw(fn, runs, *args) -> Future:
+        """Queue one figure of ``runs`` (a run or a list of them), sent as traces."""
+        return drawing.draw(fn, [trace(r) for r in runs] if isinstance(runs, list)
+                            else trace(runs), *args)
+
     t3 = table3(roles['sweep']) if roles['sweep'] else []
     metrics = {str(r.bag): r.metrics() for r in runs}
     (out / 'metrics.json').write_text(json.dumps({'runs': metrics, 'table3': t3},
                                                  sort_keys=True, indent=1))
+    if robot:
+        _robot_sections(roles, out, add, draw)
+    if others:
+        _plant_sections(others, out, add, draw)
     figs = [fig.result() if fig is not None else None for _, fig, _ in queued]
     sections = [(title, fig.name if fig else None, lines)
                 for (title, _, lines), fig in zip(queued, figs)]

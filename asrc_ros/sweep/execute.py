@@ -21,7 +21,8 @@ from ..core.fastloop import LANES
 from .plan import RunSpec, SweepPlan
 from .runner import DEFAULT_BOUND_RAD, run_chunk
 
-__all__ = ['default_workers', 'chunk_size', 'chunks', 'Executor', 'execute', 'WORKER_MALLOC']
+__all__ = ['default_workers', 'chunk_size', 'chunks', 'cluster_pays', 'Executor', 'execute',
+           'WORKER_MALLOC']
 
 OnDone = Callable[[list], None]
 
@@ -36,13 +37,19 @@ WORKER_MALLOC = {f'distributed.nanny.pre-spawn-environ.{name}': 32 << 20
                  for name in ('MALLOC_TRIM_THRESHOLD_', 'MALLOC_MMAP_THRESHOLD_')}
 
 
-#: what a local cluster costs a sweep here: its start, its workers' imports and its close
-#: [s] (bench/fixed_costs.py); ``auto`` runs in this process while the work is smaller
-LOCAL_CLUSTER_S = 4.0
+#: what a local cluster of two costs a sweep here: distributed's import, the start, the
+#: workers' imports and the close [s] (0.8-1.4 s measured, 2026-12-23); ``auto`` runs in this
+#: process while the work is smaller
+LOCAL_CLUSTER_S = 1.5
 
 #: the speed-up per local worker over this process, its share of the cores (two vCPUs that
 #: slow each other: 1.73x for two workers in bench/bench_sweep.py)
 WORKER_SHARE = 0.85
+
+
+def cluster_pays(here: float, workers: int) -> bool:
+    """Whether work of ``here`` seconds in this process ends sooner on a local cluster."""
+    return workers > 0 and here > LOCAL_CLUSTER_S + here / (WORKER_SHARE * workers)
 
 
 def default_workers() -> int:
@@ -152,7 +159,7 @@ class Executor:
         start = time.perf_counter()
         on_done(run_chunk(data, chunks(first, size)[0], self.series, self.bound))
         here = (time.perf_counter() - start) * len(rest) / len(first)   # the rest, here
-        if here > LOCAL_CLUSTER_S + here / (WORKER_SHARE * self.workers):
+        if cluster_pays(here, self.workers):
             self._start()
         return rest
 
