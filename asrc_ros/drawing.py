@@ -26,10 +26,17 @@ from typing import Any, Callable
 
 __all__ = ['Drawing']
 
+#: how long a server may take to stop on SIGTERM before it is killed [s]
+STOP_S = 5.0
+
+_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
 
 def _detach() -> None:
     """In a server or worker: Ctrl-C is the command's; it ends with its parent, even on SIGKILL."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # SIGTERM stops it, whatever handler the command had (a node's, or SIG_IGN) when it forked
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:                                # Linux
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)     # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
@@ -38,7 +45,6 @@ def _detach() -> None:
 
 def _serve(conn: Connection, processes: int, parent: int) -> None:
     """Serve as the figures' server: import matplotlib, then draw what ``conn`` sends."""
-    _detach()
     if os.getppid() != parent:          # the command died before PR_SET_PDEATHSIG was set
         return
     import asrc_ros._agg  # noqa: F401
@@ -78,10 +84,15 @@ class Drawing:
         if processes > 0 and 'fork' in multiprocessing.get_all_start_methods():
             self._conn, theirs = multiprocessing.Pipe()
             parent = os.getpid()
+            # held until the server has its own dispositions: a stop or Ctrl-C at once is
+            # then the server's default, not the command's handler run in the server
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
             self._pid = os.fork()
             if self._pid == 0:          # the server; os._exit: none of the command's exit
                 code = 1
                 try:
+                    _detach()
+                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
                     self._conn.close()
                     _serve(theirs, processes, parent)
                     code = 0
@@ -89,6 +100,7 @@ class Drawing:
                     traceback.print_exc()
                 finally:
                     os._exit(code)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             theirs.close()
             self._reader = threading.Thread(target=self._read, name='drawing', daemon=True)
             self._reader.start()
@@ -139,6 +151,9 @@ class Drawing:
             return
         if at_once or not self._sent:
             os.kill(self._pid, signal.SIGTERM)
+            self._reader.join(STOP_S)
+            if self._reader.is_alive():     # not stopped (a signal blocked): it must end
+                os.kill(self._pid, signal.SIGKILL)
         else:
             try:
                 self._conn.send(None)

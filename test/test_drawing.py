@@ -12,7 +12,7 @@ from concurrent.futures.process import BrokenProcessPool
 import psutil
 import pytest
 
-from asrc_ros.drawing import Drawing
+from asrc_ros.drawing import STOP_S, Drawing
 
 
 def _area(w, h):
@@ -102,3 +102,19 @@ def _alive(pid: int) -> bool:
         return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
     except psutil.NoSuchProcess:
         return False
+
+
+@pytest.mark.parametrize('inherited', [signal.SIG_IGN, lambda signum, frame: None],
+                         ids=['ignored', 'a handler that returns'])
+@pytest.mark.parametrize('sent', [0, 1])
+def test_the_server_stops_whatever_sigterm_did_in_the_command(inherited, sent):
+    before = signal.signal(signal.SIGTERM, inherited)   # as a node's spin_nodes leaves it
+    try:
+        start = time.monotonic()
+        with Drawing(2) as pool:
+            if sent:
+                assert pool.draw(_area, 2, 2).result(timeout=60) == 4
+        # no figure sent: SIGTERM stops it, before the fallback's SIGKILL at STOP_S
+        assert time.monotonic() - start < (30.0 if sent else STOP_S)
+    finally:
+        signal.signal(signal.SIGTERM, before)

@@ -686,3 +686,12 @@ def test_a_history_reader_a_few_seconds_behind_still_gets_every_sample(ros):
     ros.spin_until(lambda: pub.get_subscription_count() > 1, 10.0, 'the late reader')
     ros.spin_for(0.3)
     assert late == []
+
+
+def test_a_bad_start_in_process_gives_the_caller_its_signal_handlers_back(tmp_path, capsys):
+    from asrc_ros.nodes.common import spin_nodes
+    before = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    missing = tmp_path / 'none.yaml'
+    assert spin_nodes('asrc_x', (), ['asrc_x', '--ros-args', '--params-file', str(missing)]) == 2
+    assert capsys.readouterr().err.startswith('asrc_x: error: ')
+    assert {signum: signal.getsignal(signum) for signum in before} == before

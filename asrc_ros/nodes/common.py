@@ -308,8 +308,8 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
 
     def on_signal(signum, frame) -> None:
         stop.append(signum)
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, on_signal)
+    before = {signum: signal.signal(signum, on_signal)
+              for signum in (signal.SIGINT, signal.SIGTERM)}
     import argparse
 
     from rclpy.exceptions import ParameterException
@@ -317,6 +317,8 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
 
     def fail(message: str) -> int:
         print(f'{name}: error: {message}', file=sys.stderr)
+        for signum, handler in before.items():      # a caller in-process gets its own back
+            signal.signal(signum, handler)
         return 2
 
     argv = list(sys.argv if args is None else args)
