@@ -211,6 +211,17 @@ def test_bad_bags_get_one_line_each_and_the_good_one_is_still_analysed(runs, tmp
     assert 'asmc' in proc.stdout and proc.stdout.count('\n') == 3     # head, rule, one row
 
 
+def test_ctrl_c_is_one_line_and_exit_130(runs, tmp_path, capsys, monkeypatch):
+    import asrc_ros.analysis.report as report
+    from asrc_ros.cli.analyze import main
+
+    def interrupted(*args, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(report, 'write_report', interrupted)    # while the figures are due
+    assert main([str(runs['asmc'][0]), '--out', str(tmp_path / 'out')]) == 130
+    assert capsys.readouterr().err.splitlines() == ['asrc_analyze: error: interrupted']
+
+
 def test_over_a_folder_or_a_glob_what_is_no_bag_is_skipped_with_a_note(runs, tmp_path, capsys):
     """The layout of bags/paper/: two bags, live_metrics.json and report/."""
     import shutil

@@ -42,8 +42,8 @@ if TYPE_CHECKING:
     from ..analysis.bag import RecordedRun
     from ..core.experiment import ExperimentResult
 
-# the bag reader, numpy and the core are imported in main(), once the figures' workers have
-# forked: they import matplotlib meanwhile
+# the bag reader, numpy and the core are imported in main(), once the figures' server has
+# forked: it imports matplotlib meanwhile
 __all__ = ['main', 'analyze_bag', 'table']
 
 
@@ -95,9 +95,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.format and not args.out:
         return fail('asrc_analyze', f'--format {args.format}: a report needs --out DIR')
-    # the figures' workers fork now, importing matplotlib while the bags are read
-    with Drawing(2) if args.out else Drawing(0) as drawing:
-        return _analyze(args, drawing)
+    # the figures' server forks now, importing matplotlib while the bags are read
+    try:
+        with Drawing(2) if args.out else Drawing(0) as drawing:
+            return _analyze(args, drawing)
+    except KeyboardInterrupt:
+        return fail('asrc_analyze', 'interrupted', 130)
 
 
 def _analyze(args: argparse.Namespace, drawing: Drawing) -> int:
