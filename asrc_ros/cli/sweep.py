@@ -152,7 +152,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return fail(PROG, f'--bound {args.bound:g}: must be > 0')
     if not args.scheduler_timeout > 0.0:
         return fail(PROG, f'--scheduler-timeout {args.scheduler_timeout:g}: must be > 0')
-    # the figures' workers fork now and import matplotlib while the sweep runs
+    # the figures' server forks now and imports matplotlib while the sweep runs
     with Drawing(2 if args.out else 0) as drawing:
         return _sweep(args, argv, workers, drawing)
 
