@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from asrc_ros.entry import COMMANDS
+
 ROOT = Path(__file__).resolve().parents[1]
-EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
-               'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player', 'asrc_whatif',
-               'asrc_sweep')
+EXECUTABLES = tuple(COMMANDS)
 BIN = Path(sys.executable).parent
 #: an installed copy's run, on the Python kernels: its subject is the layout, and a fresh copy
 #: has no compiled kernels (numba would compile them, a minute, for a 1 s run)
