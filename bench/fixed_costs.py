@@ -163,12 +163,12 @@ def main() -> int:
     unknown = [r for r in rows if r not in ROWS]
     if unknown:
         ap.error(f'--rows {",".join(unknown)}: not a row; one of {", ".join(ROWS)}')
+    if 'launch' in rows and not (BIN / 'ros2').exists():
+        ap.error(f'the launch row needs ros2 in {BIN}: ../shared/ros2cli/install {BIN.parent}')
     scratch = Path(tempfile.mkdtemp(prefix='fixed_costs-'))
     trees = {'now': ROOT}
     if not args.no_baseline:
         trees['base'] = _baseline(args.baseline, scratch)
-    if 'launch' in rows and not (BIN / 'ros2').exists():
-        ap.error(f'the launch row needs ros2 in {BIN}: ../shared/ros2cli/install {BIN.parent}')
     torques = _Torques(args.domain) if 'launch' in rows else None
     got: dict[tuple[str, str], list[float]] = {(r, t): [] for r in rows for t in trees}
     try:
@@ -189,6 +189,9 @@ def main() -> int:
         shutil.rmtree(scratch, ignore_errors=True)
     head = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT,
                           capture_output=True, text=True).stdout.strip()
+    if subprocess.run(['git', 'status', '--porcelain', '--untracked-files=no'], cwd=ROOT,
+                      capture_output=True, text=True).stdout.strip():
+        head += ' and its uncommitted changes'
     print(f'\n{time.strftime("%Y-%m-%d %H:%M")}, {os.cpu_count()} cores, load '
           f'{os.getloadavg()[0]:.1f}; median (min-max) of {args.rounds}; now = {head}'
           + ('' if args.no_baseline else f', baseline = {args.baseline}'))
