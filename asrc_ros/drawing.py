@@ -43,6 +43,15 @@ def _detach() -> None:
         pass
 
 
+def _worker(server_end: int) -> None:
+    """Start a figure worker: as the server, and without the server's end of the pipe.
+
+    The command then sees the pipe close when the server ends, whatever its workers do.
+    """
+    _detach()
+    os.close(server_end)
+
+
 def _serve(conn: Connection, processes: int, parent: int) -> None:
     """Serve as the figures' server: import matplotlib, then draw what ``conn`` sends."""
     if os.getppid() != parent:          # the command died before PR_SET_PDEATHSIG was set
@@ -61,7 +70,8 @@ def _serve(conn: Connection, processes: int, parent: int) -> None:
                            None))
 
     context = multiprocessing.get_context('fork')
-    with ProcessPoolExecutor(processes, mp_context=context, initializer=_detach) as pool:
+    with ProcessPoolExecutor(processes, mp_context=context, initializer=_worker,
+                             initargs=(conn.fileno(),)) as pool:
         while True:
             try:
                 job = conn.recv()
@@ -87,7 +97,10 @@ class Drawing:
             # held until the server has its own dispositions: a stop or Ctrl-C at once is
             # then the server's default, not the command's handler run in the server
             mask = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-            self._pid = os.fork()
+            try:
+                self._pid = os.fork()
+            except OSError:             # no process to spare: the figures are drawn here
+                self._pid = -1
             if self._pid == 0:          # the server; os._exit: none of the command's exit
                 code = 1
                 try:
@@ -102,6 +115,10 @@ class Drawing:
                     os._exit(code)
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
             theirs.close()
+            if self._pid < 0:
+                self._conn.close()
+                self._conn = None
+                return
             self._reader = threading.Thread(target=self._read, name='drawing', daemon=True)
             self._reader.start()
 

@@ -118,3 +118,12 @@ def test_the_server_stops_whatever_sigterm_did_in_the_command(inherited, sent):
         assert time.monotonic() - start < (30.0 if sent else STOP_S)
     finally:
         signal.signal(signal.SIGTERM, before)
+
+
+def test_no_process_to_fork_draws_here_and_leaves_the_signals_unblocked(monkeypatch):
+    def no_fork():
+        raise BlockingIOError(11, 'Resource temporarily unavailable')
+    monkeypatch.setattr(os, 'fork', no_fork)
+    with Drawing(2) as pool:
+        assert pool.draw(_where).result(timeout=5)[0] == os.getpid()
+    assert not signal.pthread_sigmask(signal.SIG_BLOCK, set()) & {signal.SIGINT, signal.SIGTERM}
