@@ -24,11 +24,14 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'WHEEL_TORQUES', 'DESIRED', 'STATE
            'CMD_VEL', 'JOINT_TRAJECTORY', 'CLOCK',
            'PARAMETER_EVENTS', 'DIAGNOSTICS', 'RUN_TOPICS', 'PARAMETERS_KEY', 'WHATIF_KEY',
            'CONTROLLER_NODE', 'SIMULATOR_NODE', 'stamp_ns', 'stamp_label', 'node_topic',
-           'STATE_SUFFIX', 'QosSpec', 'QOS_PROFILES', 'LIFESPAN']
+           'STATE_SUFFIX', 'QosSpec', 'QOS_PROFILES', 'LIFESPAN', 'ROBOT_DESCRIPTION', 'PREVIEW',
+           'PREVIEW_PATHS', 'LIVE_NODE', 'LIVE_TRACKING', 'LIVE_LAW', 'LIVE_TRANSFORMS',
+           'LIVE_SCENE', 'LIVE_CHANGES', 'LIVE_TOPICS']
 
 #: node names (also the executables and the parameter files' keys)
 CONTROLLER_NODE = 'asrc_controller'
 SIMULATOR_NODE = 'asrc_simulator'
+LIVE_NODE = 'asrc_live'
 
 
 class QosSpec(NamedTuple):
@@ -57,7 +60,8 @@ LIFESPAN = 1.0
 #: wall seconds between two lines of a node saying what it still waits for
 WAITING_SAID = 10.0
 
-#: the QoS of the contract's topics by name: 'control' (reliable, volatile, readers depth 10,
+#: the QoS of the contract's topics by name: 'description' (reliable, transient-local, the
+#: newest only: robot_state_publisher's robot_description), 'control' (reliable, volatile, readers depth 10,
 #: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
 #: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:
 #: after a pause the controller acts on the current state, never on a backlog), 'history'
@@ -67,7 +71,8 @@ WAITING_SAID = 10.0
 QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10, writer_depth=1000),
                                     'input': QosSpec(1),
                                     'history': QosSpec(1000, True, LIFESPAN),
-                                    'sensor': QosSpec(1, best_effort=True)}
+                                    'sensor': QosSpec(1, best_effort=True),
+                                    'description': QosSpec(1, True)}
 
 
 class Topic(NamedTuple):
@@ -112,12 +117,40 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'control',
 PARAMETER_EVENTS = Topic('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', 'control',
                          'every node: parameter changes')
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'control',
-                    "recorder: messages written per topic; simulator: the loop's timeliness")
+                    "recorder: messages written per topic; simulator: the loop's timeliness; "
+                    'controller: the running figures over its window (1 Hz)')
+ROBOT_DESCRIPTION = Topic('robot_description', 'std_msgs/msg/String', 'description',
+                          "simulator: the robot as URDF, from the plant's parameters (as its "
+                          'MJCF); what a 3D panel draws')
+#: the controller's preview service (rcl_interfaces/srv/SetParameters): a closed-loop
+#: prediction of candidate values against the current ones, nothing set
+PREVIEW = '~/preview'
+PREVIEW_PATHS = tuple(Topic(f'~/preview/{n}', 'nav_msgs/msg/Path', 'history',
+                            f'controller: the path predicted by the last preview with the {n} '
+                            'values (a mobile base: its reference point in odom; an arm: its '
+                            'tip)') for n in ('current', 'candidate'))
+
+# The live view's derived channels: computed from the topics above by asrc_live (its Foxglove
+# WebSocket server) and by asrc_recorder (into the bag), never on DDS. Their types are this
+# package's ros2msg schemas (asrc_ros.live) and Foxglove's (foxglove_msgs), CDR-encoded.
+LIVE_TRACKING = Topic('live/tracking', 'asrc_ros/msg/Tracking', 'control',
+                      'derived: e, e_dot [rad, rad/s], tau [N m] by joint label, ||e||, '
+                      '||tau||, E_p (a mobile base), the running RMS over the window, '
+                      'saturations, projections, switching rate')
+LIVE_LAW = Topic('live/law', 'asrc_ros/msg/LawSignals', 'control',
+                 "derived: the law's signals by name (theta_hat_i, gamma, rho_hat, K, branch)")
+LIVE_TRANSFORMS = Topic('live/transforms', 'foxglove_msgs/msg/FrameTransforms', 'control',
+                        "derived: the robot's and the desired frames (the URDF's links)")
+LIVE_SCENE = Topic('live/scene', 'foxglove_msgs/msg/SceneUpdate', 'control',
+                   'derived: paths (driven, desired, ground truth), payload, arm links')
+LIVE_CHANGES = Topic('live/parameter_changes', 'asrc_ros/msg/ParameterChange', 'control',
+                     'derived: every parameter change (node, name, old, new, who)')
+LIVE_TOPICS = (LIVE_TRACKING, LIVE_LAW, LIVE_TRANSFORMS, LIVE_SCENE, LIVE_CHANGES)
 
 TOPICS: tuple[Topic, ...] = (JOINT_STATES, WHEEL_TORQUES, JOINT_TORQUES, DESIRED, STATE, ODOM,
                              GROUND_TRUTH,
                              PAYLOAD, *PATHS, CMD_VEL, JOINT_TRAJECTORY, CLOCK,
-                             PARAMETER_EVENTS, DIAGNOSTICS)
+                             PARAMETER_EVENTS, DIAGNOSTICS, ROBOT_DESCRIPTION, *PREVIEW_PATHS)
 
 #: the suffix of the controller's state topic (``<namespace>/<controller node>/state``)
 STATE_SUFFIX = '/state'
