@@ -177,6 +177,22 @@ class Arm2(EncodedJoints):
         self._next_switch = p.payload_first_on if p.payload_mass > 0.0 else math.inf
         self._set_inertia()
 
+    def start_at(self, t: float, q: Sequence[float], w: Sequence[float]) -> None:
+        """
+        Restart as a model of the arm measured at time ``t``: what a prediction starts from.
+
+        The joints where the encoders read ``q`` (in the middle of those counts), moving at
+        ``w``; the payload where its schedule has it at ``t``; the encoders read now.
+        """
+        self.reset()
+        while t >= self._next_switch - 1e-9:
+            self._switch_payload()
+        self.t = float(t)
+        per = self.encoders.per_rad
+        self.q = [(math.floor(x * per + 1e-6) + 0.5) / per for x in q]
+        self.w = [float(x) for x in w]
+        self.measure()
+
     def set_params(self, params: Arm2Params) -> None:
         """Take a new profile from now on, keeping the state.
 

@@ -426,8 +426,12 @@ class _Job:
 
 
 def _python_loop(session: ControlSession, plant, n: int, period: float, period_ns: int,
-                 width: int) -> np.ndarray:
-    """Return the table of ``n`` samples of the loop, every case handled (see :func:`run`)."""
+                 width: int, stamp0: int = 0) -> np.ndarray:
+    """Return the table of ``n`` samples of the loop, every case handled (see :func:`run`).
+
+    The samples are stamped ``stamp0 + k period_ns`` (a run from a running state starts one
+    period after its last sample).
+    """
     table = np.empty((n, width))
     n_ctrl = len(session.signal_names)
     s = session.config.session
@@ -441,9 +445,9 @@ def _python_loop(session: ControlSession, plant, n: int, period: float, period_n
         table[k, n_ctrl:] = plant.signals()
         if not same:
             q, q_dot = [q[i] for i in to_law], [q_dot[i] for i in to_law]
-        out = session.on_sample(k * period_ns, q, q_dot)
+        out = session.on_sample(stamp0 + k * period_ns, q, q_dot)
         if out.tau is None:
-            raise AsrcError(f'sample {k} (t = {k * period:g} s) refused: {out.reason}')
+            raise AsrcError(f'sample {k} (t = {plant.t:g} s) refused: {out.reason}')
         plant.step(out.tau if same else [out.tau[i] for i in to_plant], period)
         table[k, :n_ctrl] = session.record()
     return table

@@ -69,8 +69,15 @@ _N_THETA = 3
 #: (a matrix row by row, a vector entry by entry)
 (L_JUMP, L_KAPPA, L_LIM, L_G, L_OMEGA, L_VARPI, L_ALPHA, L_ALPHA3, L_VARSIGMA, L_BETA,
  L_THETA_MAX, L_GAMMA_MAX, L_THETA0, L_GAMMA0, L_K_BAR, L_K_MAX, L_EPSILON, L_K0, L_KP, L_KI,
- L_KD, L_I_CLAMP, L_PID_LIMIT, N_CTRL) = np.cumsum(
-    (0, 1, 1, 2, 4, 4, 1, 3, 1, 1, 1, 3, 1, 3, 1, 1, 1, 1, 1, 2, 2, 2, 2, 1)).tolist()
+ L_KD, L_I_CLAMP, L_PID_LIMIT, L_INTEGRAL0, N_CTRL) = np.cumsum(
+    (0, 1, 1, 2, 4, 4, 1, 3, 1, 1, 1, 3, 1, 3, 1, 1, 1, 1, 1, 2, 2, 2, 2, 1, 2)).tolist()
+#: the entries of a lane's state at its start (``init[lane]``): the plant's true angles,
+#: rates, pose (axle midpoint), time and last slip; its encoders' history (where it starts,
+#: how many readings) and last rates; whether the session has stepped a sample (then its
+#: angles and rates, which the first sample's joint jump is measured from) and its counters
+#: (refused and skipped samples, re-anchors: a regular sample leaves them as they are)
+(X_Q, X_W, X_POSE, X_T, X_SLIP, X_ENC, X_RATES, X_PREV, X_Q_PREV, X_QDOT_PREV, X_COUNTS,
+ N_INIT) = np.cumsum((0, 2, 2, 3, 1, 2, 2, 2, 1, 2, 2, 3)).tolist()
 #: the columns of a record before the law's (the controller's base signals, two joints), the
 #: session's and the plant's
 _C_LAW, _N_SESSION, _N_PLANT_SIGNALS = (len(CONTROLLER_SIGNALS), len(SESSION_SIGNALS),
@@ -92,16 +99,18 @@ def _matrix2(a, ln, i):
     return (a[ln, i], a[ln, i + 1]), (a[ln, i + 2], a[ln, i + 3])
 
 
-def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm, sched, qd,
-          qd_dot, cols, tables, status):
+def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, ints, ctrl, prm,
+          sched, qd, qd_dot, cols, tables, status):
     """
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
-    Every array has one entry per lane: its integers (``I_*``), its controller's parameters
-    (``L_*``), its plant's (``plant.P_*``), its payload schedule (``plant.S_*``), its
-    reference at the sample times ``t_seq``, the columns its table keeps; ``tables[lane]`` is
-    its record. The period ``T``, the stamp gap ``gap`` [ns] and the plant's ``n_sub``
-    substeps of ``h`` are the lanes' common ones. Each lane is the loop of one run, in the
+    Every array has one entry per lane: its encoders' readings so far (``hist_t``, ``hist_c``,
+    as :func:`~asrc_ros.core.encoders._encoder_read` keeps them, updated in place), its state
+    at the start (``X_*``), its integers (``I_*``), its controller's parameters (``L_*``: the
+    law's state among them), its plant's (``plant.P_*``), its payload schedule from now
+    (``plant.S_*``), its reference at the sample times ``t_seq``, the columns its table
+    keeps; ``tables[lane]`` is its record. The period ``T``, the stamp gap ``gap`` [ns] and
+    the plant's ``n_sub`` substeps of ``h`` are the lanes' common ones. Each lane is the loop of one run, in the
     order it would run alone: its encoders, its session's regular sample, its law, its
     record, then the plant's step. ``vector`` runs the plant's substeps of up to
     :data:`LANES` lanes at once in the fast forms of :func:`~asrc_ros.core.plant._substep`;
@@ -116,8 +125,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm
     read: a third of the memory to write and read back).
     """
     L = n_lanes
-    hist_t = np.zeros((L, hist_len))
-    hist_c = np.zeros((L, hist_len * 2), dtype=np.int64)
+    hist_len = hist_t.shape[1]
     start = np.zeros(L, dtype=np.int64)
     count = np.zeros(L, dtype=np.int64)
     rates = np.zeros((L, 2))
@@ -137,6 +145,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm
     u_r, u_l, gr, gl = np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L)
     j = np.zeros(L, dtype=np.int64)          # each lane's payload state
     live = np.ones(L, dtype=np.bool_)
+    prev = np.zeros(L, dtype=np.bool_)       # the session has a last sample
     # the helpers' outputs, one lane at a time: a lane's inputs go in as tuples of its values
     # and its outputs come out here, so that no sample makes a view of a lane's rows (numba
     # counts every view's references, atomically: that took 40 % of the loop's time)
@@ -153,6 +162,17 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm
         for i in range(_N_THETA):
             theta[ln, i] = ctrl[ln, L_THETA0 + i]
         gamma[ln], K[ln] = ctrl[ln, L_GAMMA0], ctrl[ln, L_K0]
+        integral[ln, 0], integral[ln, 1] = _pair(ctrl, ln, L_INTEGRAL0)
+        q_true[ln, 0], q_true[ln, 1] = _pair(init, ln, X_Q)
+        wr[ln], wl[ln] = _pair(init, ln, X_W)
+        x[ln], y[ln], phi[ln] = _triple(init, ln, X_POSE)
+        tp[ln] = init[ln, X_T]
+        slip_r[ln], slip_l[ln] = _pair(init, ln, X_SLIP)
+        start[ln], count[ln] = int(init[ln, X_ENC]), int(init[ln, X_ENC + 1])
+        rates[ln, 0], rates[ln, 1] = _pair(init, ln, X_RATES)
+        prev[ln] = init[ln, X_PREV] > 0.0
+        q_prev[ln, 0], q_prev[ln, 1] = _pair(init, ln, X_Q_PREV)
+        qdot_prev[ln, 0], qdot_prev[ln, 1] = _pair(init, ln, X_QDOT_PREV)
     lanes = np.zeros(_ROWS * LANES)
     row = np.zeros(_C_LAW + _N_SESSION + _N_PLANT_SIGNALS + ints[:, I_N_LAW].max())
     for ln in range(L):
@@ -188,8 +208,9 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm
             # -- the session's regular sample: a joint jump re-anchors (not here)
             q = (q_meas[ln, 0], q_meas[ln, 1])
             q_dot = (rates[ln, 0], rates[ln, 1])
-            if k > 0 and _joint_jump(gap, q, q_dot, (q_prev[ln, 0], q_prev[ln, 1]),
-                                     (qdot_prev[ln, 0], qdot_prev[ln, 1])) > ctrl[ln, L_JUMP]:
+            if (k > 0 or prev[ln]) and _joint_jump(
+                    gap, q, q_dot, (q_prev[ln, 0], q_prev[ln, 1]),
+                    (qdot_prev[ln, 0], qdot_prev[ln, 1])) > ctrl[ln, L_JUMP]:
                 status[ln], live[ln] = k, False
                 continue
             q_prev[ln, 0], q_prev[ln, 1] = q
@@ -252,8 +273,9 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_len, ints, ctrl, prm
                     row[_C_LAW + i] = integral[ln, i]
                 row[_C_LAW + 2] = branch
                 row[_C_LAW + 3] = clipped
-            # enabled, no sample rejected, not stale, no sample skipped, no re-anchor
-            _record_session(row, c_sess, 1.0, 0.0, 0.0, saturated, 0.0, 0.0)
+            # enabled, the counters as they were, not stale
+            _record_session(row, c_sess, 1.0, init[ln, X_COUNTS], 0.0, saturated,
+                            init[ln, X_COUNTS + 1], init[ln, X_COUNTS + 2])
             for i in range(ints[ln, I_N_COLS]):      # the columns the lane's table keeps
                 tables[ln, k, i] = row[cols[ln, i]]
             # -- the plant's step (Pioneer3.step): the command held for one period, in N m
@@ -372,45 +394,100 @@ LOOP = Kernel(_loop, helpers=(*HELD.helpers, _held_period, _hold, _record_signal
 
 
 def eligible(session, plant) -> bool:
-    """Whether :func:`run_fast` can run this loop: the robot, a relative trajectory, numba."""
+    """
+    Whether :func:`run_fast` can run this loop: the robot, the regular path, numba.
+
+    A fresh session starts on a plant at rest at 0 with a relative trajectory; a running one
+    (a prediction's copy) goes on from its last sample on the plant's state, a change of
+    trajectory pending (a re-anchor) excepted.
+    """
     from .references import Reference
     ref = session.controller.reference
-    return (LOOP.compiled and type(plant) is Pioneer3 and plant.t == 0.0
+    pending = session._pending
+    fresh = session._used is None
+    return (LOOP.compiled and type(plant) is Pioneer3
             and not plant.params.velocity_coupling
             and session.law.kind in _LAW_CODE
             and session.config.session.joints == session.config.session.law_joints
             == tuple(plant.joints)
-            and isinstance(ref, Reference) and ref.relative
-            and not hasattr(ref.trajectory, 'start_at')
-            and session.period_ns <= session._gap_ns and plant.q == [0.0, 0.0]
-            and plant.w == [0.0, 0.0])
+            and isinstance(ref, Reference) and session.enabled and not session._reanchor
+            and (pending is None or pending.trajectory == session.config.trajectory)
+            and session.period_ns <= session._gap_ns
+            and (not fresh or (ref.relative and not hasattr(ref.trajectory, 'start_at')
+                               and plant.t == 0.0 and plant.q == [0.0, 0.0]
+                               and plant.w == [0.0, 0.0]))
+            and plant.encoders._count <= _hist_len(plant, session.period) // 2)
 
 
-def _reference(trajectory, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return the trajectory at every ``t``: by arrays when its ``sample`` takes them."""
+def _hist_len(plant, period: float) -> int:
+    """Return the encoder readings a lane keeps: a velocity window's, and some."""
+    return int(math.ceil(plant.params.velocity_window / period)) + 4
+
+
+def _reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the reference at every ``t``, as the session samples it one ``t`` after another.
+
+    A trajectory as it is or shifted, by arrays when its ``sample`` takes them; one blending
+    out a re-anchor's rate (its state changes as it is sampled) on a copy, time by time.
+    """
+    import copy
+    if reference.dv or reference.dq:
+        ref = copy.deepcopy(reference)
+        rows = [ref.sample(float(x)) for x in t]
+        return (np.array([r[0] for r in rows], dtype=float),
+                np.array([r[1] for r in rows], dtype=float))
+    trajectory = reference.trajectory
     try:
         qd, qd_dot, _ = trajectory.sample(t)
         qd = np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), t.shape)
                               for v in qd])
         qd_dot = np.column_stack([np.broadcast_to(np.asarray(v, dtype=float), t.shape)
                                   for v in qd_dot])
-        if qd.shape == (len(t), 2) and qd_dot.shape == (len(t), 2):
-            return qd, qd_dot
+        if qd.shape != (len(t), 2) or qd_dot.shape != (len(t), 2):
+            raise ValueError('not one row per time')
     except (TypeError, ValueError):
-        pass
-    rows = [trajectory.sample(float(x)) for x in t]
-    qd = np.array([r[0] for r in rows], dtype=float)
-    return qd, np.array([r[1] for r in rows], dtype=float)
+        rows = [trajectory.sample(float(x)) for x in t]
+        qd = np.array([r[0] for r in rows], dtype=float)
+        qd_dot = np.array([r[1] for r in rows], dtype=float)
+    if reference.shift:                         # q^d + shift, entry by entry as the session
+        qd = qd + np.asarray(reference.shift, dtype=float)
+    return qd, qd_dot
+
+
+def _init(session, plant, hist_len: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return a lane's state at its start (``X_*``) and its encoders' readings so far."""
+    init = np.zeros(N_INIT)
+    init[X_Q:X_Q + 2], init[X_W:X_W + 2] = plant.q, plant.w
+    init[X_POSE:X_POSE + 3] = plant.x, plant.y, plant.phi
+    init[X_T] = plant.t
+    init[X_SLIP:X_SLIP + 2] = plant.slip
+    enc = plant.encoders
+    count = enc._count
+    init[X_ENC:X_ENC + 2] = 0, count
+    init[X_RATES:X_RATES + 2] = enc._rates
+    hist_t = np.zeros(hist_len)
+    hist_c = np.zeros(2 * hist_len, dtype=np.int64)
+    hist_t[:count] = enc._hist_t[enc._start:enc._start + count]
+    hist_c[:2 * count] = enc._hist_c[2 * enc._start:2 * (enc._start + count)]
+    init[X_COUNTS:X_COUNTS + 3] = session.rejected, session.skipped, session.reanchors
+    used = session._used
+    if used is not None:
+        init[X_PREV] = 1.0
+        init[X_Q_PREV:X_Q_PREV + 2], init[X_QDOT_PREV:X_QDOT_PREV + 2] = used.q, used.q_dot
+    return init, hist_t, hist_c
 
 
 def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     """
     Return one run's inputs to :func:`_loop` (a lane) and what the lanes of a call share.
 
-    ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
-    them); the lane's table has the columns ``session.signal_names + plant.SIGNALS``, or of
-    those the ones named in ``columns``, in that order.
+    ``session`` and ``plant`` are as :func:`eligible` takes them (a change pending on the
+    session is applied now, as its next sample would); the lane's table has the columns
+    ``session.signal_names + plant.SIGNALS``, or of those the ones named in ``columns``, in
+    that order.
     """
+    session.apply_pending()
     names = session.signal_names + plant.SIGNALS
     keep = set(names if columns is None else columns)
     cols = np.array([i for i, name in enumerate(names) if name in keep], dtype=np.int64)
@@ -421,11 +498,18 @@ def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
     # the session's sample times: each the last plus the stamp gap, as on_sample adds them
     # (np.add.accumulate adds in order, so the same floats as that loop)
     t_seq = np.zeros(n)
-    np.add.accumulate(np.full(n - 1, session.period_ns / 1e9), out=t_seq[1:])
-    qd, qd_dot = _reference(session.controller.reference.trajectory, t_seq)
+    used = session._used
+    if used is None:
+        np.add.accumulate(np.full(n - 1, session.period_ns / 1e9), out=t_seq[1:])
+    else:
+        steps = np.full(n + 1, session.period_ns / 1e9)
+        steps[0] = used.t
+        t_seq[:] = np.add.accumulate(steps)[1:]
+    qd, qd_dot = _reference(session.controller.reference, t_seq)
     n_sub = max(1, math.ceil(period / (1.0 / p.integration_rate_hz) - 1e-9))
     law = session.law
-    asrc = law.kind == AsrcLaw.kind
+    st = law.state
+    asrc, asmc, pid = (law.kind == kind for kind in (AsrcLaw.kind, AsmcLaw.kind, PidLaw.kind))
     ints = np.zeros(N_INTS, dtype=np.int64)
     ints[[I_LAW, I_N_LAW, I_N_COLS, I_N_THETA, I_XI_POWER]] = (
         _LAW_CODE[law.kind], len(law.signal_names()), len(cols), a.n_theta, a.xi_power)
@@ -437,18 +521,24 @@ def _lane(session, plant, n: int, columns=None) -> tuple[dict, tuple]:
                       (L_ALPHA, a.alpha), (L_ALPHA3, a.alpha3), (L_VARSIGMA, a.varsigma),
                       (L_BETA, a.beta if asrc else m.beta), (L_THETA_MAX, a.theta_hat_max),
                       (L_GAMMA_MAX, a.gamma_max),
-                      (L_THETA0, law.state.theta_hat if asrc else a.theta_hat0),
-                      (L_GAMMA0, a.gamma0), (L_K_BAR, m.K_bar), (L_K_MAX, m.K_max),
-                      (L_EPSILON, m.epsilon), (L_K0, m.K0), (L_KP, pd.kp), (L_KI, pd.ki),
-                      (L_KD, pd.kd), (L_I_CLAMP, pd.i_clamp), (L_PID_LIMIT, pd.torque_limit)):
+                      (L_THETA0, st.theta_hat if asrc else a.theta_hat0),
+                      (L_GAMMA0, st.gamma if asrc else a.gamma0), (L_K_BAR, m.K_bar),
+                      (L_K_MAX, m.K_max), (L_EPSILON, m.epsilon),
+                      (L_K0, st.K if asmc else m.K0), (L_KP, pd.kp), (L_KI, pd.ki),
+                      (L_KD, pd.kd), (L_I_CLAMP, pd.i_clamp), (L_PID_LIMIT, pd.torque_limit),
+                      (L_INTEGRAL0, st.integral if pid else (0.0, 0.0))):
         flat = np.ravel(np.asarray(value, dtype=float))
         ctrl[at:at + len(flat)] = flat
-    # the plant's payload schedule over the run: a scratch plant's own switches
-    sched = Pioneer3(p)._schedule(n * period + 1.0)[0]
+    # the plant's payload schedule over the run: its own switches from now
+    sched = plant.schedule_ahead(plant.t + n * period + 1.0)[0]
+    hist_len = _hist_len(plant, period)
+    init, hist_t, hist_c = _init(session, plant, hist_len)
     lane = dict(ints=ints, ctrl=ctrl, prm=plant.packed()[0], sched=sched, qd=qd,
-                qd_dot=qd_dot, cols=cols, t_seq=t_seq,
-                hist_len=int(math.ceil(p.velocity_window / period)) + 4)
-    return lane, (n, period, session.period_ns, n_sub, period / n_sub)
+                qd_dot=qd_dot, cols=cols, t_seq=t_seq, init=init, hist_t=hist_t,
+                hist_c=hist_c)
+    # the lanes of a call share their sample times, substeps and encoder buffer
+    return lane, (n, period, session.period_ns, n_sub, period / n_sub, hist_len,
+                  float(t_seq[0]))
 
 
 def _stack(values, pad) -> np.ndarray:
@@ -460,9 +550,10 @@ def _stack(values, pad) -> np.ndarray:
 
 def _run(lanes: list[dict], shared: tuple, vector: bool) -> tuple[list, np.ndarray]:
     """Run ``lanes`` (sharing ``shared``) in one call; return their tables and statuses."""
-    n, period, period_ns, n_sub, h = shared
-    ints, ctrl, prm, qd, qd_dot = (np.stack([lane[name] for lane in lanes])
-                                   for name in ('ints', 'ctrl', 'prm', 'qd', 'qd_dot'))
+    n, period, period_ns, n_sub, h = shared[:5]
+    ints, ctrl, prm, qd, qd_dot, init, hist_t, hist_c = (
+        np.stack([lane[name] for lane in lanes])
+        for name in ('ints', 'ctrl', 'prm', 'qd', 'qd_dot', 'init', 'hist_t', 'hist_c'))
     # a schedule padded with its last state (lasting for ever); the columns with zeros, each
     # lane reading only its own
     sched = _stack([lane['sched'] for lane in lanes], lambda v: v[..., -1:])
@@ -470,9 +561,8 @@ def _run(lanes: list[dict], shared: tuple, vector: bool) -> tuple[list, np.ndarr
     width = max(len(lane['cols']) for lane in lanes)
     tables = np.empty((len(lanes), n, width))
     status = np.empty(len(lanes), dtype=np.int64)
-    LOOP(n, len(lanes), vector, period, period_ns, lanes[0]['t_seq'], n_sub, h,
-         max(lane['hist_len'] for lane in lanes), ints, ctrl, prm, sched, qd, qd_dot, cols,
-         tables, status)
+    LOOP(n, len(lanes), vector, period, period_ns, lanes[0]['t_seq'], n_sub, h, hist_t, hist_c,
+         init, ints, ctrl, prm, sched, qd, qd_dot, cols, tables, status)
     return [tables[i, :, :len(lane['cols'])] for i, lane in enumerate(lanes)], status
 
 
@@ -481,7 +571,9 @@ def run_fast(session, plant, n: int) -> np.ndarray | None:
     Return the table of ``n`` samples of the regular loop, or None where it does not apply.
 
     ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
-    them); the table's columns are ``session.signal_names + plant.SIGNALS``.
+    them) or a running loop's (a prediction's copies, see :func:`eligible`); the table's
+    columns are ``session.signal_names + plant.SIGNALS``. The session's state does not
+    advance (its pending change is applied).
     """
     if not eligible(session, plant):
         return None

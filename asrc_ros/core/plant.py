@@ -603,6 +603,24 @@ class Pioneer3:
         self._set_mass(None)
         self._next_switch = p.payload_first_on if p.payload_mass > 0.0 else math.inf
 
+    def start_at(self, t: float, q: Sequence[float], w: Sequence[float],
+                 pose: Pose = Pose(0.0, 0.0, 0.0)) -> None:
+        """
+        Restart as a model of the robot measured at time ``t``: what a prediction starts from.
+
+        The wheels where the encoders read ``q`` (in the middle of those counts), turning at
+        ``w``, the axle midpoint at ``pose``; the payload where its schedule has it at ``t``;
+        the encoders read now, so the next reading's rate is over the interval from ``t``.
+        """
+        self.reset()
+        self._schedule(t)                          # every switch due by t
+        self.t = float(t)
+        per = self.encoders.per_rad
+        self.q = [(math.floor(x * per + 1e-6) + 0.5) / per for x in q]
+        self.w = [float(x) for x in w]
+        self.x, self.y, self.phi = (float(v) for v in pose)
+        self.measure()
+
     # -- payload --------------------------------------------------------------------------
 
     @property
@@ -653,6 +671,14 @@ class Pioneer3:
         # C-contiguous, as the kernel was compiled for: a transposed view is another type to
         # numba (a compile mid-run, at the first switch) and no type of the built twin
         return np.ascontiguousarray(np.array(states).T.reshape(1, N_SCHED, len(states)))
+
+    def schedule_ahead(self, until: float) -> np.ndarray:
+        """Return :meth:`_schedule`'s states from now to ``until``, the plant unchanged."""
+        keep = (self._payload_index, self._payload_on, self._next_switch, self.mass)
+        sched = self._schedule(until)
+        self._payload_index, self._payload_on, self._next_switch, _ = keep
+        self._set_mass(self.payload_x)
+        return sched
 
     def _payload_state(self) -> list[float]:
         """Return the payload state's entries of a schedule (rows ``S_*``), lasting for ever."""

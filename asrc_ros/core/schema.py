@@ -17,6 +17,7 @@ from typing import Any
 from .checks import Kind, Spec, from_values, param, validate_fields
 from .errors import ParameterError
 from .laws import LAW_PARAMS
+from .monitor import DiagnosticsParams, PreviewParams
 from .plants import DEFAULT_PLANT, PLANTS
 from .references import CmdVelParams
 from .session import ControllerConfig, SessionParams
@@ -170,7 +171,8 @@ def _specs(groups) -> tuple[ParamSpec, ...]:
 #: the controller's parameter groups: the session's own (top level), each law's, the
 #: trajectory's, the velocity reference's
 CONTROLLER_GROUPS = (('', SessionParams), *LAW_PARAMS.items(), (TRAJECTORY, TrajectoryParams),
-                     ('cmd_vel', CmdVelParams))
+                     ('cmd_vel', CmdVelParams), ('diagnostics', DiagnosticsParams),
+                     ('preview', PreviewParams))
 #: the simulator's: the node's own, each plant's
 SIMULATOR_GROUPS = (('', SimulatorNodeParams),
                     *((kind, p_cls) for kind, (p_cls, _) in PLANTS.items()))

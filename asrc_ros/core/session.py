@@ -61,6 +61,7 @@ from .errors import AsrcError, ParameterError
 from ..contract import stamp_label, stamp_ns
 from .laws import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
                    Law, make_law_from_params)
+from .monitor import DiagnosticsParams, PreviewParams
 from .plant import PlantParams
 from .references import (CmdVelParams, JointTrajectoryReference, Reference,
                          VelocityReference, quintic, wheel_rates)
@@ -182,6 +183,9 @@ class SessionParams:
     wheel_separation: float = param(PlantParams.track_width, 'double', 'Distance between the '
                                     "wheels (the paper's b).", lo=0.05, hi=5.0, unit='m',
                                     read_only=True)
+    cm_offset: float = param(PlantParams.cm_offset, 'double', "The reference point (x_c, y_c) "
+                             "ahead of the axle where E_p is measured (the paper's d; the "
+                             "plant's cm_offset).", lo=-1.0, hi=1.0, unit='m', read_only=True)
     sensor_timeout: float = param(0.1, 'double', 'No valid JointState for this long -> zero '
                                   'torque; a stamp gap longer than this re-anchors the session '
                                   '(>= one period).', lo=1e-3, hi=5.0, unit='s')
@@ -297,6 +301,8 @@ class ControllerConfig:
     trajectory: TrajectoryParams
     cmd_vel: CmdVelParams
     laws: dict
+    diagnostics: DiagnosticsParams = DiagnosticsParams()
+    preview: PreviewParams = PreviewParams()
 
     @classmethod
     def from_values(cls, values: dict) -> 'ControllerConfig':
@@ -313,7 +319,8 @@ class ControllerConfig:
                                   **({'torque_limit': limit}
                                      if LAWS[kind].NEEDS_TORQUE_LIMIT else {}))
                 for kind, p_cls in LAW_PARAMS.items()}
-        config = cls(session, trajectory, CmdVelParams.from_values(values), laws)
+        config = cls(session, trajectory, CmdVelParams.from_values(values), laws,
+                     DiagnosticsParams.from_values(values), PreviewParams.from_values(values))
         Controller._trajectory(config)                    # the one in use fits the joints
         check_joints(trajectory, n)                       # and so would every other
         return config
@@ -660,14 +667,18 @@ class ControlSession:
             self._refuse(str(exc))
             return None
 
-    def on_sample(self, stamp: int, q: Sequence[float],
-                  q_dot: Sequence[float] | None) -> Outcome:
-        """One sample stamped ``stamp`` [ns]: classified, then stepped, skipped or refused."""
+    def apply_pending(self) -> None:
+        """Take a pending :meth:`update` now, as the next sample does first."""
         if self._pending is not None:
             if self._pending.trajectory != self.config.trajectory:
                 self._reanchor = 'trajectory changed'
             self.controller.update(self._pending)
             self._pending = None
+
+    def on_sample(self, stamp: int, q: Sequence[float],
+                  q_dot: Sequence[float] | None) -> Outcome:
+        """One sample stamped ``stamp`` [ns]: classified, then stepped, skipped or refused."""
+        self.apply_pending()
         q = tuple(q)
         seen, self._seen = self._seen, (stamp, q)
         if q_dot is None:                       # difference from the last sample parsed

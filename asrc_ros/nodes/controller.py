@@ -39,14 +39,26 @@ Also publishes ``~/state`` (sensor_msgs/JointState: ``name`` = the session's
 values, the law's units) and ``desired_joint_states`` (the reference's joint angles and
 rates); serves ``~/reset`` (std_srvs/Trigger: initial adaptive
 gains) and ``~/enable`` (std_srvs/SetBool). Topic names: :mod:`asrc_ros.contract`.
+
+Watching while tuning: ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, ``diagnostics.rate_hz``,
+1 Hz) carries the running figures over the last ``diagnostics.window`` seconds
+(:class:`~asrc_ros.core.monitor.LoopMonitor`: RMS E_p or ``||e||``, RMS and largest ``||tau||``
+in N m, the shares of saturated and projected samples, the branch's switching rate, the
+samples skipped and refused), so ``ros2 topic echo /diagnostics`` says whether a change made
+it better; ``~/preview`` (rcl_interfaces/srv/SetParameters) predicts what candidate values
+would do before they are set (:mod:`asrc_ros.nodes.preview`).
 """
 
 from __future__ import annotations
 
+import functools
+import math
 import sys
+import threading
 import time
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.publisher import Publisher
 from rclpy.subscription import Subscription
@@ -56,7 +68,9 @@ from std_srvs.srv import SetBool, Trigger
 
 from .. import contract as c
 from ..contract import WAITING_SAID, stamp_label, stamp_ns
-from ..core.errors import AsrcError
+from ..core.config import unknown_name
+from ..core.errors import AsrcError, ParameterError
+from ..core.monitor import LoopMonitor
 from ..core.schema import CONTROLLER
 from ..core.session import ControlSession, Rejected
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
@@ -66,6 +80,15 @@ from .guard import UNKNOWN, CommandGuard
 from .intra import forget, sender, subscription
 
 __all__ = ['AsrcController', 'main']
+
+
+def _locked(method):
+    """Run ``method`` holding the node's session lock (the preview copies between samples)."""
+    @functools.wraps(method)
+    def run(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return run
 
 
 class AsrcController(SchemaNames, LifecycleNode):
@@ -84,6 +107,9 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._autostart = config.session.autostart
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._session: ControlSession | None = None
+        self._monitor: LoopMonitor | None = None
+        self._preview = None
+        self._lock = threading.Lock()         # the session's, against the preview's copy
         self._active = False
         self._entities: list = []
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -168,6 +194,16 @@ class AsrcController(SchemaNames, LifecycleNode):
         # wake it 1000 times a second to notice sensor_timeout, 0.1 s by default)
         self._entities.append(self.create_timer(max(period, 0.005), self._on_watchdog))
         self._entities.append(self.create_timer(0.5, self._on_graph))
+        config = session.config
+        self._monitor = LoopMonitor.of_session(session)
+        self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
+        self._diag_name = f'{self.get_fully_qualified_name()}: tracking'
+        if config.diagnostics.rate_hz > 0.0:
+            self._entities.append(self.create_timer(1.0 / config.diagnostics.rate_hz,
+                                                    self._publish_diagnostics))
+        if config.preview.enabled:
+            from .preview import PreviewServer
+            self._preview = PreviewServer(self)
         limits = ', '.join(f'{x:g}' for x in session.config.session.limits)
         self.get_logger().info(
             f"{session.law.kind} on {', '.join(map(repr, joints))}, {1.0 / period:g} Hz, "
@@ -202,6 +238,9 @@ class AsrcController(SchemaNames, LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _destroy_entities(self) -> None:
+        if self._preview is not None:
+            self._preview.close()
+            self._preview = None
         for entity in self._entities:
             if isinstance(entity, Publisher):
                 self.destroy_publisher(entity)
@@ -211,10 +250,13 @@ class AsrcController(SchemaNames, LifecycleNode):
             else:
                 self.destroy_timer(entity)
         self._entities = []
-        self._session = None
+        with self._lock:
+            self._session = None
+            self._monitor = None
 
     # -- parameters ---------------------------------------------------------------------
 
+    @_locked
     def _on_set_parameters(self, params):
         candidate = merge_parameters(self._specs, self._values, params)
         try:
@@ -226,7 +268,42 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._values = candidate
         if self._session is not None:
             self._session.update(config)
+            self._monitor.units_per_nm = config.session.command_units_per_nm
+            self._monitor.window = config.diagnostics.window
         return accept()
+
+    def preview_job(self, params):
+        """
+        Return what ``~/preview`` predicts for ``params`` (rclpy Parameters), or its refusal.
+
+        Checked as ``ros2 param set`` checks them (rclpy's descriptors, then the core), never
+        set: ``(state, model, horizon, candidate or None, mobile)`` with the loop's state
+        copied between two samples, or a refused SetParametersResult. Called from the
+        preview's thread.
+        """
+        from ..core.preview import LoopState, model_values
+        for param in params:
+            if not self.has_parameter(param.name):
+                return reject(str(ParameterError(param.name, param.value,
+                                                 unknown_name(self.SCHEMA, param.name))))
+            result = self._apply_descriptor(param)         # rclpy's own check and wording
+            if not result.successful:
+                return result
+        with self._lock:
+            session = self._session
+            if session is None or not self._active:
+                raise AsrcError('not commanding: nothing to predict from')
+            candidate = merge_parameters(self._specs, self._values, params) if params else None
+            try:
+                config = validated('asrc_controller', candidate) if params else None
+                if config is not None:
+                    session.check_update(config)
+            except AsrcError as exc:
+                return reject(str(exc))
+            current = config or session.config
+            state = LoopState.of(session, self._monitor, copies=True)
+        return (state, model_values(current), current.preview.horizon, config,
+                self._monitor.geometry is not None)
 
     # -- input ----------------------------------------------------------------------------
 
@@ -356,6 +433,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         else:
             self._session.command_velocity(*self._cmd_vel)
 
+    @_locked
     def _on_joint_state(self, raw: bytes) -> None:
         session = self._session
         if not self._active:
@@ -392,6 +470,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         elif out.kind == 'command':
             self._publish_sample(out.tau, msg.header.stamp, reanchors)
 
+    @_locked
     def _on_timer(self) -> None:
         if self._latest is None or self._stale or not self._active:
             return
@@ -405,6 +484,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         elif out.kind == 'rejected':
             self._warn_refused()
 
+    @_locked
     def _on_cmd_vel(self, msg) -> None:
         twist = getattr(msg, 'twist', msg)
         v, omega = twist.linear.x, twist.angular.z
@@ -416,6 +496,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._cmd_vel = (v, omega)
         self._cmd_vel_at = self.get_clock().now()
 
+    @_locked
     def _on_joint_trajectory(self, msg) -> None:
         stamp = stamp_ns(msg.header.stamp)
         delay = 0.0 if stamp == 0 else \
@@ -462,12 +543,13 @@ class AsrcController(SchemaNames, LifecycleNode):
             self.get_logger().info(f're-anchored the trajectory: {session.reason}',
                                    throttle_duration_sec=1.0)
         self._publish_torque(tau, answers=stamp)
+        record = session.record(self._stale)
+        self._monitor.update(record)                 # every sample: E_p integrates them
         if self._monitor_every > 1 and round(
                 (int(stamp.sec) * 10 ** 9 + int(stamp.nanosec)) / session.period_ns) \
                 % self._monitor_every:
             return                               # monitoring decimated (monitor_rate_hz)
         stamp = Time(sec=int(stamp.sec), nanosec=int(stamp.nanosec))   # rosbags' -> rclpy's
-        record = session.record(self._stale)
         state = self._state_msg
         state.header.stamp = stamp
         state.position = record
@@ -478,6 +560,43 @@ class AsrcController(SchemaNames, LifecycleNode):
         desired.position = record[1:1 + n]
         desired.velocity = record[1 + n:1 + 2 * n]
         self._desired_pub.publish(desired)
+
+    def _publish_diagnostics(self) -> None:
+        """The running figures over the window, on /diagnostics (see the module docstring)."""
+        with self._lock:
+            session, monitor = self._session, self._monitor
+            if session is None:
+                return
+            f = monitor.figures()
+            last = monitor.tracking.t if monitor.tracking is not None else math.nan
+            totals = (session.saturated, session.skipped, session.rejected, session.reanchors)
+        mobile = monitor.geometry is not None
+        track = ('rms_ep_m', f.rms_ep) if mobile else ('rms_e_rad', f.rms_e)
+        if not f.samples:
+            level, message = DiagnosticStatus.WARN, 'no sample commanded in the window'
+        else:
+            level = DiagnosticStatus.WARN if self._stale else DiagnosticStatus.OK
+            message = (f"{'RMS E_p' if mobile else 'RMS ||e||'} {track[1]:.4g} "
+                       f"{'m' if mobile else 'rad'}, RMS ||tau|| {f.rms_tau:.4g} N m over "
+                       f'the last {f.span:.3g} s')
+        status = DiagnosticStatus(level=level, name=self._diag_name, message=message,
+                                  hardware_id='')
+        status.values = [KeyValue(key=k, value=f'{v:.6g}' if isinstance(v, float) else str(v))
+                         for k, v in (('last_sample_t', f'{last:.6f}'), ('window_s', f.span),
+                                      ('samples', f.samples), track,
+                                      ('rms_tau_nm', f.rms_tau), ('max_tau_nm', f.max_tau),
+                                      ('saturated_share', f.saturated),
+                                      ('projected_share', f.projected),
+                                      ('switching_hz', f.switching_hz),
+                                      ('skipped_samples', f.skipped),
+                                      ('rejected_samples', f.rejected),
+                                      ('saturated_total', totals[0]),
+                                      ('skipped_total', totals[1]),
+                                      ('rejected_total', totals[2]),
+                                      ('reanchors_total', totals[3]))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
 
     def _publish_zero(self) -> None:
         if self._session is not None:
@@ -498,6 +617,7 @@ class AsrcController(SchemaNames, LifecycleNode):
 
     # -- services -------------------------------------------------------------------------
 
+    @_locked
     def _on_reset(self, request, response):
         if self._session is None:
             response.success, response.message = False, 'not configured'
@@ -509,6 +629,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         self.get_logger().info(response.message)
         return response
 
+    @_locked
     def _on_enable(self, request, response):
         if self._session is None:
             response.success, response.message = False, 'not configured'
