@@ -43,8 +43,8 @@ def _double(name: str, value: float) -> ParameterMsg:
 
 
 def _start(ros, lockstep: bool):
-    ros.launch('asrc_ros.nodes.simulator', args=[*FILES, '-p', f'lockstep:={str(lockstep).lower()}',
-                                                 '-p', 'duration:=600.0'])
+    ros.launch('asrc_ros.nodes.simulator',
+               args=[*FILES, '-p', f'lockstep:={str(lockstep).lower()}', '-p', 'duration:=600.0'])
     ros.launch('asrc_ros.nodes.controller', args=FILES)
     client = ros.node.create_client(SetParameters, '/asrc_controller/preview')
     ros.spin_until(client.service_is_ready, 20.0, 'the preview service')
