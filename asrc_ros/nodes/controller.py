@@ -237,6 +237,13 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._destroy_entities()
         return TransitionCallbackReturn.SUCCESS
 
+    def destroy_node(self) -> None:
+        """Stop the preview's thread and process first, then destroy the node."""
+        if self._preview is not None:
+            self._preview.close()
+            self._preview = None
+        super().destroy_node()
+
     def _destroy_entities(self) -> None:
         if self._preview is not None:
             self._preview.close()
