@@ -23,7 +23,8 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'test'))
 
-from asrc_ros.core.preview import LoopState, Predictor, model_values, run_from  # noqa: E402
+from asrc_ros.core.preview import LoopState, model_values, run_from  # noqa: E402
+from asrc_ros.predictor import Predictor  # noqa: E402
 from asrc_ros.core.schema import validate  # noqa: E402
 from test_preview import running  # noqa: E402
 

@@ -20,7 +20,7 @@ from asrc_ros.core.config import apply_override, load_params
 from asrc_ros.core.errors import AsrcError, ParameterError
 from asrc_ros.core.monitor import LoopMonitor
 from asrc_ros.core.plants import make_plant
-from asrc_ros.core.preview import LoopState, Predictor, model_values, run_from
+from asrc_ros.core.preview import LoopState, model_values, run_from
 from asrc_ros.core.schema import validate
 from asrc_ros.core.session import ControlSession
 
@@ -178,25 +178,38 @@ def test_nothing_to_predict_before_the_first_sample():
 
 
 def test_the_worker_process_answers_refuses_and_comes_back():
+    from rosbags.typesys import Stores, get_typestore
+
+    from asrc_ros.predictor import PATH_STEP, Predictor
     controller, session, monitor, _ = running(('pioneer3', 'asrc1'), 300)
     state = LoopState.of(session, monitor)
     model = model_values(session.config)
     candidate = validate('asrc_controller', {**controller, 'asrc.varpi': 0.1})
     predictor = Predictor()
     try:
-        current, other = predictor.predict(state, model, 2.0, candidate)
+        reply = predictor.predict(state, model, 2.0, candidate)
         here = run_from(state, model, 2.0, candidate)
-        assert other.table is None and other.figures == here.figures
-        assert np.array_equal(other.path, here.path)
+        assert reply.candidate.table is None and reply.candidate.figures == here.figures
+        assert np.array_equal(reply.candidate.path, here.path)
+        # the path as nav_msgs/Path, a pose every PATH_STEP, stamped from the state's sample
+        path = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(reply.candidate_path,
+                                                                'nav_msgs/msg/Path')
+        every = round(PATH_STEP / session.period)
+        assert len(path.poses) == len(here.path) // every
+        assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == \
+            [tuple(row[:2]) for row in here.path[::every]]
+        assert path.header.frame_id == 'odom'
+        assert path.poses[0].header.stamp.nanosec == (state.stamp_ns + session.period_ns) \
+            % 10 ** 9
         # a job that fails is a one-line refusal, and the process goes on
         with pytest.raises(AsrcError, match='preview.horizon'):
             predictor.predict(state, model, -1.0, None)
-        assert predictor.predict(state, model, 1.0, None)[1] is None
+        assert predictor.predict(state, model, 1.0, None).candidate is None
         # a process that ended is started again by the next job
         first = predictor._proc
         first.kill()
         first.wait()
-        assert predictor.predict(state, model, 1.0, None)[0].figures == \
+        assert predictor.predict(state, model, 1.0, None).current.figures == \
             run_from(state, model, 1.0).figures
         assert predictor._proc.pid != first.pid
         # one that does not answer in time is stopped, and says so

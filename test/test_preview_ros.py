@@ -2,9 +2,9 @@
 The controller's ``~/preview`` and ``/diagnostics`` over DDS.
 
 A preview of a lockstep run predicts what a headless run of the core predicts from the same
-state (the same samples: the same session); previews at 10 Hz leave every sample answered; a
-bad value gets the refusal a parameter change gets; ``/diagnostics`` carries the figures the
-core computes over the window.
+state (the same samples: the same session); previews at 10 Hz leave every sample answered and
+the run as it is without them; a bad value gets the refusal a parameter change gets;
+``/diagnostics`` carries the figures the core computes over the window.
 """
 
 from __future__ import annotations
@@ -20,11 +20,9 @@ from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
 
-from asrc_ros.contract import stamp_label
 from asrc_ros.core.preview import LoopState, model_values, run_from
 from asrc_ros.core.schema import validate
 
@@ -42,9 +40,9 @@ def _double(name: str, value: float) -> ParameterMsg:
                                                         double_value=value))
 
 
-def _start(ros, lockstep: bool):
-    ros.launch('asrc_ros.nodes.simulator',
-               args=[*FILES, '-p', f'lockstep:={str(lockstep).lower()}', '-p', 'duration:=600.0'])
+def _start(ros, lockstep: bool, duration: float = 600.0):
+    ros.launch('asrc_ros.nodes.simulator', args=[
+        *FILES, '-p', f'lockstep:={str(lockstep).lower()}', '-p', f'duration:={duration}'])
     ros.launch('asrc_ros.nodes.controller', args=FILES)
     client = ros.node.create_client(SetParameters, '/asrc_controller/preview')
     ros.spin_until(client.service_is_ready, 20.0, 'the preview service')
@@ -83,38 +81,44 @@ def test_a_preview_is_the_headless_prediction_from_the_same_state(ros):
     assert line.index('asrc.varpi=0.1 ->') < line.index('current ->')
 
 
-def test_previews_at_10_hz_leave_every_sample_answered_and_refusals_are_param_sets(ros):
-    client = _start(ros, lockstep=False)
-    samples, answers = [], set()
-    ros.node.create_subscription(JointState, '/joint_states',
-                                 lambda m: samples.append(stamp_label(m.header.stamp)), 100)
+def test_previews_at_10_hz_leave_every_sample_answered_and_the_run_unchanged(ros):
+    # lockstep: a sample not answered in time gets zero torque and the run departs from the
+    # headless one; a preview that changed the controller would change it too
+    client = _start(ros, lockstep=True, duration=20.0)
+    records = {}
     ros.node.create_subscription(
-        Float64MultiArray, '/wheel_torques',
-        lambda m: answers.add(m.layout.dim[0].label) if m.layout.dim else None, 100)
-    ros.spin_until(lambda: len(answers) > 20, 20.0, 'the loop commanding')
+        JointState, '/asrc_controller/state',
+        lambda m: records.__setitem__(round(m.position[0] / 0.02), np.array(m.position)),
+        QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                   reliability=ReliabilityPolicy.RELIABLE))
+    ros.spin_until(lambda: records, 20.0, 'the lockstep run under way')
     request = SetParameters.Request(parameters=[_double('asrc.varpi', 0.1)])
-    first = samples[-1]
     pending, replies, t_next = [], [], time.monotonic()
-    end = time.monotonic() + 4.0
-    while time.monotonic() < end:
+    while 999 not in records:
         if time.monotonic() >= t_next:
             pending.append(client.call_async(request))
             t_next += 0.1
         ros.executor.spin_once(timeout_sec=0.005)
         replies += [f.result() for f in pending if f.done()]
         pending = [f for f in pending if not f.done()]
-    ros.spin_until(lambda: all(f.done() for f in pending), 10.0, 'the last previews')
-    replies += [f.result() for f in pending]
-    last = samples[-10]
-    ros.spin_for(0.5)                               # the answers to the last samples
-    window = samples[samples.index(first):samples.index(last) + 1]
-    assert len(window) > 150
-    assert [s for s in window if s not in answers] == []
-    assert len(replies) >= 30 and all(r.results[0].successful for r in replies)
-    # a bad value: the refusal a parameter change gets, word for word
+        assert time.monotonic() < t_next + 30.0, 'the run stopped'
+    assert len(replies) >= 10 and all(r.results[0].successful for r in replies)
+    _, session, _, plant = running(('pioneer3', 'asrc1'), 0)
+    for k in range(1000):
+        q, q_dot = plant.measure()
+        out = session.on_sample(k * session.period_ns, q, q_dot)
+        plant.step(out.tau, session.period)
+        if k in records:
+            np.testing.assert_allclose(records[k], session.record(), rtol=0, atol=1e-9,
+                                       err_msg=f'sample {k}')
+    assert len(records) > 900
+
+
+def test_a_bad_preview_gets_the_refusal_of_a_parameter_change(ros):
+    client = _start(ros, lockstep=False)
     setter = ros.node.create_client(SetParameters, '/asrc_controller/set_parameters')
     for bad in (_double('asrc.varpi', -1.0), _double('rate_hz', 100.0),
-                _double('asrc.varpy', 0.3),
+                _double('asrc.varpy', 0.3), _double('asrc.gamma0', 150.0),
                 ParameterMsg(name='asrc.varpi',
                              value=ParameterValue(type=ParameterType.PARAMETER_STRING,
                                                   string_value='big'))):

@@ -19,22 +19,16 @@ Usage::
     candidate = run_from(state, model, 10.0, candidate=config_with_varpi_0_1)
     candidate.figures.rms_ep, candidate.figures.max_tau, candidate.chatter_hz
 
-ROS-free; the controller's ``~/preview`` runs it in a process of its own.
+ROS-free; the controller's ``~/preview`` runs it in a process of its own
+(:mod:`asrc_ros.predictor`).
 """
 
 from __future__ import annotations
 
 import copy
 import math
-import os
-import pickle
-import select
-import struct
-import subprocess
-import sys
-import time
 from dataclasses import dataclass
-from typing import Any, BinaryIO, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -44,8 +38,7 @@ from .odometry import Pose
 from .plants import PLANTS, is_mobile, make_plant
 from .session import ControllerConfig, ControlSession
 
-__all__ = ['LoopState', 'Prediction', 'run_from', 'model_values', 'chatter_hz', 'summary',
-           'Predictor', 'serve']
+__all__ = ['LoopState', 'Prediction', 'run_from', 'model_values', 'chatter_hz', 'summary']
 
 
 @dataclass
@@ -223,131 +216,3 @@ def summary(p: Prediction, mobile: bool) -> str:
     track = f'RMS E_p {f.rms_ep:.4g} m' if mobile else f'RMS ||e|| {f.rms_e:.4g} rad'
     return (f'{track}, RMS ||tau|| {f.rms_tau:.4g} N m (max {f.max_tau:.4g}), saturated '
             f'{100 * f.saturated:.3g} %, chattering {p.chatter_hz:.3g} Hz')
-
-
-# ------------------------------------------------------------------ a process of its own
-
-#: a frame on the pipes: its length, then a pickle
-_FRAME = struct.Struct('<Q')
-
-
-def _send(out: BinaryIO, obj: Any) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    out.write(_FRAME.pack(len(data)) + data)
-    out.flush()
-
-
-def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
-    chunks, got = [], 0
-    while got < n:
-        if deadline is not None:
-            left = deadline - time.monotonic()
-            if left <= 0.0 or not select.select([fd], [], [], left)[0]:
-                raise TimeoutError
-        chunk = os.read(fd, n - got)
-        if not chunk:
-            raise EOFError
-        chunks.append(chunk)
-        got += len(chunk)
-    return b''.join(chunks)
-
-
-def _receive(fd: int, deadline: float | None = None) -> Any:
-    (size,) = _FRAME.unpack(_read_exact(fd, _FRAME.size, deadline))
-    return pickle.loads(_read_exact(fd, size, deadline))
-
-
-def _predict(job: tuple) -> tuple[Prediction, Prediction | None]:
-    """Answer one job: ``(state, simulator, horizon, candidate)``."""
-    state, simulator, horizon, candidate = job
-    current = run_from(state, simulator, horizon)
-    other = run_from(state, simulator, horizon, candidate) if candidate is not None else None
-    return current.light(), other.light() if other is not None else None
-
-
-def serve(stdin: BinaryIO, stdout: BinaryIO) -> int:
-    """Answer prediction jobs from ``stdin`` on ``stdout`` until ``stdin`` ends.
-
-    Each reply is ``('ok', (current, candidate))`` or ``('error', message)``.
-    """
-    from .fastloop import LOOP
-    from .plant import HELD
-    LOOP.ready()                                  # the kernels loaded before the first job
-    HELD.ready()
-    fd = stdin.fileno()
-    while True:
-        try:
-            job = _receive(fd)
-        except EOFError:
-            return 0
-        try:
-            reply = ('ok', _predict(job))
-        except AsrcError as exc:
-            reply = ('error', str(exc))
-        except Exception as exc:  # noqa: BLE001 - the caller says it; the server goes on
-            reply = ('error', f'{type(exc).__name__}: {exc}')
-        _send(stdout, reply)
-
-
-class Predictor:
-    """
-    Predictions in a child process (``python -m asrc_ros.core.preview``): the caller's loop
-    shares neither its interpreter nor its GIL with them.
-
-    :meth:`start` starts the child (its imports take a fraction of a second: start it early);
-    :meth:`predict` sends a job and waits for its reply. A child that ends or does not answer
-    in time is stopped, and the next job starts another.
-    """
-
-    def __init__(self) -> None:
-        self._proc: subprocess.Popen | None = None
-
-    def start(self) -> None:
-        """Start the child unless it runs."""
-        if self._proc is not None and self._proc.poll() is None:
-            return
-        env = dict(os.environ)
-        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env['PYTHONPATH'] = os.pathsep.join(p for p in (root, env.get('PYTHONPATH')) if p)
-        self._proc = subprocess.Popen([sys.executable, '-m', 'asrc_ros.core.preview'],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
-                                      close_fds=True)
-
-    def predict(self, state: LoopState, simulator: dict, horizon: float,
-                candidate: ControllerConfig | None, timeout: float = 60.0) \
-            -> tuple[Prediction, Prediction | None]:
-        """Return the current values' and the candidate's predictions (AsrcError if none)."""
-        self.start()
-        proc = self._proc
-        try:
-            _send(proc.stdin, (state, simulator, horizon, candidate))
-            status, payload = _receive(proc.stdout.fileno(), time.monotonic() + timeout)
-        except (BrokenPipeError, EOFError, TimeoutError, OSError) as exc:
-            self.close()
-            what = 'did not answer in time' if isinstance(exc, TimeoutError) else 'ended'
-            raise AsrcError(f'the prediction process {what}') from None
-        if status != 'ok':
-            raise AsrcError(payload)
-        return payload
-
-    def close(self) -> None:
-        """Stop the child."""
-        proc, self._proc = self._proc, None
-        if proc is None:
-            return
-        for stream in (proc.stdin, proc.stdout):
-            try:
-                stream.close()
-            except OSError:
-                pass
-        try:
-            proc.wait(2.0)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
-if __name__ == '__main__':
-    # the module by its own name, so that what it pickles is found where the caller looks
-    from asrc_ros.core import preview
-    sys.exit(preview.serve(sys.stdin.buffer, sys.stdout.buffer))

@@ -19,16 +19,15 @@ point in ``odom``, an arm's tip in ``base_link``), for the live view.
 A request never holds up a control sample: a hidden node of the controller's process
 (``_<controller>_preview``, which ``ros2 node list`` shows with ``--all``) serves it on an
 executor and a thread of its own; the controller's state is copied between two samples; the
-predictions run in a child process.
+predictions run in a child process at a lower priority (``nice`` 10), started by the first
+request, which also serializes the paths (:mod:`asrc_ros.predictor`).
 """
 
 from __future__ import annotations
 
-import math
 import threading
 
 import rclpy
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
@@ -37,13 +36,11 @@ from rclpy.parameter import Parameter
 
 from .. import contract as c
 from ..core.errors import AsrcError
-from ..core.preview import Predictor, summary
+from ..core.preview import summary
+from ..predictor import Predictor
 from .common import WRITER_QOS
 
 __all__ = ['PreviewServer']
-
-#: the predicted paths keep a pose every this many seconds
-PATH_STEP = 0.1
 
 
 class PreviewServer:
@@ -71,10 +68,6 @@ class PreviewServer:
         self._thread.start()
 
     def _spin(self) -> None:
-        try:
-            self._predictor.start()                  # its imports, off the control thread
-        except OSError as exc:
-            self._node.get_logger().error(f'preview: cannot start its process: {exc}')
         while not self._stop.is_set() and self._ctrl.context.ok():
             try:
                 self._executor.spin_once(timeout_sec=0.1)
@@ -96,19 +89,22 @@ class PreviewServer:
             return self._answer(response, n, False, job.reason)
         state, model, horizon, candidate, mobile = job
         try:
-            current, other = self._predictor.predict(state, model, horizon, candidate)
+            reply = self._predictor.predict(state, model, horizon, candidate,
+                                            'odom' if mobile else 'base_link')
+        except OSError as exc:
+            return self._answer(response, n, False, f'preview: cannot start its process: {exc}')
         except AsrcError as exc:
             return self._answer(response, n, False, f'preview failed: {exc}')
         stamp = state.stamp_ns
         asked = ', '.join(f'{p.name}={p.value}' for p in params)
         line = (f'preview from t = {state.t:.3f} s (stamp {stamp // 10 ** 9}.'
                 f'{stamp % 10 ** 9:09d}), {horizon:g} s ahead on {model["plant"]}: ')
-        if other is not None:
-            line += f'{asked} -> {summary(other, mobile)}; '
-        line += f'current -> {summary(current, mobile)}'
-        self._publish('current', current, state, mobile)
-        if other is not None:
-            self._publish('candidate', other, state, mobile)
+        if reply.candidate is not None:
+            line += f'{asked} -> {summary(reply.candidate, mobile)}; '
+        line += f'current -> {summary(reply.current, mobile)}'
+        self._paths['current'].publish(reply.current_path)      # serialized by the worker
+        if reply.candidate_path is not None:
+            self._paths['candidate'].publish(reply.candidate_path)
         return self._answer(response, n, True, line)
 
     @staticmethod
@@ -116,27 +112,6 @@ class PreviewServer:
         response.results = [SetParametersResult(successful=ok, reason=reason)
                             for _ in range(n)]
         return response
-
-    def _publish(self, which: str, prediction, state, mobile: bool) -> None:
-        period = state.session.period
-        every = max(1, round(PATH_STEP / period))
-        msg = Path()
-        msg.header.frame_id = 'odom' if mobile else 'base_link'
-        stamp = state.stamp_ns
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10 ** 9)
-        poses = []
-        for k in range(0, len(prediction.path), every):
-            x, y, phi = (float(v) for v in prediction.path[k])
-            pose = PoseStamped()
-            pose.header.frame_id = msg.header.frame_id
-            ns = stamp + (k + 1) * state.session.period_ns
-            pose.header.stamp.sec, pose.header.stamp.nanosec = divmod(ns, 10 ** 9)
-            pose.pose.position.x, pose.pose.position.y = x, y
-            pose.pose.orientation.z, pose.pose.orientation.w = math.sin(phi / 2), \
-                math.cos(phi / 2)
-            poses.append(pose)
-        msg.poses = poses
-        self._paths[which].publish(msg)
 
     def close(self) -> None:
         """Stop the thread and the child process; destroy the node."""
