@@ -27,12 +27,22 @@ from typing import Any, BinaryIO, NamedTuple
 from .core.errors import AsrcError
 from .core.preview import LoopState, Prediction, run_from
 
-__all__ = ['Predictor', 'Reply', 'serve', 'path_cdr', 'PATH_STEP']
+__all__ = ['Predictor', 'Reply', 'serve', 'path_cdr', 'pickle_state', 'PATH_STEP']
 
 #: the predicted paths keep a pose every this many seconds
 PATH_STEP = 0.1
 #: a frame on the pipes: its length, then a pickle
 _FRAME = struct.Struct('<Q')
+
+
+def pickle_state(session, monitor) -> tuple[bytes, float, int]:
+    """
+    Return the loop's state after its last sample, pickled: its copy, made in one pass.
+
+    With its trajectory time and stamp (what a reply names). Call it between two samples.
+    """
+    state = LoopState.of(session, monitor, copies=False)
+    return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL), state.t, state.stamp_ns
 
 
 def _send(out: BinaryIO, obj: Any) -> None:
@@ -105,8 +115,13 @@ class Reply(NamedTuple):
 
 
 def _predict(job: tuple) -> Reply:
-    """Answer one job: ``(state, simulator, horizon, candidate, frame_id)``."""
+    """Answer one job: ``(state, simulator, horizon, candidate, frame_id)``.
+
+    The state may come pickled (bytes): its caller copies it so, between two samples.
+    """
     state, simulator, horizon, candidate, frame = job
+    if isinstance(state, bytes):
+        state = pickle.loads(state)
     current = run_from(state, simulator, horizon)
     other = run_from(state, simulator, horizon, candidate) if candidate is not None else None
     period_ns = state.session.period_ns
@@ -162,9 +177,12 @@ class Predictor:
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
                                       close_fds=True)
 
-    def predict(self, state: LoopState, simulator: dict, horizon: float, candidate,
+    def predict(self, state: LoopState | bytes, simulator: dict, horizon: float, candidate,
                 frame_id: str = 'odom', timeout: float = 60.0) -> Reply:
-        """Return both predictions and paths (AsrcError if there is none)."""
+        """Return both predictions and paths (AsrcError if there is none).
+
+        ``state`` is a LoopState, or one pickled (:func:`pickle_state`).
+        """
         self.start()
         proc = self._proc
         try:

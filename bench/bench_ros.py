@@ -18,7 +18,10 @@ Benchmark of the ROS 2 loop over real DDS; prints figures, asserts nothing.
   ticks more than half a period late (what the VM's timer gives any process);
   ``--khz-record`` runs ``asrc_recorder`` beside the loop (a reader outside it: the loop then
   publishes on DDS as well), at normal priority;
-- ``floor``: that loop alone.
+- ``floor``: that loop alone;
+- ``preview``: ``latency``'s figures for ``asrc_controller`` without and with ``~/preview``
+  requests at 10 Hz (``--preview-rate``) beside the loop, side by side, with the answers'
+  share of the samples.
 
 Run: ``.venv/bin/python bench/bench_ros.py [latency jitter maxrate lockstep]``.
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a private ROS_DOMAIN_ID are set here.
@@ -100,8 +103,11 @@ class Driver:
         for _ in range(20):
             self.executor.spin_once(timeout_sec=0.01)
 
-    def run(self, rate: float, n: int):
-        """Publish ``n`` JointStates at ``rate``; return latencies and the missed fraction."""
+    def run(self, rate: float, n: int, every_period=None):
+        """Publish ``n`` JointStates at ``rate``; return latencies and the missed fraction.
+
+        ``every_period`` is called once a period, before its JointState.
+        """
         self.sent.clear()
         self.answered.clear()
         self.latency_ns.clear()
@@ -118,6 +124,8 @@ class Driver:
                 self.executor.spin_once(timeout_sec=min(left, 0.002))
             if prev_label is not None and prev_label not in self.answered:
                 missed += 1
+            if every_period is not None:
+                every_period()
             t = self.k * 0.02                # stamps step as the 50 Hz simulator's would
             ns = int(round(t * 1e9))
             self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(ns, 10 ** 9)
@@ -166,6 +174,48 @@ def latency(args):
     for name, p50, _, _ in rows[2:]:
         ex = name.split(', ')[1]
         print(f'  {name:30s} p50 / echo p50 ({ex}) = {p50 / floor[ex]:.2f}')
+
+
+def preview(args):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    driver = Driver()
+    client = driver.node.create_client(SetParameters, 'asrc_controller/preview')
+    request = SetParameters.Request(parameters=[Parameter(
+        name='asrc.varpi', value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                double_value=0.1))])
+    asked, answered = [], []
+    every = max(1, round(50.0 / args.preview_rate))
+
+    def ask():
+        if driver.k % every == 0:
+            asked.append(client.call_async(request))
+        answered.extend(f for f in asked if f.done() and f not in answered)
+    proc = spawn(['-m', 'asrc_ros.nodes.controller', '--ros-args', '-p', 'sensor_timeout:=5.0'])
+    rows = []
+    try:
+        driver.wait_matched()
+        driver.run(50.0, 50)                            # warm up
+        client.wait_for_service(timeout_sec=10.0)
+        driver.run(50.0, 50, ask)                       # the prediction process started
+        for name, hook in (('without previews', None),
+                           (f'previews at {50.0 / every:g} Hz', ask),
+                           ('without previews, again', None)):
+            asked.clear()
+            answered.clear()
+            lat, missed = driver.run(50.0, args.samples, hook)
+            ok = sum(f.result().results[0].successful for f in answered)
+            rows.append((name, np.percentile(lat, 50), np.percentile(lat, 99), lat.max(),
+                         missed, ok, len(asked)))
+    finally:
+        stop(proc)
+        driver.close()
+    print(f'asrc_controller, JointState published -> its torque received, 50 Hz, '
+          f'{args.samples} samples each')
+    for name, p50, p99, top, missed, ok, n in rows:
+        extra = f', {ok} of {n} previews answered' if n else ''
+        print(f'  {name:28s} p50 {p50:6.0f} us  p99 {p99:6.0f} us  max {top:6.0f} us  '
+              f'missed {100 * missed:.2f} %{extra}')
 
 
 def jitter(args):
@@ -372,7 +422,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('parts', nargs='*', default=['latency', 'maxrate', 'lockstep', 'jitter',
                                                  'kilohertz'],
-                    choices=['latency', 'jitter', 'maxrate', 'lockstep', 'kilohertz', 'floor'])
+                    choices=['latency', 'jitter', 'maxrate', 'lockstep', 'kilohertz', 'floor',
+                             'preview'])
     ap.add_argument('--khz-rate', type=float, default=1000.0)
     ap.add_argument('--khz-seconds', type=float, default=600.0)
     ap.add_argument('--khz-executor', default='events', choices=['events', 'single'])
@@ -391,6 +442,7 @@ def main():
     ap.add_argument('--khz-monitor', type=float, default=50.0,
                     help='monitor_rate_hz of both nodes (0: every period)')
     ap.add_argument('--samples', type=int, default=1000, help='latency samples per setup')
+    ap.add_argument('--preview-rate', type=float, default=10.0, help='previews per second')
     ap.add_argument('--jitter-seconds', type=float, default=600.0)
     ap.add_argument('--rate-seconds', type=float, default=5.0, help='seconds per rate tried')
     ap.add_argument('--repeat', type=int, default=3, help='lockstep runs (best of)')

@@ -205,6 +205,19 @@ class LoopMonitor:
         self._prev_qd = self._prev_q = (0.0, 0.0)
         self.tracking: Tracking | None = None
 
+    def __getstate__(self) -> dict:
+        """Pickle the window's rows alone (a copy for a prediction is light)."""
+        state = dict(self.__dict__)
+        state['_rows'] = self._rows[self._start:self._start + self._count].copy()
+        state['_start'] = 0
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        rows = self._rows
+        self._rows = np.zeros((max(64, 2 * len(rows)), _COLS))
+        self._rows[:len(rows)] = rows
+
     def clear_window(self) -> None:
         """Forget the window's samples, keeping the poses (a prediction's figures start)."""
         self._start = self._count = 0

@@ -285,10 +285,11 @@ class AsrcController(SchemaNames, LifecycleNode):
 
         Checked as ``ros2 param set`` checks them (rclpy's descriptors, then the core), never
         set: ``(state, model, horizon, candidate or None, mobile)`` with the loop's state
-        copied between two samples, or a refused SetParametersResult. Called from the
-        preview's thread.
+        (pickled, its trajectory time and stamp) copied between two samples, or a refused
+        SetParametersResult. Called from the preview's thread.
         """
-        from ..core.preview import LoopState, model_values
+        from ..core.preview import model_values
+        from ..predictor import pickle_state
         for param in params:
             if not self.has_parameter(param.name):
                 return reject(str(ParameterError(param.name, param.value,
@@ -308,7 +309,7 @@ class AsrcController(SchemaNames, LifecycleNode):
             except AsrcError as exc:
                 return reject(str(exc))
             current = config or session.config
-            state = LoopState.of(session, self._monitor, copies=True)
+            state = pickle_state(session, self._monitor)
         return (state, model_values(current), current.preview.horizon, config,
                 self._monitor.geometry is not None)
 

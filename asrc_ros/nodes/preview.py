@@ -87,7 +87,7 @@ class PreviewServer:
             return self._answer(response, n, False, str(exc))
         if isinstance(job, SetParametersResult):          # refused, as ros2 param set would
             return self._answer(response, n, False, job.reason)
-        state, model, horizon, candidate, mobile = job
+        (state, t, stamp), model, horizon, candidate, mobile = job
         try:
             reply = self._predictor.predict(state, model, horizon, candidate,
                                             'odom' if mobile else 'base_link')
@@ -95,9 +95,8 @@ class PreviewServer:
             return self._answer(response, n, False, f'preview: cannot start its process: {exc}')
         except AsrcError as exc:
             return self._answer(response, n, False, f'preview failed: {exc}')
-        stamp = state.stamp_ns
         asked = ', '.join(f'{p.name}={p.value}' for p in params)
-        line = (f'preview from t = {state.t:.3f} s (stamp {stamp // 10 ** 9}.'
+        line = (f'preview from t = {t:.3f} s (stamp {stamp // 10 ** 9}.'
                 f'{stamp % 10 ** 9:09d}), {horizon:g} s ahead on {model["plant"]}: ')
         if reply.candidate is not None:
             line += f'{asked} -> {summary(reply.candidate, mobile)}; '
