@@ -23,6 +23,7 @@ __all__ = ['Topic', 'TOPICS', 'JOINT_STATES', 'WHEEL_TORQUES', 'DESIRED', 'STATE
            'GROUND_TRUTH', 'PAYLOAD', 'JOINT_TORQUES', 'command_topic', 'label_of', 'PATHS',
            'CMD_VEL', 'JOINT_TRAJECTORY', 'CLOCK',
            'PARAMETER_EVENTS', 'DIAGNOSTICS', 'RUN_TOPICS', 'PARAMETERS_KEY', 'WHATIF_KEY',
+           'LOG_TIME_KEY',
            'CONTROLLER_NODE', 'SIMULATOR_NODE', 'stamp_ns', 'stamp_label', 'node_topic',
            'STATE_SUFFIX', 'QosSpec', 'QOS_PROFILES', 'LIFESPAN', 'ROBOT_DESCRIPTION', 'PREVIEW',
            'PREVIEW_PATHS', 'LIVE_NODE', 'LIVE_TRACKING', 'LIVE_LAW', 'LIVE_TRANSFORMS',
@@ -60,14 +61,14 @@ LIFESPAN = 1.0
 #: wall seconds between two lines of a node saying what it still waits for
 WAITING_SAID = 10.0
 
-#: the QoS of the contract's topics by name: 'description' (reliable, transient-local, the
-#: newest only: robot_state_publisher's robot_description), 'control' (reliable, volatile, readers depth 10,
-#: writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz
-#: run once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only:
-#: after a pause the controller acts on the current state, never on a backlog), 'history'
-#: (reliable, transient-local, 1000 samples of :data:`LIFESPAN`), 'sensor' (best effort, the
-#: newest only, which any writer matches: the controller's cmd_vel reader, and its
-#: joint_states reader once a best-effort writer, a SensorDataQoS one, shows in the graph)
+#: the QoS of the contract's topics by name: 'description' (reliable, transient-local, the newest
+#: only: robot_state_publisher's robot_description), 'control' (reliable, volatile, readers depth
+#: 10, writers 1000: a recorder on a loaded machine fell 58 JointStates behind a lockstep 1 kHz run
+#: once, and a writer keeping 10 dropped them), 'input' (reliable, keep the newest only: after a
+#: pause the controller acts on the current state, never on a backlog), 'history' (reliable,
+#: transient-local, 1000 samples of :data:`LIFESPAN`), 'sensor' (best effort, the newest only,
+#: which any writer matches: the controller's cmd_vel reader, and its joint_states reader once a
+#: best-effort writer, a SensorDataQoS one, shows in the graph)
 QOS_PROFILES: dict[str, QosSpec] = {'control': QosSpec(10, writer_depth=1000),
                                     'input': QosSpec(1),
                                     'history': QosSpec(1000, True, LIFESPAN),
@@ -168,11 +169,14 @@ RUN_TOPICS: dict[str, str] = {
         (CONTROLLER_NODE, JOINT_TORQUES),
         (CONTROLLER_NODE, STATE), (CONTROLLER_NODE, DESIRED), (SIMULATOR_NODE, ODOM),
         (SIMULATOR_NODE, GROUND_TRUTH), (SIMULATOR_NODE, PAYLOAD),
-        (CONTROLLER_NODE, PARAMETER_EVENTS))}
+        (CONTROLLER_NODE, PARAMETER_EVENTS), (SIMULATOR_NODE, ROBOT_DESCRIPTION))}
 
-#: metadata.yaml custom_data keys: the recorded nodes' parameters, a what-if's provenance
+#: metadata.yaml custom_data keys: the recorded nodes' parameters, a what-if's provenance, the
+#: clock of the log times (``receipt``: the recorder's wall clock; ``sim``: the run's simulated
+#: time, the newest stamp received)
 PARAMETERS_KEY = 'asrc_ros.parameters'
 WHATIF_KEY = 'asrc_ros.whatif'
+LOG_TIME_KEY = 'asrc_ros.log_time'
 
 
 def stamp_ns(stamp: Any) -> int:

@@ -452,7 +452,7 @@ def test_launch_file_compiles_and_builds_when_launch_is_installed():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     # an argument declared for each of ARGUMENTS, and the function that makes the nodes
-    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 10
+    assert len(module.generate_launch_description().entities) == len(module.ARGUMENTS) + 1 == 14
 
 
 def test_simulator_parameters_live(ros):

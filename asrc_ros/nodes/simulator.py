@@ -20,7 +20,10 @@ and for the mobile robot:
   per 0.1 s, the last ``path_length``; the desired path integrates the controller's
   ``desired_joint_states`` wheel angles through eq. (S), as the metrics do);
 
-and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source.
+and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source; and
+``robot_description`` (std_msgs/String, transient-local, the newest only, as
+robot_state_publisher's): the plant's URDF (:func:`asrc_ros.core.urdf.robot_urdf`), at start
+and again when a live parameter change alters it.
 
 Topic names are relative (:mod:`asrc_ros.contract`), so a namespace moves the whole robot.
 
@@ -68,7 +71,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from .. import contract as c
@@ -77,6 +80,7 @@ from ..core.odometry import Odometry as WheelOdometry
 from ..core.plants import is_mobile
 from ..core.schema import SIMULATOR
 from ..core.sim_session import Report, Sample, SimulatorSession
+from ..core.urdf import robot_urdf
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
                      merge_parameters, monitor_every, reject, schema_values, spin_node,
                      unmatched, validated)
@@ -132,6 +136,9 @@ class AsrcSimulator(SchemaNames, Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._diag_pub = pub(DiagnosticArray, c.DIAGNOSTICS)
         self.create_timer(1.0, self._publish_diagnostics)
+        self._description_pub = pub(String, c.ROBOT_DESCRIPTION)
+        self._description = ''
+        self._publish_description(config.plant)
         self._reset_paths()
 
         period = session.period
@@ -170,11 +177,20 @@ class AsrcSimulator(SchemaNames, Node):
     def _on_set_parameters(self, params):
         candidate = merge_parameters(self._specs, self._values, params)
         try:
-            self._session.update(validated('asrc_simulator', candidate))
+            config = validated('asrc_simulator', candidate)
+            self._session.update(config)
         except AsrcError as exc:
             return reject(str(exc))
         self._values = candidate
+        self._publish_description(config.plant)
         return accept()
+
+    def _publish_description(self, plant_params) -> None:
+        """Publish the plant's URDF on robot_description if it differs from the last one."""
+        urdf = robot_urdf(plant_params)
+        if urdf != self._description:
+            self._description = urdf
+            self._description_pub.publish(String(data=urdf))
 
     def _reset_paths(self) -> None:
         if not self._mobile:
