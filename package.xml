@@ -23,7 +23,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags, mcap, mcap-ros2-support, lz4: from pip (requirements.txt) -->
+  <!-- rosbags, mcap, mcap-ros2-support, lz4, foxglove-sdk (asrc_live): from pip
+       (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

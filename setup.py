@@ -10,7 +10,8 @@ PACKAGE = 'asrc_ros'
 DATA_FILES = [
     ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
     (f'share/{PACKAGE}', ['package.xml']),
-    (f'share/{PACKAGE}/config', glob('config/*.yaml') + glob('config/*.xml')),
+    (f'share/{PACKAGE}/config', glob('config/*.yaml') + glob('config/*.xml') +
+     glob('config/*.json')),
     (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
 ]
 # A wheel (pip) puts console scripts in bin/, where `ros2 run` does not look; ship small
@@ -43,6 +44,7 @@ setup(
             'asrc_simulator = asrc_ros.entry:asrc_simulator',
             'asrc_composed = asrc_ros.entry:asrc_composed',
             'asrc_recorder = asrc_ros.entry:asrc_recorder',
+            'asrc_live = asrc_ros.entry:asrc_live',
             'asrc_recover = asrc_ros.entry:asrc_recover',
             'asrc_analyze = asrc_ros.entry:asrc_analyze',
             'asrc_player = asrc_ros.entry:asrc_player',

@@ -31,6 +31,7 @@ COMMANDS = {
     'asrc_simulator': ('asrc_ros.nodes.simulator', True),
     'asrc_composed': ('asrc_ros.nodes.composed', True),
     'asrc_recorder': ('asrc_ros.nodes.recorder', True),
+    'asrc_live': ('asrc_ros.nodes.live', True),
 }
 
 

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
 EXECUTABLES = ('asrc_run', 'asrc_experiment', 'asrc_controller', 'asrc_simulator',
                'asrc_composed', 'asrc_recorder', 'asrc_recover', 'asrc_analyze', 'asrc_player',
-               'asrc_whatif', 'asrc_sweep')
+               'asrc_whatif', 'asrc_sweep', 'asrc_live')
 DOMAINS: list[int] = []
 
 
@@ -158,11 +158,45 @@ def robot(ros2_exe, tmp_path_factory):
 
 
 def test_launch_show_args_documents_every_argument(ros2):
+    from asrc_ros.core.laws import LAWS
+    from asrc_ros.core.plants import PLANTS
     out = ros2.run('launch', 'asrc_ros', 'asrc_sim.launch.py', '--show-args').stdout
-    for arg in ('config', 'namespace', 'lockstep', 'duration', 'use_sim_time', 'record',
-                'bag', 'composed'):
+    for arg in ('config', 'plant', 'namespace', 'lockstep', 'duration', 'use_sim_time',
+                'record', 'bag', 'composed', 'ros2_control', 'live', 'live_host', 'live_port'):
         assert f"'{arg}':" in out, arg
     assert "(default: 'asrc1')" in out
+    # the choices come from the registries: every plant, every law with its shipped files
+    plant = out.split("'plant':")[1].split("(default:")[0]
+    assert all(f' {kind} ' in plant.replace(',', ' ') for kind in PLANTS), plant
+    config = out.split("'config':")[1].split("(default:")[0]
+    law_of = {f.stem: (yaml.safe_load(f.read_text()).get('/**/asrc_controller') or {})
+              .get('ros__parameters', {}).get('controller') for f in CONFIG.glob('*.yaml')}
+    for kind in LAWS:
+        files = sorted(name for name, law in law_of.items() if law == kind)
+        assert files and f"{kind}: {' | '.join(files)}" in config, (kind, config)
+
+
+def test_a_launch_refuses_a_bad_plant_config_or_port_in_one_line_naming_the_choices(ros2):
+    from asrc_ros.core.plants import PLANTS
+    cases = {('plant:=nope',):
+             f"plant:=nope: not a plant; one of {' | '.join(PLANTS)}",
+             ('config:=nope',):
+             'config:=nope: no such parameter file (',
+             ('plant:=arm2_mujoco', 'config:=asmc'):
+             "config:=asmc: joints = ['right_wheel_joint', 'left_wheel_joint']: must be the "
+             "arm2_mujoco plant's joints ['shoulder_joint', 'elbow_joint'], in any order",
+             ('live:=true', 'live_port:=70000'):
+             'live_port:=70000: must be a port number, 1 to 65535'}
+    outs = ros2.run_all([('launch', 'asrc_ros', 'asrc_sim.launch.py', *args) for args in cases])
+    for (args, message), proc in zip(cases.items(), outs):
+        text = proc.stdout + proc.stderr
+        errors = [line for line in text.splitlines() if '[ERROR]' in line]
+        assert proc.returncode == 1 and len(errors) == 1, (args, text)
+        assert errors[0].split('(see debug for traceback): ', 1)[1].startswith(message), text
+        assert 'process started' not in text and 'Traceback' not in text, text
+    # a missing file: the shipped law files are the choices
+    assert 'asrc1 | asrc2 | pid | slotine_li or a path to a .yaml' in outs[1].stdout + \
+        outs[1].stderr
 
 
 def test_param_describe_shows_the_range_and_the_description(robot):
@@ -258,6 +292,29 @@ def test_service_calls_reset_and_enable(robot):
     assert 'success=True' in out
 
 
+def test_service_call_preview_predicts_and_sets_nothing(robot):
+    cli, _, _ = robot
+    double = '{parameters: [{name: asrc.varpi, value: {type: 3, double_value: %s}}]}'
+    out = cli.run('service', 'call', '/asrc_controller/preview',
+                  'rcl_interfaces/srv/SetParameters', double % '0.1').stdout
+    assert 'successful=True' in out, out
+    line = re.search(r"reason='(preview from t = [^']*)'", out)[1]
+    figures = re.findall(r'RMS E_p ([0-9.e+-]+) m, RMS \|\|tau\|\| ([0-9.e+-]+) N m \(max '
+                         r'([0-9.e+-]+)\), saturated ([0-9.e+-]+) %, chattering ([0-9.e+-]+) '
+                         r'Hz', line)
+    assert len(figures) == 2 and line.index('asrc.varpi=0.1 ->') < line.index('current ->'), \
+        line
+    for rms_ep, rms_tau, max_tau, saturated, chatter in figures:
+        assert 0.0 < float(rms_ep) < 0.5 and 0.0 < float(rms_tau) <= float(max_tau) <= 3.0 * 2
+        assert 0.0 <= float(saturated) <= 100.0 and float(chatter) >= 0.0
+    assert '10 s ahead on pioneer3' in line
+    assert cli.run('param', 'get', '/asrc_controller', 'asrc.varpi').stdout.strip() == \
+        'Double value is: 0.5'
+    out = cli.run('service', 'call', '/asrc_controller/preview',
+                  'rcl_interfaces/srv/SetParameters', double % '-1.0').stdout
+    assert 'successful=False' in out and 'Parameter asrc.varpi out of range Min: 0.001' in out
+
+
 def test_topic_hz_shows_the_50_hz_loop(robot, tmp_path):
     cli, _, _ = robot
     log = tmp_path / 'hz.log'
@@ -335,7 +392,9 @@ def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
         assert got.result.metrics[key] == pytest.approx(want[key], abs=1e-9), key
 
 
-@pytest.mark.parametrize('extra', [[], ['ros2_control:=true']])
+@pytest.mark.parametrize('extra', [[], ['ros2_control:=true'],
+                                   ['plant:=pioneer3_mujoco', 'config:=asmc']],
+                         ids=['default', 'ros2_control', 'asmc_on_mujoco'])
 def test_a_launch_with_a_duration_ends_by_itself(ros2, tmp_path, extra):
     log = tmp_path / 'launch.log'
     launch = ros2.start('launch', 'asrc_ros', 'asrc_sim.launch.py', 'duration:=3.0', *extra,
@@ -343,9 +402,12 @@ def test_a_launch_with_a_duration_ends_by_itself(ros2, tmp_path, extra):
     assert launch.wait(60) == 0, log.read_text()[-2000:]
     text = log.read_text()
     assert 'duration reached' in text and text.count('process has finished cleanly') == 2, text
-    if extra:                                    # the ros2_control robot's topics
+    if 'ros2_control:=true' in extra:            # the ros2_control robot's topics
         assert 'commands on /effort_controller/commands' in text, text
         assert 'waiting for 1 subscriber(s) on /joint_states' in text, text
+    if 'plant:=pioneer3_mujoco' in extra:        # a law file on another plant's profile
+        assert re.search(r'\[asrc_controller\]: asmc on ', text), text
+        assert '[asrc_simulator]: pioneer3_mujoco at 50 Hz' in text, text
 
 
 def test_a_node_that_fails_ends_the_launch_with_its_one_error_line(ros2, tmp_path):

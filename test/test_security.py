@@ -2,12 +2,13 @@
 Where the package listens, and who may drive a remote sweep (docs/security.md).
 
 A socket audit: every long-lived command's process tree (the nodes, composed, the recorder,
-the player, a sweep's local Dask cluster) binds nothing off loopback under the localhost
-set-up, and the audit sees what rmw_fastrtps's own LOCALHOST binds. Remote sweeps over TLS: a
-real scheduler and two workers with certificates made here, the rows equal to the local ones,
-a worker killed mid-sweep losing nothing, clients without the right certificate refused; a
-``--scheduler`` that is malformed, unreachable, plain TCP to another host, or no scheduler at
-all, in one line, and nothing written. Every address here is on loopback.
+the player, the live view's WebSocket server, a sweep's local Dask cluster) binds nothing off
+loopback under the localhost set-up, and the audit sees what rmw_fastrtps's own LOCALHOST
+binds. Remote sweeps over TLS: a real scheduler and two workers with certificates made here,
+the rows equal to the local ones, a worker killed mid-sweep losing nothing, clients without
+the right certificate refused; a ``--scheduler`` that is malformed, unreachable, plain TCP
+to another host, or no scheduler at all, in one line, and nothing written. Every address here
+is on loopback.
 """
 
 from __future__ import annotations
@@ -103,7 +104,7 @@ RCLPY_NODE = ('import rclpy, time\nrclpy.init()\nnode = rclpy.create_node("plain
 
 
 def test_every_long_lived_command_binds_loopback_alone(ros, tmp_path):
-    """The nodes (as processes and composed), recorder, player, a sweep's local cluster."""
+    """The nodes (as processes and composed), recorder, player, live view, a sweep's cluster."""
     from rosutil import Loop, RosSession
     assert os.environ[PROFILE_VAR] == str(profile_path())       # the harness has it too
     assert ros.env[RANGE] == 'SYSTEM_DEFAULT' and ros.env[PROFILE_VAR] == str(profile_path())
@@ -121,6 +122,8 @@ def test_every_long_lived_command_binds_loopback_alone(ros, tmp_path):
             ('asrc_composed', [sys.executable, '-m', 'asrc_ros.nodes.composed']),
             ('asrc_player', [sys.executable, '-m', 'asrc_ros.cli.player',
                              str(ROOT / 'bags' / 'paper' / 'asrc1_varpi0.5'), '--loop']),
+            ('asrc_live', [sys.executable, '-m', 'asrc_ros.nodes.live', '--ros-args', '-p',
+                           'port:=0']),
             ('asrc_sweep', [str(BIN / 'asrc_sweep'), '--params-file', 'asrc1',
                             '--monte-carlo', '2000', '--perturb', 'pioneer3.base_mass=20%',
                             '--duration', '300', '--workers', '2', '--no-series',
@@ -152,6 +155,7 @@ def test_every_long_lived_command_binds_loopback_alone(ros, tmp_path):
                 assert audit.seen[name], f'{name}: no socket seen: {report}'
                 assert not audit.off_loopback(name), (name, audit.off_loopback(name))
         assert any(p == 'tcp' for p, _, _ in audit.seen['asrc_sweep'])   # its cluster's
+        assert any(p == 'tcp' for p, _, _ in audit.seen['asrc_live'])    # its WebSocket server
     finally:
         _stop(others)
 

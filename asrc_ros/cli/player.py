@@ -35,6 +35,10 @@ With ``--loop`` each pass starts again at the start offset and ``/clock`` jumps 
 time, which is logged; rclpy and rclcpp nodes with ``use_sim_time`` take a backward jump by
 resetting their timers.
 
+Topics whose message types are not installed here (the live view's derived channels in a
+recorded bag: ``asrc_ros/msg/Tracking`` ..., ``foxglove_msgs``) are left out, in one line;
+naming one in ``--topics`` is an error.
+
 ``--wait-for-subscribers N`` holds the first message until the played topics and ``/clock``
 have N subscriptions in all (a test's or a controller's), so nothing is published into the
 void. After the last message the player waits until every subscriber has acknowledged what
@@ -216,6 +220,7 @@ def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> lis
     if not conns:
         raise BagError(f'nothing to play but the bag\'s {CLOCK.name}, which the player '
                        'replaces by its own; give --no-clock to play it')
+    playable, skipped = [], []
     for conn in conns:
         if conn.ext is not None and getattr(conn.ext, 'serialization_format', 'cdr') != 'cdr':
             raise BagError(f'{conn.topic}: serialization {conn.ext.serialization_format!r}, '
@@ -224,9 +229,20 @@ def select_connections(reader, topics: Sequence[str] | None, clock: bool) -> lis
             from ..nodes.common import msg_class
             msg_class(conn.msgtype)
         except (ImportError, AttributeError, ValueError):
-            raise BagError(f'{conn.topic}: message type {conn.msgtype} is not installed '
-                           '(leave the topic out with --topics)') from None
-    return conns
+            if topics:                           # asked for by name
+                raise BagError(f'{conn.topic}: message type {conn.msgtype} is not installed '
+                               '(leave the topic out with --topics)') from None
+            skipped.append(conn)
+            continue
+        playable.append(conn)
+    if skipped:
+        # the live view's derived channels (asrc_ros/msg/..., foxglove_msgs) are for Foxglove
+        print(f"{PROG}: not playing {' '.join(sorted({c.topic for c in skipped}))}: their "
+              f"types ({', '.join(sorted({c.msgtype for c in skipped}))}) are not installed",
+              file=sys.stderr)
+    if not playable:
+        raise BagError('nothing to play: no topic of the bag has a message type installed here')
+    return playable
 
 
 def _parser() -> argparse.ArgumentParser:

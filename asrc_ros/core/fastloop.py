@@ -110,9 +110,9 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
     law's state among them), its plant's (``plant.P_*``), its payload schedule from now
     (``plant.S_*``), its reference at the sample times ``t_seq``, the columns its table
     keeps; ``tables[lane]`` is its record. The period ``T``, the stamp gap ``gap`` [ns] and
-    the plant's ``n_sub`` substeps of ``h`` are the lanes' common ones. Each lane is the loop of one run, in the
-    order it would run alone: its encoders, its session's regular sample, its law, its
-    record, then the plant's step. ``vector`` runs the plant's substeps of up to
+    the plant's ``n_sub`` substeps of ``h`` are the lanes' common ones. Each lane is the loop
+    of one run, in the order it would run alone: its encoders, its session's regular sample,
+    its law, its record, then the plant's step. ``vector`` runs the plant's substeps of up to
     :data:`LANES` lanes at once in the fast forms of :func:`~asrc_ros.core.plant._substep`;
     a lane where they do not hold in a period (a wheel rate near zero, a sharp turn) or
     whose payload changes within it steps that period by ``_held_period``, as alone. Writes

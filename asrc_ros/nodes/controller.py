@@ -570,7 +570,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         self._desired_pub.publish(desired)
 
     def _publish_diagnostics(self) -> None:
-        """The running figures over the window, on /diagnostics (see the module docstring)."""
+        """Publish the running figures over the window on /diagnostics (module docstring)."""
         with self._lock:
             session, monitor = self._session, self._monitor
             if session is None:

@@ -1,10 +1,10 @@
-"""
+r"""
 The controller's ``~/preview``: what candidate values would do, before they are set.
 
 A ``rcl_interfaces/srv/SetParameters`` service, so ``ros2 service call`` and any parameter
 client can ask::
 
-    ros2 service call /asrc_controller/preview rcl_interfaces/srv/SetParameters \\
+    ros2 service call /asrc_controller/preview rcl_interfaces/srv/SetParameters \
       "{parameters: [{name: asrc.varpi, value: {type: 3, double_value: 0.1}}]}"
 
 The values are checked as ``ros2 param set`` checks them (the same refusal, word for word)

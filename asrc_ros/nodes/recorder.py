@@ -18,6 +18,25 @@ are fetched through their standard parameter services as soon as they are up and
 back); ``/parameter_events`` is recorded, so live changes with ``ros2 param set`` are in the
 bag with their times.
 
+With ``derive`` (default true) the bag also holds the live view's derived channels,
+``live/tracking``, ``live/law``, ``live/transforms``, ``live/scene`` and
+``live/parameter_changes``, made from the recorded topics by the code ``asrc_live`` serves them
+with (:class:`DerivedChannels`): a Foxglove layout reads the bag as it reads the live server.
+Their types are the live view's (``asrc_ros/msg/Tracking`` ..., ``foxglove_msgs``), their
+definitions in the bag.
+
+Log times (``log_time``): a run stamped in simulated time (the simulator's ``lockstep`` or
+``publish_clock``, or ``use_sim_time``) is logged in simulated time, as ``ros2 bag record
+--use-sim-time`` does: each message at the simulated time when it arrived, the newest
+``joint_states`` (or recorded ``/clock``) stamp so far, 0 before the first, never backwards,
+so a 60 s lockstep run spans 60 s of log time however fast it ran. A run stamped by the wall
+clock is logged at each message's receipt (``time.time_ns()``). ``auto`` (default) tells the
+two apart by the simulator's parameters, which the ``joint_states`` gate waits for (within
+``GATE_WAIT``) while the simulator is up, else by the first stamp (simulated if more than a
+minute from the wall clock); until then messages are held, not written. ``receipt`` and
+``sim`` force one. ``metadata.yaml`` says which: ``custom_data`` → ``asrc_ros.log_time``,
+``receipt`` or ``sim``.
+
 On SIGINT/SIGTERM the bag is finalized with every message received. After SIGKILL the
 ``.mcap`` lacks its summary; ``asrc_recover BAG`` rebuilds a readable bag from every complete
 chunk.
@@ -25,21 +44,24 @@ chunk.
 
 from __future__ import annotations
 
+import struct
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
 
 from .. import contract as c
-from ..contract import DIAGNOSTICS, JOINT_STATES, PARAMETERS_KEY, RUN_TOPICS
+from ..contract import CLOCK, DIAGNOSTICS, JOINT_STATES, LOG_TIME_KEY, PARAMETERS_KEY, RUN_TOPICS
 from ..core.errors import ParameterError
 from .common import QOS, WRITER_QOS, msg_class, spin_node
 
-__all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos']
+__all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos',
+           'LogClock', 'LOG_TIMES', 'leading_stamp']
 
 #: a run commands on one of these (a mobile base's wheels, a manipulator's joints)
 COMMAND_TOPICS = tuple(c.node_topic(c.CONTROLLER_NODE, t)
@@ -57,6 +79,74 @@ DRAIN_LIMIT = 2.0
 
 #: chunk compressions rosbags' writer offers (the readers also read lz4 chunks)
 COMPRESSIONS = ('none', 'zstd')
+
+#: the ``log_time`` choices: decide from the run, the wall clock at receipt, simulated time
+LOG_TIMES = ('auto', 'receipt', 'sim')
+
+#: a first stamp this far from the wall clock is simulated time (as asrc_player tells a bag)
+FAR_NS = 60 * 10 ** 9
+
+#: messages held while the log time's clock is undecided; beyond, it is the wall clock's
+HOLD_LIMIT = 10_000
+
+#: the simulator's parameters that stamp its run in simulated time
+SIM_TIME_PARAMETERS = ('lockstep', 'publish_clock', 'use_sim_time')
+
+
+def leading_stamp(data: bytes) -> int | None:
+    """Return the stamp [ns] a serialized message starts with (a Header's, a Clock's), or None.
+
+    The CDR encapsulation (plain CDR, either byte order) is checked, not the type.
+    """
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+    return sec * 1_000_000_000 + nanosec if nanosec < 1_000_000_000 else None
+
+
+class LogClock:
+    """
+    The log time of each message the recorder writes [ns] (see the module docstring).
+
+    ``kind`` is ``'receipt'``, ``'sim'``, or None while ``auto`` has not decided; then
+    :meth:`now` is None. ``on_decided(kind, why)`` is called once, when it is known.
+    """
+
+    def __init__(self, mode: str = 'auto',
+                 on_decided: Callable[[str, str], None] | None = None) -> None:
+        self.kind: str | None = None
+        self.why = ''
+        #: the newest simulated time seen [ns]
+        self.sim_ns = 0
+        self._on_decided = on_decided
+        if mode != 'auto':
+            self.decide(mode, 'the log_time parameter')
+
+    def decide(self, kind: str, why: str) -> None:
+        """Fix the clock to ``kind`` (``receipt`` or ``sim``) unless it is fixed already."""
+        if self.kind is None:
+            self.kind, self.why = kind, why
+            if self._on_decided is not None:
+                self._on_decided(kind, why)
+
+    def observe(self, data: bytes) -> None:
+        """Advance simulated time to the stamp ``data`` starts with; undecided, decide by it."""
+        stamp = leading_stamp(data)
+        if stamp is None:
+            return
+        if self.kind is None:
+            far = abs(stamp - time.time_ns()) > FAR_NS
+            self.decide('sim' if far else 'receipt',
+                        f'the first stamp, {stamp * 1e-9:.3f} s, is '
+                        f'{"far from" if far else "near"} the wall clock')
+        if stamp > self.sim_ns:
+            self.sim_ns = stamp
+
+    def now(self) -> int | None:
+        """Return the log time of a message received now [ns]; None while undecided."""
+        if self.kind == 'sim':
+            return self.sim_ns
+        return time.time_ns() if self.kind == 'receipt' else None
 
 
 def to_rosbags_qos(profile):
@@ -99,6 +189,13 @@ class AsrcRecorder(Node):
             'parameters_of', ['asrc_controller', 'asrc_simulator'], ParameterDescriptor(
                 description='Nodes whose parameters are stored in metadata.yaml.',
                 read_only=True)).value
+        log_time = self.declare_parameter('log_time', 'auto', ParameterDescriptor(
+            description='Log times: auto (simulated time for a run stamped in it, lockstep '
+                        'or publish_clock, else the wall clock) | receipt (the wall clock at '
+                        'receipt) | sim (the newest joint_states or /clock stamp).',
+            read_only=True)).value
+        if log_time not in LOG_TIMES:
+            raise ParameterError('log_time', log_time, f"must be one of {', '.join(LOG_TIMES)}")
         if compression not in COMPRESSIONS:
             raise ParameterError('compression', compression,
                                  f"must be one of {', '.join(COMPRESSIONS)} (rosbags writes "
@@ -112,9 +209,22 @@ class AsrcRecorder(Node):
         if compression != 'none':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.open()
-        self._params = ParameterSnapshot(self, [n.lstrip('/') for n in nodes if n])
+        names = [n.lstrip('/') for n in nodes if n]
+        self._params = ParameterSnapshot(self, names)
+        #: the simulator whose parameters tell the log times' clock (auto)
+        self._simulator = next((n for n in names if n.rsplit('/', 1)[-1] == c.SIMULATOR_NODE),
+                               None)
         # name as given -> as resolved in this node's namespace
         self._wanted = {self.resolve_topic_name(t): t for t in topics}
+        self._gate = self.resolve_topic_name(JOINT_STATES.name)
+        #: the topics whose stamps are the run's time
+        self._stamped = {self._gate, CLOCK.name} & set(self._wanted)
+        self._held: list[tuple[object, int, bytes]] = []     # (connection, receipt, data)
+        self._log_clock = LogClock(log_time, self._on_log_clock)
+        self._derived = DerivedChannels(self, self._params) if self.declare_parameter(
+            'derive', True, ParameterDescriptor(
+                description='Also write the live view\'s derived channels (live/tracking ...), '
+                            'made from the recorded topics.', read_only=True)).value else None
         self._subs: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         from diagnostic_msgs.msg import DiagnosticArray
@@ -122,7 +232,6 @@ class AsrcRecorder(Node):
         # the run topics (known types) are subscribed now, joint_states last: a lockstep
         # simulator starts once the recorder reads joint_states, and by then every other
         # reader of the recorder has matched its publisher (or GATE_WAIT has passed)
-        self._gate = self.resolve_topic_name(JOINT_STATES.name)
         self._started = time.monotonic()
         for topic, given in self._wanted.items():
             if given in RUN_TOPICS and topic != self._gate:
@@ -141,6 +250,7 @@ class AsrcRecorder(Node):
         counts = self.counts
         counts[topic] = 0
         conn = None
+        write, stamped = self._write, topic in self._stamped
 
         def on_message(data: bytes) -> None:
             nonlocal conn
@@ -150,7 +260,7 @@ class AsrcRecorder(Node):
                     [to_rosbags_qos(WRITER_QOS['control'])]
                 conn = self._writer.add_connection(topic, msgtype, typestore=self._typestore,
                                                    offered_qos_profiles=offered)
-            self._writer.write(conn, time.time_ns(), data)
+            write(conn, data, stamped)
             counts[topic] += 1
         # the contract says which of the run's topics keep a history: ask for it there
         offered = QOS[_RUN_QOS.get(self._wanted[topic], 'control')]
@@ -165,13 +275,17 @@ class AsrcRecorder(Node):
         Also to every other wanted topic that now has a publisher; fetch parameters.
         """
         self._params.poll()
+        self._decide_log_clock()
         if self._gate in self._wanted and self._gate not in self._subs:
-            # every run topic matched, of the two command topics the one the run has
+            # every run topic matched, of the two command topics the one the run has, and
+            # the simulator's parameters (the log times' clock) fetched if it is up
             matched = {self._wanted[topic]: sub.get_publisher_count() > 0
                        for topic, sub in self._subs.items()}
             commands = [matched.pop(t) for t in COMMAND_TOPICS if t in matched]
-            if (all(matched.values()) and (any(commands) or not commands)) or \
-                    time.monotonic() - self._started > GATE_WAIT:
+            asking = self._log_clock.kind is None and self._simulator is not None and \
+                self._params.answering(self._simulator)
+            if (all(matched.values()) and (any(commands) or not commands) and not asking) \
+                    or time.monotonic() - self._started > GATE_WAIT:
                 self._subscribe_early(self._gate, RUN_TOPICS[JOINT_STATES.name])
         for topic, given in self._wanted.items():
             if topic in self._subs or given in RUN_TOPICS:
@@ -195,15 +309,66 @@ class AsrcRecorder(Node):
                 DurabilityPolicy.VOLATILE)
             conn = self._writer.add_connection(topic, msgtype, typestore=self._typestore,
                                                offered_qos_profiles=offered)
-            write = self._writer.write
+            write = self._write
             counts = self.counts
             counts[topic] = 0
 
-            def on_message(data: bytes, conn=conn, topic=topic) -> None:
-                write(conn, time.time_ns(), data)
+            def on_message(data: bytes, conn=conn, topic=topic,
+                           stamped=topic in self._stamped) -> None:
+                write(conn, data, stamped)
                 counts[topic] += 1
             self._subs[topic] = self.create_subscription(msg_class(msgtype), topic,
                                                          on_message, qos, raw=True)
+
+    # -- log times ----------------------------------------------------------------------
+
+    def _write(self, conn, data: bytes, stamped: bool) -> None:
+        """Write a message at its log time (``stamped``: it carries the run's time).
+
+        Every message goes through here (a derived one too, unstamped), so the bag has one
+        clock. Held while the clock is undecided.
+        """
+        clock = self._log_clock
+        if stamped:
+            clock.observe(data)
+        if self._derived is not None:
+            for derived_conn, derived in self._derived.feed(self._writer, conn.topic, data):
+                self._write(derived_conn, derived, False)
+                topic = derived_conn.topic              # counted as the recorded topics are
+                self.counts[topic] = self.counts.get(topic, 0) + 1
+        t = clock.now()
+        if t is None:
+            self._held.append((conn, time.time_ns(), data))
+            if len(self._held) >= HOLD_LIMIT:
+                clock.decide('receipt', f'{HOLD_LIMIT} messages came before any stamp')
+            return
+        self._writer.write(conn, t, data)
+
+    def _decide_log_clock(self) -> None:
+        """Decide the log times' clock (auto) once the simulator's parameters are fetched.
+
+        Without a simulator to ask (none named, or none up within GATE_WAIT) and no stamped
+        topic to come, it is the wall clock's.
+        """
+        if self._log_clock.kind is not None:
+            return
+        values = self._params.values.get(self._simulator) if self._simulator else None
+        if values is not None:
+            sim = [n for n in SIM_TIME_PARAMETERS if values.get(n)]
+            what = ', '.join(sim) if sim else 'free-running, wall-clock stamps'
+            self._log_clock.decide('sim' if sim else 'receipt',
+                                   f"{self._simulator}'s parameters ({what})")
+        elif not self._stamped and (self._simulator is None or
+                                    time.monotonic() - self._started > GATE_WAIT):
+            self._log_clock.decide('receipt', 'no simulator parameters and no stamped topic')
+
+    def _on_log_clock(self, kind: str, why: str) -> None:
+        """Write the held messages at their log times: receipt, or 0 (before any stamp)."""
+        held, self._held = self._held, []
+        for conn, receipt, data in held:
+            self._writer.write(conn, receipt if kind == 'receipt' else 0, data)
+        self.get_logger().info(f"log times: {'simulated time' if kind == 'sim' else 'wall clock'}"
+                               f' ({why})')
 
     def _publish_diagnostics(self) -> None:
         """Messages written per topic, on /diagnostics (rqt_robot_monitor, asrc_experiment)."""
@@ -235,6 +400,8 @@ class AsrcRecorder(Node):
         """Write what the readers hold, finalize the bag (summary, metadata.yaml), destroy."""
         try:
             self._drain()
+            self._log_clock.decide('receipt', 'nothing told simulated time')
+            self._writer.set_custom_data(LOG_TIME_KEY, self._log_clock.kind)
             snapshot = self._params.as_yaml()
             if snapshot:
                 self._writer.set_custom_data(PARAMETERS_KEY, snapshot)
@@ -248,6 +415,48 @@ class AsrcRecorder(Node):
                                    f'{len(self.counts)} topics')
         finally:
             super().destroy_node()
+
+
+class DerivedChannels:
+    """
+    The live view's derived channels (:class:`~asrc_ros.live.derive.Deriver`) for the bag.
+
+    Fed every message the recorder writes; the parameters the deriver needs come from the
+    :class:`ParameterSnapshot` once it has them, and from the recorded ``/parameter_events``.
+    Each derived topic is a connection of its own type, registered from the deriver's
+    typestore (rosbags' writer takes a type's definition from the typestore it is given).
+    """
+
+    def __init__(self, node: Node, snapshot: 'ParameterSnapshot') -> None:
+        from ..live.derive import Deriver
+        self.deriver = Deriver(node.get_namespace(),
+                               say=lambda line: node.get_logger().info(line))
+        self._ns = node.get_namespace().rstrip('/')
+        self._snapshot = snapshot
+        self._primed: set[str] = set()
+        self._connections: dict[str, object] = {}
+
+    def feed(self, writer, topic: str, data: bytes) -> list[tuple[object, bytes]]:
+        """Return the derived messages ``topic``'s message gives, with their connections."""
+        deriver = self.deriver
+        out = []
+        if len(self._snapshot.values) != len(self._primed):
+            for name, values in list(self._snapshot.values.items()):
+                if name not in self._primed:
+                    self._primed.add(name)
+                    out += deriver.set_parameters(f'{self._ns}/{name}', values)
+        if topic in deriver.inputs:
+            out += deriver.feed(topic, data)
+        return [(self._connection(writer, d), d.data) for d in out]
+
+    def _connection(self, writer, derived):
+        conn = self._connections.get(derived.topic)
+        if conn is None:
+            from ..bagio import rosbags_qos
+            conn = self._connections[derived.topic] = writer.add_connection(
+                derived.topic, derived.msgtype, typestore=self.deriver.types.store,
+                offered_qos_profiles=[rosbags_qos('control')])
+        return conn
 
 
 @dataclass
@@ -301,6 +510,10 @@ class ParameterSnapshot:
                 self.values[name] = {n: parameter_value_to_python(v)
                                      for n, v in zip(req.names, response.values)}
                 del self._pending[name]
+
+    def answering(self, name: str) -> bool:
+        """Whether node ``name``'s parameter services are up (and its values not yet in)."""
+        return name not in self.values and self._clients[name].services_are_ready()
 
     def missing(self) -> list[str]:
         return [n for n in self._clients if n not in self.values]
