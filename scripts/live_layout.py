@@ -10,7 +10,8 @@ gain K (``/live/law.k``, when the controller runs ASMC); Fig. 4, ASRC's theta_ha
 theta_hat_1, gamma, rho_hat (``/live/law``), with the gain changes as points
 (``/live/parameter_changes``); the 3D view (the URDF of ``/robot_description`` moved by
 ``/joint_states``, the frames of ``/live/transforms``, the paths, payload and arm of
-``/live/scene``); the window's figures; the Parameters panel. test/test_live.py checks that
+``/live/scene``, the paths the last ``~/preview`` predicted); the window's figures; the
+Parameters panel. test/test_live.py checks that
 every topic and field named here is served and recorded.
 """
 
@@ -63,7 +64,15 @@ def layout() -> fl.Layout:
                 topic='/robot_description',
                 control_mode='jointStates', joint_states_topic='/joint_states'),
         },
-        topics={'/live/scene': fl.BaseRendererSceneUpdateTopicSettings(visible=True)},
+        topics={'/live/scene': fl.BaseRendererSceneUpdateTopicSettings(visible=True),
+                # the last ~/preview's predictions (nav_msgs/Path): the current values, the
+                # candidate's
+                '/asrc_controller/preview/current': fl.BaseRendererPosesTopicSettings(
+                    visible=True, type='line', line_width=0.02,
+                    gradient=('#9e9e9eff', '#9e9e9eff')),
+                '/asrc_controller/preview/candidate': fl.BaseRendererPosesTopicSettings(
+                    visible=True, type='line', line_width=0.02,
+                    gradient=('#ff9800ff', '#ff9800ff'))},
         scene=fl.BaseRendererSceneSettings(transforms=fl.BaseRendererTransforms(
             show_label=True, axis_size=0.15)),
     ))

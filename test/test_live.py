@@ -451,7 +451,8 @@ def test_the_committed_layout_is_the_scripts_and_names_only_fields_of_the_schema
         c.CONTROLLER_NODE])).law.signal_names() for law in ('asrc1', 'asmc')}
     types = {'/live/tracking': TRACKING, '/live/law': LAW, '/live/scene': c.LIVE_SCENE.type,
              '/live/parameter_changes': c.LIVE_CHANGES.type, '/joint_states': c.JOINT_STATES.type,
-             '/robot_description': c.ROBOT_DESCRIPTION.type}
+             '/robot_description': c.ROBOT_DESCRIPTION.type,
+             **{'/' + c.node_topic(c.CONTROLLER_NODE, t): t.type for t in c.PREVIEW_PATHS}}
     paths = layout_paths()
     assert set(paths) <= set(types), set(paths) - set(types)
     by_law = {}

@@ -63,6 +63,13 @@ from .common import QOS, WRITER_QOS, msg_class, spin_node
 __all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos',
            'LogClock', 'LOG_TIMES', 'leading_stamp']
 
+#: what a recorder records by default: the run's topics, and the controller's predicted paths
+#: once its ~/preview publishes them (recorded once a publisher shows; no gate waits for them)
+RECORDED = (*RUN_TOPICS, *(c.node_topic(c.CONTROLLER_NODE, t) for t in c.PREVIEW_PATHS))
+
+#: the run's topics of a mobile base alone (a recorder of the arm does not wait for them)
+MOBILE_TOPICS = tuple(c.node_topic(c.SIMULATOR_NODE, t) for t in (c.ODOM, c.GROUND_TRUTH))
+
 #: a run commands on one of these (a mobile base's wheels, a manipulator's joints)
 COMMAND_TOPICS = tuple(c.node_topic(c.CONTROLLER_NODE, t)
                        for t in (c.WHEEL_TORQUES, c.JOINT_TORQUES))
@@ -179,7 +186,7 @@ class AsrcRecorder(Node):
         bag = self.declare_parameter('bag', '', ParameterDescriptor(
             description='Bag directory to create; empty: bags/run-<local time>.',
             read_only=True)).value
-        topics = self.declare_parameter('topics', list(RUN_TOPICS), ParameterDescriptor(
+        topics = self.declare_parameter('topics', list(RECORDED), ParameterDescriptor(
             description='Topics to record, relative to the namespace unless absolute (types: '
                         'the run topics are known, others are looked up in the graph).',
             read_only=True)).value
@@ -269,6 +276,15 @@ class AsrcRecorder(Node):
         self._subs[topic] = self.create_subscription(msg_class(msgtype), topic, on_message,
                                                      qos, raw=True)
 
+    def _mobile(self) -> bool:
+        """Whether the simulator's plant is a mobile base (so far as its parameters say)."""
+        from ..core.plants import PLANTS
+        values = self._params.values.get(self._simulator) if self._simulator else None
+        if not values:
+            return True
+        kind = values.get('plant')
+        return kind not in PLANTS or bool(PLANTS[kind][1].MOBILE)
+
     def _discover(self) -> None:
         """Subscribe to joint_states once the other run topics are matched.
 
@@ -282,6 +298,9 @@ class AsrcRecorder(Node):
             matched = {self._wanted[topic]: sub.get_publisher_count() > 0
                        for topic, sub in self._subs.items()}
             commands = [matched.pop(t) for t in COMMAND_TOPICS if t in matched]
+            if not self._mobile():                  # an arm has no odometry to wait for
+                for t in MOBILE_TOPICS:
+                    matched.pop(t, None)
             asking = self._log_clock.kind is None and self._simulator is not None and \
                 self._params.answering(self._simulator)
             if (all(matched.values()) and (any(commands) or not commands) and not asking) \
