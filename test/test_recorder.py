@@ -93,6 +93,19 @@ def mcap_summary(bag: Path) -> dict:
     return json.loads(proc.stdout)
 
 
+@pytest.mark.parametrize('run', ['asrc1_varpi0.5', 'asrc1_varpi0.3', 'asrc1_varpi0.1', 'asrc2',
+                                 'asmc'])
+def test_the_committed_lockstep_bags_span_their_60_s_in_mcaps_own_reader(run):
+    # ./scripts/run records them in lockstep, many times faster than real time
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'paper' / run
+    summary = mcap_summary(bag)
+    assert int(summary['messageStartTime']) == 0
+    assert 60e9 - 20e6 <= int(summary['messageEndTime']) <= 60e9
+    assert summary['channels']['/joint_states'] == '3000'
+    assert int(summary['channels']['/live/tracking']) == 3000
+    assert custom_data(bag)['asrc_ros.log_time'] == 'sim'
+
+
 def recorder_counts(ros) -> dict[str, int]:
     """The messages the recorder says it wrote per topic (its /diagnostics, 2 Hz), as they come."""
     from diagnostic_msgs.msg import DiagnosticArray
