@@ -297,13 +297,17 @@ class AsrcController(SchemaNames, LifecycleNode):
             result = self._apply_descriptor(param)         # rclpy's own check and wording
             if not result.successful:
                 return result
-        with self._lock:
+        candidate = merge_parameters(self._specs, dict(self._values), params) if params \
+            else None
+        try:
+            config = validated('asrc_controller', candidate) if params else None
+        except AsrcError as exc:
+            return reject(str(exc))
+        with self._lock:                 # between two samples: what a change would meet
             session = self._session
             if session is None or not self._active:
                 raise AsrcError('not commanding: nothing to predict from')
-            candidate = merge_parameters(self._specs, self._values, params) if params else None
             try:
-                config = validated('asrc_controller', candidate) if params else None
                 if config is not None:
                     session.check_update(config)
             except AsrcError as exc:
