@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from .contract import QOS_PROFILES
-from .core.errors import AsrcError
+from .core.params.errors import AsrcError
 
 __all__ = ['BagError', 'require_finished', 'open_bag', 'rosbags_qos']
 

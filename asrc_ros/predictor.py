@@ -3,8 +3,8 @@ Predictions in a process of their own: what the controller's ``~/preview`` asks.
 
 :class:`Predictor` starts ``python -m asrc_ros.predictor`` (at ``nice`` 10, with its first
 job) and talks to it over its standard input and output: a job is a
-:class:`~asrc_ros.core.preview.LoopState`, the model's parameters, the horizon and the
-candidate values; the reply is both predictions (:func:`asrc_ros.core.preview.run_from`,
+:class:`~asrc_ros.core.loop.preview.LoopState`, the model's parameters, the horizon and the
+candidate values; the reply is both predictions (:func:`asrc_ros.core.loop.preview.run_from`,
 without their tables) and both predicted paths as ``nav_msgs/msg/Path`` CDR bytes, ready to
 publish. The controller's loop shares neither its interpreter nor its GIL with them. A child
 that ends, or does not answer in time, is stopped, and the next job starts another.
@@ -24,8 +24,8 @@ import sys
 import time
 from typing import Any, BinaryIO, NamedTuple
 
-from .core.errors import AsrcError
-from .core.preview import LoopState, Prediction, run_from
+from .core.params.errors import AsrcError
+from .core.loop.preview import LoopState, Prediction, run_from
 
 __all__ = ['Predictor', 'Reply', 'serve', 'path_cdr', 'pickle_state', 'PATH_STEP']
 
@@ -137,8 +137,8 @@ def serve(stdin: BinaryIO, stdout: BinaryIO) -> int:
 
     Each reply is ``('ok', Reply)`` or ``('error', message)``.
     """
-    from .core.fastloop import LOOP
-    from .core.plant import HELD
+    from .core.loop.fastloop import LOOP
+    from .core.plants.pioneer3 import HELD
     try:
         os.nice(10)                               # the loop it predicts goes first
     except OSError:

@@ -27,11 +27,11 @@ from typing import Callable, Sequence
 import numpy as np
 
 from . import contract as c
-from .core.config import safe_dump
-from .core.errors import AsrcError
-from .core.experiment import ExperimentResult, result_from_arrays, settling_band
-from .core.odometry import yaw_from_quaternion
-from .core.plants import is_mobile
+from .core.config.files import safe_dump
+from .core.params.errors import AsrcError
+from .core.loop.experiment import ExperimentResult, result_from_arrays, settling_band
+from .core.plants.odometry import yaw_from_quaternion
+from .core.plants.base import is_mobile
 
 __all__ = ['run_ros', 'NodeRun', 'STATE', 'TRUTH']
 
@@ -79,7 +79,7 @@ class NodeRun:
     Parameters
     ----------
     params : dict
-        ``node -> parameters`` (:func:`asrc_ros.core.config.load_params`).
+        ``node -> parameters`` (:func:`asrc_ros.core.config.files.load_params`).
     duration : float
         Simulated seconds.
     lockstep : bool
@@ -96,7 +96,7 @@ class NodeRun:
     def __init__(self, params: dict, duration: float, *, lockstep: bool = True,
                  stall_timeout: float = 20.0, bag: Path | None = None,
                  compression: str = 'zstd') -> None:
-        from .core.schema import validate                 # fail here, not in a child
+        from .core.config.schema import validate                 # fail here, not in a child
         self.controller = params['asrc_controller']
         rate = self.controller['rate_hz']
         self.n = max(1, int(round(duration / (1.0 / rate))))

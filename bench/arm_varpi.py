@@ -23,8 +23,8 @@ RUNS = [*((f'ASRC varpi={v}', 'arm2.yaml', f'asrc.varpi={v}') for v in VARPI),
 
 def one(args):
     name, file, override, duration = args
-    from asrc_ros.core.config import apply_override, load_params
-    from asrc_ros.core.experiment import run
+    from asrc_ros.core.config.files import apply_override, load_params
+    from asrc_ros.core.loop.experiment import run
     params = load_params([CONFIG / file])
     apply_override(params, override)
     r = run(params['asrc_controller'], params['asrc_simulator'], duration)

@@ -34,8 +34,8 @@ os.environ.setdefault('ROS_DOMAIN_ID', '78')
 
 def hour_bag(cache: Path, seconds: float) -> Path:
     from asrc_ros.analysis.synth import write_run_bag
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import run
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import run
     bag = cache / f'asrc1_{seconds:g}s'
     if (bag / 'metadata.yaml').is_file():
         return bag
@@ -53,9 +53,10 @@ def plain_loop(bag: Path):
     from rosbags.highlevel import AnyReader
 
     from asrc_ros.analysis.bag import read_metadata, recorded_params
-    from asrc_ros.core.experiment import CONTROLLER_SIGNALS, result_from_samples, settling_band
-    from asrc_ros.core.odometry import yaw_from_quaternion
-    from asrc_ros.core.plant import PlantParams
+    from asrc_ros.core.loop.experiment import (CONTROLLER_SIGNALS, result_from_samples,
+                                               settling_band)
+    from asrc_ros.core.plants.odometry import yaw_from_quaternion
+    from asrc_ros.core.plants.pioneer3 import PlantParams
     width = len(CONTROLLER_SIGNALS)
     states, truth = {}, {}
     with AnyReader([bag]) as reader:

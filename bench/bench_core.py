@@ -25,10 +25,10 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
-from asrc_ros.core.experiment import Controller, run  # noqa: E402
-from asrc_ros.core.laws import (AsmcLaw, AsrcLaw, AsrcParams, PidLaw)  # noqa: E402
-from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
-from asrc_ros.core.schema import defaults  # noqa: E402
+from asrc_ros.core.loop.experiment import Controller, run  # noqa: E402
+from asrc_ros.core.laws.base import (AsmcLaw, AsrcLaw, AsrcParams, PidLaw)  # noqa: E402
+from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams  # noqa: E402
+from asrc_ros.core.config.schema import defaults  # noqa: E402
 
 T = 0.02
 

@@ -26,10 +26,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
 import numpy as np  # noqa: E402
 
-from asrc_ros.core import fastloop  # noqa: E402
-from asrc_ros.core.plants import make_plant  # noqa: E402
-from asrc_ros.core.schema import validate  # noqa: E402
-from asrc_ros.core.session import ControlSession  # noqa: E402
+from asrc_ros.core.loop import fastloop  # noqa: E402
+from asrc_ros.core.plants.base import make_plant  # noqa: E402
+from asrc_ros.core.config.schema import validate  # noqa: E402
+from asrc_ros.core.loop.session import ControlSession  # noqa: E402
 from asrc_ros.sweep.plan import Perturbation, SweepPlan  # noqa: E402
 
 PERTURB = tuple(Perturbation.parse(p) for p in (

@@ -6,7 +6,7 @@ Benchmark of the preview (a gain predicted before it is set); prints figures, as
    (median and range of ``--repeat``) and their ratio;
 2. what ``~/preview`` does for one request: the state copied, both predictions (the current
    values and a candidate) in the worker process, the reply: milliseconds round trip through
-   :class:`asrc_ros.core.preview.Predictor` (the node adds its DDS service round trip);
+   :class:`asrc_ros.core.loop.preview.Predictor` (the node adds its DDS service round trip);
 3. the same for the two-link arm at 1 kHz (the Python loop: no compiled arm yet).
 
 Run: ``.venv/bin/python bench/bench_preview.py [--horizon 10] [--repeat 20]``.
@@ -23,9 +23,9 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'test'))
 
-from asrc_ros.core.preview import LoopState, model_values, run_from  # noqa: E402
+from asrc_ros.core.loop.preview import LoopState, model_values, run_from  # noqa: E402
 from asrc_ros.predictor import Predictor  # noqa: E402
-from asrc_ros.core.schema import validate  # noqa: E402
+from asrc_ros.core.config.schema import validate  # noqa: E402
 from test_preview import running  # noqa: E402
 
 

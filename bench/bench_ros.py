@@ -51,7 +51,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from asrc_ros.core.plant import PlantParams  # noqa: E402
+from asrc_ros.core.plants.pioneer3 import PlantParams  # noqa: E402
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -406,7 +406,7 @@ def host_floor(args, rt) -> float:
 
 def lockstep(args):
     from asrc_ros.processes import run_ros
-    from asrc_ros.core.config import load_params
+    from asrc_ros.core.config.files import load_params
     params = load_params([ROOT / 'config' / 'pioneer3.yaml', ROOT / 'config' / 'asrc1.yaml'])
     walls = []
     for _ in range(args.repeat):

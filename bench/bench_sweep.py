@@ -2,7 +2,7 @@
 The speed targets of sweeps, side by side with their baselines, in one process; asserts nothing.
 
 1. one 60 s paper run (ASRC1, the full record and its metrics) as ``asrc_run`` runs it: the
-   compiled loop (``core/fastloop.py``, the default) against the Python loop of the same
+   compiled loop (``core/loop/fastloop.py``, the default) against the Python loop of the same
    equations (``compiled=False`` and the plant's own kernel as Python: what runs without
    numba), and the real-time factor against the target 5,000x;
 2. the closed loop with the plant integrated by ``solve_ivp`` (RK45 at the core's accuracy,
@@ -38,11 +38,11 @@ from statistics import median
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-from asrc_ros.core import plant as plant_module  # noqa: E402
-from asrc_ros.core.experiment import Controller, run  # noqa: E402
-from asrc_ros.core.fastloop import LANES  # noqa: E402
-from asrc_ros.core.plant import Pioneer3, PlantParams  # noqa: E402
-from asrc_ros.core.schema import defaults  # noqa: E402
+from asrc_ros.core.plants import pioneer3 as plant_module  # noqa: E402
+from asrc_ros.core.loop.experiment import Controller, run  # noqa: E402
+from asrc_ros.core.loop.fastloop import LANES  # noqa: E402
+from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams  # noqa: E402
+from asrc_ros.core.config.schema import defaults  # noqa: E402
 from asrc_ros.sweep.execute import Executor, chunks  # noqa: E402
 from asrc_ros.sweep.plan import Perturbation, SweepPlan  # noqa: E402
 from asrc_ros.sweep.runner import run_chunk  # noqa: E402

@@ -32,12 +32,12 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-from asrc_ros.core.config import apply_override, load_params  # noqa: E402
-from asrc_ros.core.experiment import run  # noqa: E402
+from asrc_ros.core.config.files import apply_override, load_params  # noqa: E402
+from asrc_ros.core.loop.experiment import run  # noqa: E402
 from asrc_ros.core.paper import TABLE3  # noqa: E402
-from asrc_ros.core.laws import AsmcLaw  # noqa: E402
-from asrc_ros.core.mujoco_plants import Pioneer3Mujoco  # noqa: E402
-from asrc_ros.core.plants import DEFAULT_PLANT, make_plant, plant_params  # noqa: E402
+from asrc_ros.core.laws.base import AsmcLaw  # noqa: E402
+from asrc_ros.core.plants.mujoco import Pioneer3Mujoco  # noqa: E402
+from asrc_ros.core.plants.base import DEFAULT_PLANT, make_plant, plant_params  # noqa: E402
 from paper_claims import asmc_phases  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'

@@ -129,7 +129,9 @@ def _baseline(rev: str, keep: Path) -> Path:
     if not tree.exists():
         subprocess.run(['git', 'worktree', 'add', '--detach', str(tree), rev], cwd=ROOT,
                        check=True, capture_output=True)
-    prebuild = 'prebuild' if (tree / 'asrc_ros/core/prebuild.py').exists() else 'fastloop'
+    prebuild = next((m for m in ('loop.prebuild', 'prebuild')
+                     if (tree / 'asrc_ros/core' / f"{m.replace('.', '/')}.py").exists()),
+                    'fastloop')
     subprocess.run([PY, '-m', f'asrc_ros.core.{prebuild}'], cwd=tree, check=True,
                    env=_env(tree, 0), capture_output=True)
     if 'compileall' in (tree / 'scripts/venv.sh').read_text():      # as its set-up does

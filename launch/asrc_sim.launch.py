@@ -12,11 +12,11 @@ Launch a simulated plant and the controller, optionally recorded and watched (``
     ros2 launch asrc_ros asrc_sim.launch.py composed:=true         # both nodes in one process
     ros2 launch asrc_ros asrc_sim.launch.py ros2_control:=true     # the ros2_control topics
 
-``plant`` is a kind of the plant registry (``asrc_ros.core.plants.PLANTS``), simulated with
+``plant`` is a kind of the plant registry (``asrc_ros.core.plants.base.PLANTS``), simulated with
 its profile ``config/<plant>.yaml``; by default the plant ``config`` names (``plant`` in its
 ``asrc_simulator`` section), else the registry's default. ``config`` is the law: a parameter
 file in share/asrc_ros/config (``--show-args`` lists them by the law of
-``asrc_ros.core.laws.LAWS`` they run) or a path to one, loaded over the profile as
+``asrc_ros.core.laws.base.LAWS`` they run) or a path to one, loaded over the profile as
 ``asrc_run --params-file`` does (the shipped files are keyed ``/**/node``, so they apply under
 any namespace). An unknown plant or a missing file is one error line with the choices, and so
 is a law whose joints are not the plant's (the controller would wait for them); what else a
@@ -90,7 +90,7 @@ def _section(path: Path, node: str) -> dict:
 
 def _law_files() -> dict[str, list[str]]:
     """Return the shipped parameter files by the law (a kind of LAWS) each sets."""
-    from asrc_ros.core.laws import LAWS
+    from asrc_ros.core.laws.base import LAWS
     files: dict[str, list[str]] = {kind: [] for kind in LAWS}
     for path in sorted((_share() / 'config').glob('*.yaml')):
         law = _section(path, 'asrc_controller').get('controller')
@@ -107,7 +107,7 @@ def _config_doc() -> str:
 
 
 def _plant_doc() -> str:
-    from asrc_ros.core.plants import DEFAULT_PLANT, PLANTS
+    from asrc_ros.core.plants.base import DEFAULT_PLANT, PLANTS
     return (f"the plant: {' | '.join(PLANTS)}, with its profile config/<plant>.yaml; empty: "
             f'the plant the config file names, else {DEFAULT_PLANT}')
 
@@ -160,7 +160,7 @@ def _config(context, share: str) -> str:
 
 def _plant(context, config: str) -> str:
     """Return the ``plant`` (default: the config file's, else the registry's default)."""
-    from asrc_ros.core.plants import DEFAULT_PLANT, PLANTS
+    from asrc_ros.core.plants.base import DEFAULT_PLANT, PLANTS
     plant = LaunchConfiguration('plant').perform(context).strip()
     if not plant:
         plant = str(_section(Path(config), 'asrc_simulator').get('plant', DEFAULT_PLANT))
@@ -171,9 +171,9 @@ def _plant(context, config: str) -> str:
 
 def _check_joints(files: list[str], plant: str, given: str) -> None:
     """Raise if the controller's joints are not the plant's: the nodes would only warn."""
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.errors import AsrcError
-    from asrc_ros.core.plants import plant_params
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.params.errors import AsrcError
+    from asrc_ros.core.plants.base import plant_params
     try:
         params = load_params(files)
         joints = list(params['asrc_controller']['joints'])

@@ -37,9 +37,9 @@ if [ "$(cat "$STAMP" 2>/dev/null || true)" != "$WANT" ] || [ ! -x "$VENV/bin/asr
     --no-build-isolation -e "$ROOT"
   echo "$WANT" > "$STAMP"
 fi
-# the kernels built ahead of time for their current source (core/aot.py: about a minute once,
+# the kernels built ahead of time for their current source (core/kernels/aot.py: about a minute once,
 # then a check of a fraction of a second), so that no process pays numba's start
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.prebuild >&2
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "$VENV/bin/python" -m asrc_ros.core.loop.prebuild >&2
 # the package's bytecode: pip compiles what it installs, but not an editable install, and with
 # PYTHONDONTWRITEBYTECODE=1 (common in containers) every command would compile it again
 "$VENV/bin/python" -m compileall -q -j 0 "$ROOT/asrc_ros" >/dev/null

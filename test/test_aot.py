@@ -9,9 +9,13 @@ import sys
 import numpy as np
 import pytest
 
-from asrc_ros.core import aot, experiment, fastloop, odometry, plant
-from asrc_ros.core.kernels import Kernel, jit_enabled
-from asrc_ros.core.schema import defaults
+from asrc_ros.core.kernels import aot
+
+from asrc_ros.core.loop import experiment, fastloop
+
+from asrc_ros.core.plants import odometry, pioneer3 as plant
+from asrc_ros.core.kernels.kernel import Kernel, jit_enabled
+from asrc_ros.core.config.schema import defaults
 
 pytestmark = pytest.mark.skipif(not jit_enabled(), reason='numba not installed')
 
@@ -122,9 +126,9 @@ def test_a_paper_run_and_a_simulated_minute_never_leave_the_twins():
     # a lockstep simulator's timeout cannot absorb
     code = '''
 import sys
-from asrc_ros.core.experiment import run
-from asrc_ros.core.plants import make_plant
-from asrc_ros.core.schema import defaults, validate
+from asrc_ros.core.loop.experiment import run
+from asrc_ros.core.plants.base import make_plant
+from asrc_ros.core.config.schema import defaults, validate
 sim = defaults('asrc_simulator')
 run({**defaults('asrc_controller'), 'controller': 'asrc'}, sim, 60.0)
 plant = make_plant(validate('asrc_simulator', sim).plant)

@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from asrc_ros.core.arm import G0, Arm2, Arm2Params
-from asrc_ros.core.errors import InputError, ParameterError
-from asrc_ros.core.plant import PlantFault
-from asrc_ros.core.plants import Plant, make_plant
+from asrc_ros.core.plants.arm2 import G0, Arm2, Arm2Params
+from asrc_ros.core.params.errors import InputError, ParameterError
+from asrc_ros.core.plants.pioneer3 import PlantFault
+from asrc_ros.core.plants.base import Plant, make_plant
 
 QUIET = dict(viscous_friction=(0.0, 0.0), coulomb_friction=(0.0, 0.0),
              disturbance_amplitude=(0.0, 0.0))
@@ -207,7 +207,7 @@ def test_parameters_are_checked():
 
 
 def test_both_plants_are_plants():
-    from asrc_ros.core.plant import Pioneer3, PlantParams
+    from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams
     for params, cls in ((PlantParams(), Pioneer3), (Arm2Params(), Arm2)):
         plant = make_plant(params)
         assert isinstance(plant, cls) and isinstance(plant, Plant)

@@ -102,9 +102,9 @@ def test_paper_mode_writes_one_directory_per_run(tmp_path):
 @pytest.mark.parametrize('config', ['asrc1', 'arm2'])
 def test_result_from_arrays_rebuilds_a_runs_metrics(config):
     # what asrc_experiment and asrc_analyze do with recorded samples, without ROS
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import result_from_arrays, run, settling_band
-    from asrc_ros.core.schema import validate
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import result_from_arrays, run, settling_band
+    from asrc_ros.core.config.schema import validate
     params = load_params([ROOT / 'config' / f'{config}.yaml'])
     c, sim = params['asrc_controller'], params['asrc_simulator']
     ref = run(c, sim, 2.0)
@@ -185,7 +185,7 @@ def refusal(line: str) -> str | None:
     import contextlib
     import io
     import shlex
-    from asrc_ros.core.errors import AsrcError
+    from asrc_ros.core.params.errors import AsrcError
     words = shlex.split(line, comments=True)
     cli, err = _cli(words[0]), io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):

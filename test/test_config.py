@@ -9,12 +9,13 @@ from pathlib import Path
 import pytest
 import yaml
 
-from asrc_ros.core.arm import Arm2Params
-from asrc_ros.core.config import LegacyParameterWarning, apply_override, load_params
-from asrc_ros.core import checks, schema
-from asrc_ros.core.errors import ConfigError, ParameterError
-from asrc_ros.core.plant import PlantParams
-from asrc_ros.core.schema import CONTROLLER, NODES, SIMULATOR
+from asrc_ros.core.plants.arm2 import Arm2Params
+from asrc_ros.core.config.files import LegacyParameterWarning, apply_override, load_params
+from asrc_ros.core.params import checks
+from asrc_ros.core.config import schema
+from asrc_ros.core.params.errors import ConfigError, ParameterError
+from asrc_ros.core.plants.pioneer3 import PlantParams
+from asrc_ros.core.config.schema import CONTROLLER, NODES, SIMULATOR
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
@@ -226,7 +227,7 @@ def test_every_default_is_normalized_to_its_kind(node):
 
 
 def test_an_override_in_exponent_notation_is_a_number():
-    from asrc_ros.core.config import apply_override, load_params
+    from asrc_ros.core.config.files import apply_override, load_params
     params = load_params([])
     apply_override(params, 'asrc.varpi=5e-1')
     assert params['asrc_controller']['asrc.varpi'] == 0.5
@@ -238,7 +239,7 @@ def test_a_group_built_again_from_the_same_values_is_the_checked_one_and_types_s
     """from_values keeps what it built (a sweep checks the same groups run after run): the
     same inputs give the same checked instance; an input equal in value but not in type
     (True == 1 == 1.0) is checked anew, so a bool is refused after 1.0 was accepted."""
-    from asrc_ros.core.laws import LAW_PARAMS
+    from asrc_ros.core.laws.base import LAW_PARAMS
     cls = LAW_PARAMS['asrc']
     one = checks.from_values(cls, {'asrc.varpi': 1.0, 'asrc.alpha3': 10.0}, 'asrc', n=2)
     again = checks.from_values(cls, {'asrc.alpha3': 10.0, 'asrc.varpi': 1.0, 'rate_hz': 5.0},
@@ -265,7 +266,7 @@ def test_a_group_built_again_from_the_same_values_is_the_checked_one_and_types_s
 
 
 def test_the_simulators_wire_orders_are_checked_against_the_plant():
-    from asrc_ros.core.schema import validate
+    from asrc_ros.core.config.schema import validate
     ok = validate('asrc_simulator', {'command_joints': ['left_wheel_joint', 'right_wheel_joint'],
                                      'joint_state_names': ['caster', 'left_wheel_joint',
                                                            'right_wheel_joint']})

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from asrc_ros.core import experiment, fastloop
-from asrc_ros.core.config import apply_override, load_params
-from asrc_ros.core.errors import AsrcError
-from asrc_ros.core.kernels import Kernel
-from asrc_ros.core.plants import make_plant
-from asrc_ros.core.schema import validate
-from asrc_ros.core.session import ControlSession
+from asrc_ros.core.loop import experiment, fastloop
+from asrc_ros.core.config.files import apply_override, load_params
+from asrc_ros.core.params.errors import AsrcError
+from asrc_ros.core.kernels.kernel import Kernel
+from asrc_ros.core.plants.base import make_plant
+from asrc_ros.core.config.schema import validate
+from asrc_ros.core.loop.session import ControlSession
 
 pytestmark = pytest.mark.skipif(not fastloop.LOOP.compiled, reason='numba not installed')
 

@@ -3,9 +3,9 @@ The faults of issue 7, deterministically: the controller's session and the plant
 
 Each fault sequence of ``test_faults.py`` (which keeps, over real DDS, only what is about
 processes and DDS) is driven here through what ``asrc_controller`` does with each JointState
-(:class:`~asrc_ros.core.session.ControlSession`: ``on_message``, ``reset``, ``set_enabled``,
+(:class:`~asrc_ros.core.loop.session.ControlSession`: ``on_message``, ``reset``, ``set_enabled``,
 ``check_update``, ``update``) and what ``asrc_simulator`` does with each command (the plant
-of :func:`~asrc_ros.core.plants.make_plant` holding the last one, zero after
+of :func:`~asrc_ros.core.plants.base.make_plant` holding the last one, zero after
 ``command_timeout``), in a Python loop on a simulated clock: a 27 s wait or a 14 s disable
 costs nothing, and every run gives the same floats. Two parts of the nodes are not in the
 core and are restated by :class:`Bench` (a few lines each): the controller's wall-clock
@@ -27,13 +27,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from asrc_ros.core.config import check_value, load_params
-from asrc_ros.core.errors import AsrcError
-from asrc_ros.core.experiment import run
-from asrc_ros.core.laws import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
-from asrc_ros.core.plants import make_plant
-from asrc_ros.core.schema import NODES, validate
-from asrc_ros.core.session import ControlSession
+from asrc_ros.core.config.files import check_value, load_params
+from asrc_ros.core.params.errors import AsrcError
+from asrc_ros.core.loop.experiment import run
+from asrc_ros.core.laws.base import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
+from asrc_ros.core.plants.base import make_plant
+from asrc_ros.core.config.schema import NODES, validate
+from asrc_ros.core.loop.session import ControlSession
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RECOVER = 3.0          # seconds after a fault ends until tracking must be normal again

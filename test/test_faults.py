@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from asrc_ros.core.laws import GAMMA_MAX, TORQUE_LIMIT_NM
+from asrc_ros.core.laws.base import GAMMA_MAX, TORQUE_LIMIT_NM
 
 from rosutil import Loop, RosSession
 from test_fault_logic import BOUND, FAULT_FREE, RECOVER, WINDOW, assert_bounded, fuzz_messages
@@ -246,8 +246,8 @@ def test_asrc_run_memory_is_its_record_alone_and_what_cannot_fit_is_refused(tmp_
     import json
 
     from asrc_ros.cli.run import main
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import BYTES_PER_SAMPLE, run
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import BYTES_PER_SAMPLE, run
     params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / 'asrc1.yaml'])
     run(params['asrc_controller'], params['asrc_simulator'], 1.0)     # compiled, imported
     # an hour took 40 s; the subject is that memory grows with the record alone: the peak

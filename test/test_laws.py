@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from asrc_ros.core.errors import InputError, ParameterError
-from asrc_ros.core.laws import (GAMMA_MAX, K_MAX, THETA_HAT_MAX, AsmcLaw, AsmcParams, AsrcLaw,
-                                AsrcParams, Branch, PidLaw, PidParams, make_law)
+from asrc_ros.core.params.errors import InputError, ParameterError
+from asrc_ros.core.laws.base import (GAMMA_MAX, K_MAX, THETA_HAT_MAX, AsmcLaw, AsmcParams, AsrcLaw,
+                                     AsrcParams, Branch, PidLaw, PidParams, make_law)
 
 DT = 0.02
 
@@ -245,9 +245,9 @@ def test_asmc_stops_on_k_max():
 def test_the_default_bounds_sit_below_the_sampled_loop_stability_limit():
     # (rho_hat / varpi) T / lambda_min(M_R) < 2 at varpi = 0.5, lambda_min of the default
     # profile in command units, with ||xi|| = varpi: the defaults use about half of it
-    from asrc_ros.core.plant import Pioneer3
+    from asrc_ros.core.plants.pioneer3 import Pioneer3
     plant = Pioneer3()
-    from asrc_ros.core.laws import COMMAND_UNITS_PER_NM
+    from asrc_ros.core.laws.base import COMMAND_UNITS_PER_NM
     lam = (plant.k1 - abs(plant.k2)) * COMMAND_UNITS_PER_NM
     assert lam == pytest.approx(14.0, abs=0.05)
     limit = 2.0 * lam * 0.5 / DT

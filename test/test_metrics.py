@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from asrc_ros.core.experiment import metrics_of, settling_time
-from asrc_ros.core.laws import AsrcLaw, AsrcParams, Branch
-from asrc_ros.core.plant import PlantParams
+from asrc_ros.core.loop.experiment import metrics_of, settling_time
+from asrc_ros.core.laws.base import AsrcLaw, AsrcParams, Branch
+from asrc_ros.core.plants.pioneer3 import PlantParams
 
 R, B, D = 0.097, 0.381, 0.02
 N = 101
@@ -96,7 +96,7 @@ def test_the_growth_condition_is_strict_at_e_dot_e_zero():
 
 
 def test_a_plant_without_a_base_has_the_joint_metrics_and_no_e_p():
-    from asrc_ros.core.arm import Arm2Params
+    from asrc_ros.core.plants.arm2 import Arm2Params
     k = np.arange(N, dtype=float)
     norm_e = 0.01 * k                                   # 0 .. 1 rad
     tau = {f'tau_{j}': np.where(np.arange(N) % (i + 2) == 0, 1.0, -1.0)

@@ -13,15 +13,16 @@ import numpy as np
 import pytest
 import yaml
 
-from asrc_ros.core.arm import Arm2, Arm2Params
-from asrc_ros.core.config import load_params
-from asrc_ros.core.errors import InputError, ParameterError
-from asrc_ros.core.experiment import run
-from asrc_ros.core.mujoco_plants import (Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco,
+from asrc_ros.core.plants.arm2 import Arm2, Arm2Params
+from asrc_ros.core.config.files import load_params
+from asrc_ros.core.params.errors import InputError, ParameterError
+from asrc_ros.core.loop.experiment import run
+from asrc_ros.core.plants.mujoco import (Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco,
                                          Pioneer3MujocoParams)
-from asrc_ros.core.plant import Pioneer3, PlantFault, PlantParams, mass_matrix, mass_properties
-from asrc_ros.core.plants import (PLANTS, MobileBase, Plant, is_mobile, make_plant,
-                                  plant_params)
+from asrc_ros.core.plants.pioneer3 import (Pioneer3, PlantFault, PlantParams, mass_matrix,
+                                           mass_properties)
+from asrc_ros.core.plants.base import (PLANTS, MobileBase, Plant, is_mobile, make_plant,
+                                       plant_params)
 from asrc_ros.sweep.runner import primary_metric
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
@@ -74,7 +75,7 @@ def test_plants_describe_themselves_for_the_nodes_the_metrics_and_sweeps():
 
 def test_the_core_imports_without_mujoco():
     code = ('import sys; sys.modules["mujoco"] = None\n'
-            'from asrc_ros.core.plants import make_plant\n'
+            'from asrc_ros.core.plants.base import make_plant\n'
             'make_plant("pioneer3").step([0.1, 0.1], 0.02)\n'
             'try:\n    make_plant("pioneer3_mujoco")\nexcept ImportError:\n    print("lazy")\n')
     done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

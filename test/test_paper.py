@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from asrc_ros.core.config import apply_override, load_params
-from asrc_ros.core.experiment import run
+from asrc_ros.core.config.files import apply_override, load_params
+from asrc_ros.core.loop.experiment import run
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RUNS = {

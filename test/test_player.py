@@ -351,8 +351,8 @@ def by_stamp(msgs) -> dict[int, np.ndarray]:
 
 
 def ep_of(bag: dict[str, list]):
-    from asrc_ros.core.experiment import result_from_arrays
-    from asrc_ros.core.plant import PlantParams
+    from asrc_ros.core.loop.experiment import result_from_arrays
+    from asrc_ros.core.plants.pioneer3 import PlantParams
     msgs = bag['/asrc_controller/state']
     states = by_stamp(msgs)
     return result_from_arrays(np.array(list(states)), list(msgs[0][2].name),
@@ -368,8 +368,8 @@ def whatif(*args) -> dict:
 
 
 def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, tmp_path):
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.session import ControlSession
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.session import ControlSession
     files = [ROOT / 'config' / 'pioneer3.yaml', ROOT / 'config' / 'asrc1.yaml']
     params = load_params(files)
     names = list(ControlSession(params['asrc_controller']).signal_names)
@@ -429,8 +429,8 @@ def test_whatif_with_the_recorded_gains_reproduces_a_recorded_lockstep_run(ros, 
 
 
 def test_whatif_answers_a_resent_sample_again_and_refuses_what_the_node_refuses(tmp_path):
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.session import ControlSession
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.session import ControlSession
     ts = _typestore()
     period = PERIOD_NS
     samples = [(k * period, [0.08 * k, 0.06 * k], [4.0 - 0.01 * k, 3.0]) for k in range(30)]

@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from asrc_ros.core import fastloop
-from asrc_ros.core.config import apply_override, load_params
-from asrc_ros.core.errors import AsrcError, ParameterError
-from asrc_ros.core.monitor import LoopMonitor
-from asrc_ros.core.plants import make_plant
-from asrc_ros.core.preview import LoopState, model_values, run_from
-from asrc_ros.core.schema import validate
-from asrc_ros.core.session import ControlSession
+from asrc_ros.core.loop import fastloop
+from asrc_ros.core.config.files import apply_override, load_params, preview_model
+from asrc_ros.core.params.errors import AsrcError, ParameterError
+from asrc_ros.core.loop.monitor import LoopMonitor
+from asrc_ros.core.plants.base import make_plant
+from asrc_ros.core.loop.preview import LoopState, model_values, run_from
+from asrc_ros.core.config.schema import validate
+from asrc_ros.core.loop.session import ControlSession
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
@@ -153,7 +153,7 @@ def test_a_model_that_cannot_be_built_is_one_line_naming_it(values, match):
     controller, _ = _params(('pioneer3', 'asrc1'))
     config = validate('asrc_controller', {**controller, **values})
     with pytest.raises(ParameterError, match=match):
-        model_values(config)
+        preview_model(config)
 
 
 def test_a_params_file_gives_the_model_its_parameters(tmp_path):
@@ -162,7 +162,7 @@ def test_a_params_file_gives_the_model_its_parameters(tmp_path):
                      '      coulomb_friction: 0.6\n')
     controller, session, monitor, _ = running(('pioneer3', 'asrc1'), 300)
     config = validate('asrc_controller', {**controller, 'preview.params_file': str(model)})
-    values = model_values(config)
+    values = preview_model(config)
     assert values['pioneer3.coulomb_friction'] == 0.6
     state = LoopState.of(session, monitor)
     rough = run_from(state, values, 5.0)

@@ -23,8 +23,8 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from asrc_ros.core.preview import LoopState, model_values, run_from
-from asrc_ros.core.schema import validate
+from asrc_ros.core.loop.preview import LoopState, model_values, run_from
+from asrc_ros.core.config.schema import validate
 
 from test_preview import running
 

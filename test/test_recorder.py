@@ -272,8 +272,8 @@ def test_recorder_refuses_to_overwrite(ros, tmp_path):
 def test_a_recorded_lockstep_run_analyses_to_asrc_runs_metrics(ros, tmp_path):
     import json
     from asrc_ros.cli.analyze import analyze_bag
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import run
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import run
     config = Path(__file__).resolve().parents[1] / 'config'
     params = load_params([config / 'pioneer3.yaml', config / 'asrc1.yaml'])
     bag = tmp_path / 'asrc1'
@@ -334,8 +334,8 @@ def test_a_free_running_run_is_logged_in_wall_clock_time_with_its_robot_descript
         ros, tmp_path):
     from rosbags.highlevel import AnyReader
 
-    from asrc_ros.core.plant import PlantParams
-    from asrc_ros.core.urdf import robot_urdf
+    from asrc_ros.core.plants.pioneer3 import PlantParams
+    from asrc_ros.core.plants.urdf import robot_urdf
     bag = tmp_path / 'free'
     t0 = time.time_ns()
     rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from asrc_ros.core.errors import ParameterError
-from asrc_ros.core.references import (JointTrajectoryReference, Reference, VelocityReference,
-                                      wheel_rates)
-from asrc_ros.core.session import ControlSession, Rejected
-from asrc_ros.core.trajectories import Circle
+from asrc_ros.core.params.errors import ParameterError
+from asrc_ros.core.reference.references import (JointTrajectoryReference, Reference,
+                                                VelocityReference, wheel_rates)
+from asrc_ros.core.loop.session import ControlSession, Rejected
+from asrc_ros.core.reference.trajectories import Circle
 
 T_NS = 20_000_000
 

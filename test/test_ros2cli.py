@@ -158,8 +158,8 @@ def robot(ros2_exe, tmp_path_factory):
 
 
 def test_launch_show_args_documents_every_argument(ros2):
-    from asrc_ros.core.laws import LAWS
-    from asrc_ros.core.plants import PLANTS
+    from asrc_ros.core.laws.base import LAWS
+    from asrc_ros.core.plants.base import PLANTS
     out = ros2.run('launch', 'asrc_ros', 'asrc_sim.launch.py', '--show-args').stdout
     for arg in ('config', 'plant', 'namespace', 'lockstep', 'duration', 'use_sim_time',
                 'record', 'bag', 'composed', 'ros2_control', 'live', 'live_host', 'live_port'):
@@ -177,7 +177,7 @@ def test_launch_show_args_documents_every_argument(ros2):
 
 
 def test_a_launch_refuses_a_bad_plant_config_or_port_in_one_line_naming_the_choices(ros2):
-    from asrc_ros.core.plants import PLANTS
+    from asrc_ros.core.plants.base import PLANTS
     cases = {('plant:=nope',):
              f"plant:=nope: not a plant; one of {' | '.join(PLANTS)}",
              ('config:=nope',):
@@ -382,8 +382,8 @@ def test_launch_asmc_lockstep_recorded_and_analysed(ros2, tmp_path, composed):
     assert ('asrc_composed' in text) == (composed == 'true')
     assert 'Failed to publish log message' not in text
     from asrc_ros.analysis.bag import read_run
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import run
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import run
     got = read_run(bag)
     params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / 'asmc.yaml'])
     want = run(params['asrc_controller'], params['asrc_simulator'], 3.0).metrics
@@ -440,8 +440,8 @@ def test_two_robots_in_one_domain_each_from_the_shipped_files_recorded_and_analy
     assert re.search(r'\[robot2\.asrc_controller\]: asmc on ', text), text
     assert 'publishing /clock' not in text
     from asrc_ros.analysis.bag import read_run
-    from asrc_ros.core.config import load_params
-    from asrc_ros.core.experiment import run
+    from asrc_ros.core.config.files import load_params
+    from asrc_ros.core.loop.experiment import run
     for ns, config in (('robot1', 'asrc1'), ('robot2', 'asmc')):
         got = read_run(tmp_path / ns)
         params = load_params([CONFIG / 'pioneer3.yaml', CONFIG / f'{config}.yaml'])

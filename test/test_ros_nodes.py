@@ -18,10 +18,10 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from asrc_ros.processes import run_ros
-from asrc_ros.core.config import load_params
-from asrc_ros.core.experiment import run
-from asrc_ros.core.schema import CONTROLLER
-from asrc_ros.core.session import ControlSession
+from asrc_ros.core.config.files import load_params
+from asrc_ros.core.loop.experiment import run
+from asrc_ros.core.config.schema import CONTROLLER
+from asrc_ros.core.loop.session import ControlSession
 
 from rosutil import RosSession
 

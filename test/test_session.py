@@ -10,12 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from asrc_ros.core.laws import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM, AsrcLaw, AsrcParams
-from asrc_ros.core.references import Reference
-from asrc_ros.core.references import quintic as _quintic
-from asrc_ros.core.session import ControlSession, JointSampler, Rejected, SessionParams
-from asrc_ros.core.trajectories import Circle
-from asrc_ros.core.errors import ParameterError
+from asrc_ros.core.laws.base import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM, AsrcLaw, AsrcParams
+from asrc_ros.core.reference.references import Reference
+from asrc_ros.core.reference.references import quintic as _quintic
+from asrc_ros.core.loop.session import ControlSession, JointSampler, Rejected, SessionParams
+from asrc_ros.core.reference.trajectories import Circle
+from asrc_ros.core.params.errors import ParameterError
 
 T_NS = 20_000_000
 PI10 = math.pi / 10
@@ -179,7 +179,7 @@ def test_reset_restores_the_gains_and_the_trajectory_carries_on():
 
 
 def test_a_live_change_takes_effect_at_the_next_sample():
-    from asrc_ros.core.session import ControllerConfig
+    from asrc_ros.core.loop.session import ControllerConfig
     s = session()
     s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
     s.update(ControllerConfig.from_values({'asrc.varpi': 0.1,
@@ -315,7 +315,7 @@ def test_no_sample_sequence_gives_a_bad_torque_or_unbounded_gains(seq, law, gene
 
 
 def test_absurd_values_are_refused_by_the_sampler_and_the_law():
-    from asrc_ros.core.errors import InputError
+    from asrc_ros.core.params.errors import InputError
     sampler = JointSampler(('right_wheel_joint', 'left_wheel_joint'))
     with pytest.raises(Rejected, match='beyond any joint'):
         sampler.parse(msg(0, w=(0.0, 1e154)))
@@ -338,7 +338,7 @@ def test_a_negative_torque_is_clipped_to_minus_the_limit():
 
 
 def test_what_cannot_change_while_running_is_refused_by_name():
-    from asrc_ros.core.session import ControllerConfig
+    from asrc_ros.core.loop.session import ControllerConfig
     s = session()
     s.on_sample(0, (0.0, 0.0), (0.0, 0.0))
     for values in ({'rate_hz': 100.0}, {'joints': ['left_wheel_joint', 'right_wheel_joint']},

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from asrc_ros.core.errors import ParameterError
-from asrc_ros.core.sim_session import LOCKSTEP_RESEND, WAITING_SAID, SimulatorSession
+from asrc_ros.core.params.errors import ParameterError
+from asrc_ros.core.loop.simulator import LOCKSTEP_RESEND, WAITING_SAID, SimulatorSession
 
 T = 0.02                                 # the default 50 Hz period [s]
 T_NS = 20_000_000

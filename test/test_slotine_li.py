@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from asrc_ros.core.arm import Arm2, Arm2Params, inertia_parameters
-from asrc_ros.core.config import load_params
-from asrc_ros.core.errors import InputError, ParameterError
-from asrc_ros.core.experiment import run, run_many, settling_band
-from asrc_ros.core.law_slotine_li import REGRESSORS, SlotineLiLaw, SlotineLiParams, regressor
-from asrc_ros.core.laws import LAWS, final_gains, law_of_signals, make_law
-from asrc_ros.core.schema import CONTROLLER, defaults
-from asrc_ros.core.session import ControllerConfig, ControlSession
+from asrc_ros.core.plants.arm2 import Arm2, Arm2Params, inertia_parameters
+from asrc_ros.core.config.files import load_params
+from asrc_ros.core.params.errors import InputError, ParameterError
+from asrc_ros.core.loop.experiment import run, run_many, settling_band
+from asrc_ros.core.laws.slotine_li import REGRESSORS, SlotineLiLaw, SlotineLiParams, regressor
+from asrc_ros.core.laws.base import LAWS, final_gains, law_of_signals, make_law
+from asrc_ros.core.config.schema import CONTROLLER, defaults
+from asrc_ros.core.loop.session import ControllerConfig, ControlSession
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 KIND = SlotineLiLaw.kind

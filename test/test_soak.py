@@ -9,7 +9,7 @@ import json
 
 import pytest
 
-from asrc_ros.core.laws import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM
+from asrc_ros.core.laws.base import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM
 
 from test_faults import BOUND
 

@@ -14,7 +14,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from asrc_ros.cli import run as run_cli
-from asrc_ros.core.errors import ConfigError
+from asrc_ros.core.params.errors import ConfigError
 from asrc_ros.sweep.plan import Axis, Perturbation, RunSpec, SweepPlan
 from asrc_ros.sweep.report import label, pareto_front, summarize
 from asrc_ros.sweep.runner import run_one
@@ -160,7 +160,7 @@ def test_a_draw_that_breaks_a_parameter_is_a_failed_row_not_a_crash():
 
 
 def test_chunks_are_whole_blocks_of_lanes_about_eight_a_worker():
-    from asrc_ros.core.fastloop import LANES
+    from asrc_ros.core.loop.fastloop import LANES
     from asrc_ros.sweep.execute import chunk_size, chunks
     for n_runs in (1, 5, 30, 64, 70, 100, 333, 1000, 10_000):
         for workers in (1, 2, 3, 8):
@@ -190,8 +190,8 @@ def test_in_this_process_the_runs_go_in_one_workers_chunks(monkeypatch):
 
 
 def test_a_chunk_runs_in_blocks_of_lanes_and_gives_each_runs_own_row(monkeypatch):
-    from asrc_ros.core import experiment
-    from asrc_ros.core.fastloop import LANES
+    from asrc_ros.core.loop import experiment
+    from asrc_ros.core.loop.fastloop import LANES
     from asrc_ros.sweep import runner
     plan = SweepPlan(params_files=('asrc1',), draws=19, seed=0, duration=0.5,
                      perturb=(Perturbation.parse('pioneer3.slip_ratio=0.1:0.3'),

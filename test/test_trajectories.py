@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from asrc_ros.core import odometry
-from asrc_ros.core.errors import ParameterError
-from asrc_ros.core.trajectories import Circle, LawnMower, Straight, make_trajectory
+from asrc_ros.core.plants import odometry
+from asrc_ros.core.params.errors import ParameterError
+from asrc_ros.core.reference.trajectories import Circle, LawnMower, Straight, make_trajectory
 
 
 def test_circle_is_the_papers():

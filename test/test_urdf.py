@@ -9,12 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from asrc_ros.core.arm import Arm2Params, tip_of
-from asrc_ros.core.mujoco_plants import (Arm2MujocoParams, Pioneer3MujocoParams, arm2_mjcf,
+from asrc_ros.core.plants.arm2 import Arm2Params, tip_of
+from asrc_ros.core.plants.mujoco import (Arm2MujocoParams, Pioneer3MujocoParams, arm2_mjcf,
                                          pioneer3_mjcf)
-from asrc_ros.core.plant import PlantParams
-from asrc_ros.core.plants import PLANTS
-from asrc_ros.core.urdf import robot_urdf
+from asrc_ros.core.plants.pioneer3 import PlantParams
+from asrc_ros.core.plants.base import PLANTS
+from asrc_ros.core.plants.urdf import robot_urdf
 
 mujoco = pytest.importorskip('mujoco')
 

@@ -6,7 +6,7 @@ controller sample, by name (the controller's ``signal_names``): by default
 ``/asrc_controller/state``, ``/robot1/asrc_controller/state`` for a namespaced robot, whatever
 the controller's node is called), the robot's ``ground_truth`` beside it and, in
 ``metadata.yaml``, the parameters of the controller and the simulator. :func:`read_run`
-turns that into an :class:`~asrc_ros.core.experiment.ExperimentResult` with the metrics
+turns that into an :class:`~asrc_ros.core.loop.experiment.ExperimentResult` with the metrics
 ``asrc_run`` computes, so a recorded run and a computed run compare number for number.
 
 The two topics are decoded in bulk: their messages have one byte layout per run (the same
@@ -29,12 +29,12 @@ import yaml
 from .. import contract as c
 from ..bagio import BagError, require_finished
 from ..contract import PARAMETERS_KEY
-from ..core.errors import AsrcError
-from ..core.config import flatten, safe_load, upgrade
-from ..core.experiment import ExperimentResult, result_from_arrays, settling_band
-from ..core.laws import law_of_signals
-from ..core.plant import PlantParams
-from ..core.schema import NODES, validate
+from ..core.params.errors import AsrcError
+from ..core.config.files import flatten, safe_load, upgrade
+from ..core.loop.experiment import ExperimentResult, result_from_arrays, settling_band
+from ..core.laws.base import law_of_signals
+from ..core.plants.pioneer3 import PlantParams
+from ..core.config.schema import NODES, validate
 
 __all__ = ['BagError', 'RecordedRun', 'read_run', 'read_metadata', 'recorded_params',
            'require_finished', 'STATE_TOPIC', 'TRUTH_TOPIC', 'PARAMETERS_KEY', 'find_topics',
@@ -80,7 +80,7 @@ class RecordedRun:
 
     @property
     def kind(self) -> str:
-        """The law (a key of :data:`~asrc_ros.core.laws.LAWS`).
+        """The law (a key of :data:`~asrc_ros.core.laws.base.LAWS`).
 
         Its recorded ``controller`` parameter; a bag without parameters (a recovered one) ran
         the law whose signals the controller's ``~/state`` names (its ``signal_names()``).

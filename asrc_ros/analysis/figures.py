@@ -49,7 +49,7 @@ class Trace(NamedTuple):
     @classmethod
     def of(cls, run) -> Trace:
         """Return the trace of a :class:`~asrc_ros.analysis.bag.RecordedRun`."""
-        from ..core.experiment import joint_labels
+        from ..core.loop.experiment import joint_labels
         joints = joint_labels(list(run.result.signals))
         columns = run.result.columns()
         return cls(run.name, dict(run.controller),

@@ -19,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core.laws import AsmcLaw, AsrcLaw
+from ..core.laws.base import AsmcLaw, AsrcLaw
 from ..core.paper import TABLE3
 from ..drawing import Drawing
 from . import figures

@@ -1,5 +1,5 @@
 """
-Write a computed run (:func:`asrc_ros.core.experiment.run`) as the bag a recording makes.
+Write a computed run (:func:`asrc_ros.core.loop.experiment.run`) as the bag a recording makes.
 
 The same topics, types, names and stamps as ``asrc_recorder`` writes from the nodes in
 lockstep (``/asrc_controller/state`` with the controller's names, ``/joint_states``,
@@ -19,9 +19,9 @@ import numpy as np
 
 from .. import contract as c
 from ..contract import PARAMETERS_KEY, stamp_label
-from ..core.config import safe_dump
-from ..core.experiment import ExperimentResult, joint_labels
-from ..core.plant import PlantParams
+from ..core.config.files import safe_dump
+from ..core.loop.experiment import ExperimentResult, joint_labels
+from ..core.plants.pioneer3 import PlantParams
 from .bag import STATE_TOPIC, TRUTH_TOPIC
 
 __all__ = ['write_run_bag']

@@ -2,7 +2,7 @@
 The what-if replay: the torques other gains would have commanded on a recorded run.
 
 :func:`whatif` feeds every recorded ``/joint_states`` sample of a bag, offline (no ROS graph,
-deterministic), to the :class:`asrc_ros.core.session.ControlSession` that ``asrc_controller``
+deterministic), to the :class:`asrc_ros.core.loop.session.ControlSession` that ``asrc_controller``
 runs, and writes a new bag of the recorded samples and the answers; ``asrc_whatif`` is its
 command line, which describes the new bag.
 """
@@ -18,8 +18,8 @@ from typing import Any, Sequence
 from .. import contract as c
 from ..bagio import BagError, open_bag, rosbags_qos
 from ..contract import WHATIF_KEY, stamp_label
-from ..core.errors import AsrcError
-from ..core.session import ControlSession
+from ..core.params.errors import AsrcError
+from ..core.loop.session import ControlSession
 from .bag import read_metadata, recorded_params
 
 __all__ = ['whatif', 'recorded_parameters', 'Summary', 'Topics', 'WhatIfError', 'tau_columns']
@@ -228,7 +228,7 @@ def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
     The what-if controller, and the simulator the run was recorded with (else the one of
     ``params``).
     """
-    from ..core.config import safe_dump
+    from ..core.config.files import safe_dump
 
     try:
         sim = recorded_params(read_metadata(bag)).get('asrc_simulator')
@@ -242,7 +242,7 @@ def _parameters(bag: Path, params: dict[str, dict[str, Any]]) -> str:
 
 def _replay(reader, session: ControlSession, topics: Topics, out: Path,
             note: dict[str, Any], parameters: str) -> Summary:
-    from ..core.config import safe_dump
+    from ..core.config.files import safe_dump
     from rosbags.rosbag2 import ReaderError
 
     copied = [conn for conn in reader.connections if conn.topic in (topics.joints,
@@ -291,7 +291,7 @@ def recorded_parameters(bag: Path) -> dict[str, dict[str, Any]]:
 
     In metadata.yaml.
     """
-    from ..core.schema import CONTROLLER
+    from ..core.config.schema import CONTROLLER
     try:
         stored = recorded_params(read_metadata(bag)) if (bag / 'metadata.yaml').is_file() \
             else {}

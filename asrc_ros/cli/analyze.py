@@ -40,7 +40,7 @@ from .common import fail
 
 if TYPE_CHECKING:
     from ..analysis.bag import RecordedRun
-    from ..core.experiment import ExperimentResult
+    from ..core.loop.experiment import ExperimentResult
 
 # the bag reader, numpy and the core are imported in main(), once the figures' server has
 # forked: it imports matplotlib meanwhile
@@ -61,7 +61,7 @@ def _fmt(value, spec: str) -> str:
 
 def table(runs: Sequence[RecordedRun]) -> str:
     """Return the per-bag metrics as a fixed-width table."""
-    from ..core.experiment import FINAL_GAINS
+    from ..core.loop.experiment import FINAL_GAINS
     metrics = [run.metrics() for run in runs]
     # the final gains the runs report, in the laws' order (theta_hat_0 as theta_0)
     gains = [g for g in FINAL_GAINS if any(f'final_{g}' in m for m in metrics)]

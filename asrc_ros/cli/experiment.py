@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from ..core.errors import AsrcError
+from ..core.params.errors import AsrcError
 from ..processes import run_ros
 from .common import add_run_arguments
 from .run import drive

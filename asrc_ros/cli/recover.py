@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ..core.errors import AsrcError
+from ..core.params.errors import AsrcError
 from .common import fail
 
 __all__ = ['main', 'recover']

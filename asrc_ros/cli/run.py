@@ -24,10 +24,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..core.config import apply_override, config_path, load_params
-from ..core.errors import AsrcError
-from ..core.laws import LAWS
-from ..core.experiment import FINAL_GAINS, ExperimentResult, run
+from ..core.config.files import apply_override, config_path, load_params
+from ..core.params.errors import AsrcError
+from ..core.laws.base import LAWS
+from ..core.loop.experiment import FINAL_GAINS, ExperimentResult, run
 from ..core.paper import TABLE3
 from .common import add_run_arguments, fail
 

@@ -30,8 +30,8 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-from ..core.errors import AsrcError
-from ..core.plants import DEFAULT_PLANT
+from ..core.params.errors import AsrcError
+from ..core.plants.base import DEFAULT_PLANT
 from ..drawing import Drawing
 from ..sweep.execute import Executor, default_workers
 from ..sweep.plan import Axis, Perturbation, Range, SweepPlan

@@ -10,7 +10,7 @@ Examples
     asrc_analyze bags/run1-varpi01
 
 Reads the recorded ``/joint_states`` of ``BAG`` and feeds every sample, offline (no ROS graph,
-deterministic), to the :class:`asrc_ros.core.session.ControlSession` that ``asrc_controller``
+deterministic), to the :class:`asrc_ros.core.loop.session.ControlSession` that ``asrc_controller``
 runs (``publish_on: joint_state``), built from the parameter files and ``--set`` overrides: the
 same object, so the wheels are read by the same names, the same samples are refused, skipped,
 re-anchored or answered again (lockstep resends), exactly as the node did. With the recorded
@@ -43,8 +43,8 @@ from pathlib import Path
 from typing import Sequence
 
 from ..analysis.whatif import Summary, WhatIfError, recorded_parameters, whatif
-from ..core.config import apply_override, config_path, load_params
-from ..core.errors import AsrcError
+from ..core.config.files import apply_override, config_path, load_params
+from ..core.params.errors import AsrcError
 from .common import fail
 
 __all__ = ['main']

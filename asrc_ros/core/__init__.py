@@ -1,18 +1,57 @@
 """
-The ROS-free core of asrc_ros: control laws, plant, trajectories, odometry and metrics.
+The ROS-free core of asrc_ros: control laws, plants, references, the loop and its metrics.
 
-Imports numpy (and PyYAML for parameter files) only; never rclpy.
+Imports numpy (and PyYAML for parameter files) only; never rclpy. Its wings, each importing
+only those below it::
+
+    config/     parameter files and the nodes' parameter schema
+    loop/       the controller's session, the simulator's, the headless loop, metrics
+    laws/  plants/  reference/    the control laws, the simulated plants, the references
+    params/  kernels/             parameter fields and their checks; compiled kernels
+
+The laws and the plants are registries (:data:`LAWS`, :data:`PLANTS`): every law and plant
+class is a name of this package, found there (``asrc_ros.core.AsrcLaw``,
+``asrc_ros.core.Pioneer3``), as its parameters are (``AsrcParams``, ``PlantParams``).
 """
 
-from .errors import AsrcError, ConfigError, InputError, ParameterError
-from .laws import (AsmcLaw, AsmcParams, AsrcLaw, AsrcParams, Branch, PidLaw, PidParams,
-                   law_params, make_law)
-from .plant import Pioneer3, PlantParams, mass_matrix, mass_properties
-from .trajectories import Circle, LawnMower, Straight, make_trajectory
+from __future__ import annotations
 
-__all__ = [
-    'AsrcError', 'ConfigError', 'InputError', 'ParameterError', 'AsmcLaw', 'AsmcParams',
-    'AsrcLaw', 'AsrcParams', 'Branch', 'PidLaw', 'PidParams', 'law_params', 'make_law',
-    'Pioneer3', 'PlantParams', 'mass_matrix', 'mass_properties', 'Circle', 'LawnMower',
-    'Straight', 'make_trajectory',
-]
+from typing import Any
+
+from .params.errors import AsrcError, ConfigError, InputError, ParameterError
+
+__all__ = ['AsrcError', 'ConfigError', 'InputError', 'ParameterError', 'LAWS', 'PLANTS',
+           'make_law', 'make_plant', 'make_trajectory', 'load_params', 'run', 'run_many']
+
+#: the names this package hands on from its wings, found when first asked for
+_FROM = {'LAWS': 'laws.base', 'make_law': 'laws.base', 'PLANTS': 'plants.base',
+         'make_plant': 'plants.base', 'make_trajectory': 'reference.trajectories',
+         'load_params': 'config.files', 'run': 'loop.experiment', 'run_many': 'loop.experiment'}
+
+
+def _registered() -> dict[str, Any]:
+    """Return every law's and plant's class and parameter class, by their names."""
+    from .laws.base import LAWS
+    from .plants.base import PLANTS
+    out: dict[str, Any] = {}
+    for cls in LAWS.values():
+        out[cls.__name__] = cls
+        out[cls._params_type.__name__] = cls._params_type
+    for p_cls, cls in PLANTS.values():
+        out[cls.__name__] = cls
+        out[p_cls.__name__] = p_cls
+    return out
+
+
+def __getattr__(name: str) -> Any:
+    import importlib
+    if name in _FROM:
+        return getattr(importlib.import_module(f'{__name__}.{_FROM[name]}'), name)
+    registered = _registered()
+    if name in registered:
+        return registered[name]
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_FROM, *_registered()})

@@ -8,7 +8,7 @@ topic's raw CDR message and returns :class:`Derived` messages (topic, type, ros2
 CDR bytes, stamp), each stamped with the stamp of the sample it comes from:
 
 - ``live/tracking`` (``asrc_ros/msg/Tracking``) and ``live/law`` (``asrc_ros/msg/LawSignals``)
-  from the controller's ``~/state``, through :class:`~asrc_ros.core.monitor.LoopMonitor`
+  from the controller's ``~/state``, through :class:`~asrc_ros.core.loop.monitor.LoopMonitor`
   (which takes every state): e, e_dot, tau [N m] by joint label, ||e||, ||tau||, E_p (a mobile
   base), the window's figures; the law's signals by name; at most ``rate_hz`` (a 1 kHz loop's
   states are decimated, a 50 Hz one's are not);
@@ -46,10 +46,10 @@ from collections import deque
 from typing import Any, Callable, NamedTuple
 
 from .. import contract as c
-from ..core.errors import AsrcError
-from ..core.monitor import Geometry, LoopMonitor
-from ..core.mujoco_plants import DECK_HEIGHT
-from ..core.session import SESSION_SIGNALS, base_signals
+from ..core.params.errors import AsrcError
+from ..core.loop.monitor import Geometry, LoopMonitor
+from ..core.plants.mujoco import DECK_HEIGHT
+from ..core.loop.session import SESSION_SIGNALS, base_signals
 from .schemas import (CHANGE, FRAMES, LAW, SCENE, TRACKING, TRACKING_JOINT, Types, law_fields,
                       law_msg, tracking_msg)
 
@@ -533,9 +533,9 @@ class Deriver:
     def _arm_points(self, values, at: list[int]) -> list[tuple[float, float, float]]:
         """Return the shoulder, elbow and tip at the joint angles ``values[at]``.
 
-        In the URDF's ``base_link``: the shoulder at the origin, the arm in the x-z plane,
-        ``q_1`` from the downward vertical (:func:`~asrc_ros.core.arm.tip_of`'s ``(x, y)`` is
-        the tip's ``(x, z)``).
+        In the URDF's ``base_link``: the shoulder at the origin, the arm in the x-z plane, ``q_1``
+        from the downward vertical (:func:`~asrc_ros.core.plants.arm2.tip_of`'s ``(x, y)`` is the
+        tip's ``(x, z)``).
         """
         points, x, y, angle = [(0.0, 0.0, 0.0)], 0.0, 0.0, 0.0
         for length, i in zip(self._arm, at):

@@ -26,7 +26,7 @@ from typing import Any, Callable, Protocol
 import foxglove
 from foxglove.websocket import Capability
 
-from ..core.errors import AsrcError
+from ..core.params.errors import AsrcError
 
 __all__ = ['LiveServer', 'Parameters', 'BACKLOG', 'SETS_PER_S', 'GETS_PER_S']
 

@@ -17,8 +17,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from ..contract import LIFESPAN, QOS_PROFILES, QosSpec  # noqa: F401 - LIFESPAN re-exported
-from ..core.errors import AsrcError
-from ..core.schema import ParamSpec, validate
+from ..core.params.errors import AsrcError
+from ..core.config.schema import ParamSpec, validate
 
 __all__ = ['declare_schema', 'schema_values', 'stamp_to_sec', 'sec_to_stamp', 'spin_node',
            'spin_nodes',
@@ -116,16 +116,16 @@ def declare_schema(node: Node, schema: str) -> None:
     That is ``asrc_controller`` or ``asrc_simulator``, each with its default and descriptor.
 
     A value from a parameter file or ``-p`` that has the wrong type or is out of range is an
-    :class:`~asrc_ros.core.errors.ParameterError` naming it (one line at start-up), and so is
-    a name that is no parameter of any asrc_ros node (a typo must not run on the default).
-    The flat names of asrc_ros 0.1 (``varpi``, ``payload_mass`` ...) are taken as their names
-    now (``asrc.varpi``, ``pioneer3.payload_mass``), with one warning.
+    :class:`~asrc_ros.core.params.errors.ParameterError` naming it (one line at start-up), and so
+    is a name that is no parameter of any asrc_ros node (a typo must not run on the default). The
+    flat names of asrc_ros 0.1 (``varpi``, ``payload_mass`` ...) are taken as their names now
+    (``asrc.varpi``, ``pioneer3.payload_mass``), with one warning.
     """
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-    from ..core.config import _standard, check_value, upgrade, unknown_name
-    from ..core.errors import ParameterError
-    from ..core.schema import NODES
+    from ..core.config.files import _standard, check_value, upgrade, unknown_name
+    from ..core.params.errors import ParameterError
+    from ..core.config.schema import NODES
     specs = NODES[schema]
     overrides = dict(getattr(node, '_parameter_overrides', {}))
     given = {name: parameter_value(p) for name, p in overrides.items() if not _standard(name)}
@@ -190,8 +190,8 @@ class SchemaNames:
 
     def set_parameters_atomically(self, parameter_list):
         """Refuse a name the node does not have, with a did-you-mean; else as rclpy does."""
-        from ..core.config import unknown_name
-        from ..core.errors import ParameterError
+        from ..core.config.files import unknown_name
+        from ..core.params.errors import ParameterError
         for param in parameter_list:
             if not self.has_parameter(param.name):
                 return reject(str(ParameterError(param.name, param.value,
@@ -201,7 +201,7 @@ class SchemaNames:
 
 def schema_values(node: Node, schema: str) -> dict[str, Any]:
     """Name -> current value of every parameter of the schema node ``schema``."""
-    from ..core.schema import NODES
+    from ..core.config.schema import NODES
     return {spec.name: parameter_value(node.get_parameter(spec.name)) for spec in NODES[schema]}
 
 
@@ -209,7 +209,7 @@ def validated(node_name: str, values: dict[str, Any]):
     """Return the node's configuration from ``values``, checked by the core.
 
     Checked as a whole, at start-up and live alike; raises
-    :class:`~asrc_ros.core.errors.ParameterError`.
+    :class:`~asrc_ros.core.params.errors.ParameterError`.
     """
     return validate(node_name, values)
 
@@ -250,7 +250,7 @@ def _check_params_files(argv: Sequence[str]) -> str | None:
     In one line.
     """
     import yaml
-    from ..core.config import safe_load
+    from ..core.config.files import safe_load
     ros = False
     for i, arg in enumerate(argv):
         if arg == '--ros-args':

@@ -25,7 +25,7 @@ was open), as ``~/enable true`` does.
 
 What happens to each sample, over the session's whole life (first sample, pauses, restarted or
 replayed sources, stamps far off, samples faster than ``rate_hz``, ``~/enable``, ``~/reset``),
-is the :class:`~asrc_ros.core.session.ControlSession`'s, documented there; this node adds the
+is the :class:`~asrc_ros.core.loop.session.ControlSession`'s, documented there; this node adds the
 ROS interfaces and the wall-clock watchdog (``sensor_timeout`` without a valid sample: zero
 torque until data returns).
 
@@ -42,11 +42,11 @@ gains) and ``~/enable`` (std_srvs/SetBool). Topic names: :mod:`asrc_ros.contract
 
 Watching while tuning: ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, ``diagnostics.rate_hz``,
 1 Hz) carries the running figures over the last ``diagnostics.window`` seconds
-(:class:`~asrc_ros.core.monitor.LoopMonitor`: RMS E_p or ``||e||``, RMS and largest ``||tau||``
-in N m, the shares of saturated and projected samples, the branch's switching rate, the
-samples skipped and refused), so ``ros2 topic echo /diagnostics`` says whether a change made
-it better; ``~/preview`` (rcl_interfaces/srv/SetParameters) predicts what candidate values
-would do before they are set (:mod:`asrc_ros.nodes.preview`).
+(:class:`~asrc_ros.core.loop.monitor.LoopMonitor`: RMS E_p or ``||e||``, RMS and largest
+``||tau||`` in N m, the shares of saturated and projected samples, the branch's switching rate, the
+samples skipped and refused), so ``ros2 topic echo /diagnostics`` says whether a change made it
+better; ``~/preview`` (rcl_interfaces/srv/SetParameters) predicts what candidate values would do
+before they are set (:mod:`asrc_ros.nodes.preview`).
 """
 
 from __future__ import annotations
@@ -68,11 +68,11 @@ from std_srvs.srv import SetBool, Trigger
 
 from .. import contract as c
 from ..contract import WAITING_SAID, stamp_label, stamp_ns
-from ..core.config import unknown_name
-from ..core.errors import AsrcError, ParameterError
-from ..core.monitor import LoopMonitor
-from ..core.schema import CONTROLLER
-from ..core.session import ControlSession, Rejected
+from ..core.config.files import unknown_name
+from ..core.params.errors import AsrcError, ParameterError
+from ..core.loop.monitor import LoopMonitor
+from ..core.config.schema import CONTROLLER
+from ..core.loop.session import ControlSession, Rejected
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
                      merge_parameters, monitor_every, reject, schema_values, spin_node,
                      unmatched, validated)
@@ -288,7 +288,7 @@ class AsrcController(SchemaNames, LifecycleNode):
         (pickled, its trajectory time and stamp) copied between two samples, or a refused
         SetParametersResult. Called from the preview's thread.
         """
-        from ..core.preview import model_values
+        from ..core.config.files import preview_model
         from ..predictor import pickle_state
         for param in params:
             if not self.has_parameter(param.name):
@@ -314,7 +314,7 @@ class AsrcController(SchemaNames, LifecycleNode):
                 return reject(str(exc))
             current = config or session.config
             state = pickle_state(session, self._monitor)
-        return (state, model_values(current), current.preview.horizon, config,
+        return (state, preview_model(current), current.preview.horizon, config,
                 self._monitor.geometry is not None)
 
     # -- input ----------------------------------------------------------------------------

@@ -23,8 +23,10 @@ For the robot of the node's namespace (the Pioneer 3 or the arm):
 
 The server runs on the SDK's threads; a parameter change waits on an rclpy future, which this
 node's executor completes, for at most :data:`SET_TIMEOUT` seconds. Once started, the process
-runs under Linux's SCHED_IDLE policy (:func:`background`): never before the loop's nodes for a
-CPU. Parameters (read-only):
+runs at a lower priority than the loop's nodes (:func:`background`): ``nice`` 10 by default, so
+on a busy CPU the loop comes first and the view still gets a share; ``nice: -1`` puts it under
+Linux's SCHED_IDLE (only CPU time nobody else wants: on a saturated machine the view stalls).
+Parameters (read-only):
 ``host`` (``127.0.0.1``; any other address is said in a warning), ``port`` (8765; 0: any free
 one; a port in use: one error line and exit code 2), ``window`` (the figures' seconds),
 ``rate_hz`` (the most derived samples per second). With ``use_sim_time`` the server also tells
@@ -47,7 +49,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .. import contract as c
-from ..core.errors import ParameterError
+from ..core.params.errors import ParameterError
 from ..live.derive import Derived, Deriver, value_text
 from ..live.parameters import coerce, qualified, split
 from .common import msg_class, spin_node
@@ -101,6 +103,10 @@ class AsrcLive(Node):
         port = declare('port', 8765, 'Its port (0: any free one).')
         window = declare('window', 5.0, 'Seconds the figures of live/tracking look back.')
         rate = declare('rate_hz', 50.0, 'The most derived samples per second.')
+        nice = declare('nice', 10, 'Its niceness once started, 0-19 (the loop runs at 0); -1: '
+                       "Linux's SCHED_IDLE.")
+        if not -1 <= nice <= 19:
+            raise ParameterError('nice', nice, 'must be in [-1, 19]')
         if not 0 <= port <= 65535:
             raise ParameterError('port', port, 'must be in [0, 65535]')
         if not (isinstance(rate, float) and rate > 0.0):
@@ -137,7 +143,7 @@ class AsrcLive(Node):
         url = f'ws://{host}:{self._server.port}'
         self.get_logger().info(f'Foxglove WebSocket server on {url} for the robot in '
                                f'{self._deriver.namespace}')
-        background()
+        background(nice)
         if not loopback(host):
             self.get_logger().warn(f'{url} is not on loopback: anyone who reaches it sees the '
                                    'robot and sets its parameters, without authentication')
@@ -336,18 +342,18 @@ class AsrcLive(Node):
         super().destroy_node()
 
 
-def background() -> None:
-    """Put every thread of this process under Linux's SCHED_IDLE policy (where there is one).
+def background(nice: int) -> None:
+    """Lower this process's priority once started: ``nice`` 0-19, or -1 for SCHED_IDLE.
 
-    Once started: the process then runs only on a CPU no other process wants, so on a machine
-    the loop keeps busy (a 1 kHz arm on two cores) the loop's processes never wait for it, and
-    its best-effort readers drop samples instead. Threads started later inherit it.
+    Every thread (those started later inherit it): on a CPU the loop's processes want, they go
+    first.
     """
-    if not hasattr(os, 'SCHED_IDLE'):
-        return
     for tid in os.listdir('/proc/self/task'):
         try:
-            os.sched_setscheduler(int(tid), os.SCHED_IDLE, os.sched_param(0))
+            if nice < 0 and hasattr(os, 'SCHED_IDLE'):
+                os.sched_setscheduler(int(tid), os.SCHED_IDLE, os.sched_param(0))
+            elif nice > 0:
+                os.setpriority(os.PRIO_PROCESS, int(tid), nice)
         except OSError:
             pass                                    # a thread that has just ended
 

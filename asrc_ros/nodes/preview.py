@@ -7,14 +7,14 @@ client can ask::
     ros2 service call /asrc_controller/preview rcl_interfaces/srv/SetParameters \
       "{parameters: [{name: asrc.varpi, value: {type: 3, double_value: 0.1}}]}"
 
-The values are checked as ``ros2 param set`` checks them (the same refusal, word for word)
-and never set. From the state after the controller's last sample it predicts the next
-``preview.horizon`` seconds on a plant model (:mod:`asrc_ros.core.preview`), with the candidate
-values and with the current ones, and answers one line (every result ``successful``, the line
-its ``reason``): the predicted RMS E_p (or ``||e||``), RMS and largest ``||tau||``, the share of
-saturated samples, the torques' sign changes per second. Both predicted paths go out on
-``~/preview/current`` and ``~/preview/candidate`` (nav_msgs/Path: a mobile base's reference
-point in ``odom``, an arm's tip in ``base_link``), for the live view.
+The values are checked as ``ros2 param set`` checks them (the same refusal, word for word) and
+never set. From the state after the controller's last sample it predicts the next
+``preview.horizon`` seconds on a plant model (:mod:`asrc_ros.core.loop.preview`), with the
+candidate values and with the current ones, and answers one line (every result ``successful``, the
+line its ``reason``): the predicted RMS E_p (or ``||e||``), RMS and largest ``||tau||``, the share
+of saturated samples, the torques' sign changes per second. Both predicted paths go out on
+``~/preview/current`` and ``~/preview/candidate`` (nav_msgs/Path: a mobile base's reference point
+in ``odom``, an arm's tip in ``base_link``), for the live view.
 
 A request never holds up a control sample: a hidden node of the controller's process
 (``_<controller>_preview``, which ``ros2 node list`` shows with ``--all``) serves it on an
@@ -35,8 +35,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from .. import contract as c
-from ..core.errors import AsrcError
-from ..core.preview import summary
+from ..core.params.errors import AsrcError
+from ..core.loop.preview import summary
 from ..predictor import Predictor
 from .common import WRITER_QOS
 

@@ -57,7 +57,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 
 from .. import contract as c
 from ..contract import CLOCK, DIAGNOSTICS, JOINT_STATES, LOG_TIME_KEY, PARAMETERS_KEY, RUN_TOPICS
-from ..core.errors import ParameterError
+from ..core.params.errors import ParameterError
 from .common import QOS, WRITER_QOS, msg_class, spin_node
 
 __all__ = ['AsrcRecorder', 'main', 'RUN_TOPICS', 'PARAMETERS_KEY', 'to_rosbags_qos',
@@ -278,7 +278,7 @@ class AsrcRecorder(Node):
 
     def _mobile(self) -> bool:
         """Whether the simulator's plant is a mobile base (so far as its parameters say)."""
-        from ..core.plants import PLANTS
+        from ..core.plants.base import PLANTS
         values = self._params.values.get(self._simulator) if self._simulator else None
         if not values:
             return True
@@ -539,7 +539,7 @@ class ParameterSnapshot:
 
     def as_yaml(self) -> str:
         """Return a ROS 2 parameter file of what was fetched ('' if nothing)."""
-        from ..core.config import safe_dump
+        from ..core.config.files import safe_dump
         if not self.values:
             return ''
         return safe_dump({name: {'ros__parameters': values}

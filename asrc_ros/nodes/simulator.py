@@ -1,12 +1,12 @@
 """
-``asrc_simulator``: a simulated plant of :mod:`asrc_ros.core.plants` as a ROS 2 node.
+``asrc_simulator``: a simulated plant of :mod:`asrc_ros.core.plants.base` as a ROS 2 node.
 
-``plant`` picks it: ``pioneer3`` (the paper's robot, :mod:`asrc_ros.core.plant`, default) or
-``arm2`` (a planar two-link arm, :mod:`asrc_ros.core.arm`), each with its parameters under its
-name (``pioneer3.payload_mass``, ``arm2.link_masses`` ...). Subscribes ``wheel_torques``
-(std_msgs/Float64MultiArray, one torque per joint in N m, the plant's joint order), holds the
-last command for each period (zero after ``command_timeout``; the motors saturate at the
-plant's ``torque_limit_nm``), and publishes at ``rate_hz``:
+``plant`` picks it: ``pioneer3`` (the paper's robot, :mod:`asrc_ros.core.plants.pioneer3`, default)
+or ``arm2`` (a planar two-link arm, :mod:`asrc_ros.core.plants.arm2`), each with its parameters
+under its name (``pioneer3.payload_mass``, ``arm2.link_masses`` ...). Subscribes ``wheel_torques``
+(std_msgs/Float64MultiArray, one torque per joint in N m, the plant's joint order), holds the last
+command for each period (zero after ``command_timeout``; the motors saturate at the plant's
+``torque_limit_nm``), and publishes at ``rate_hz``:
 
 - ``joint_states`` (sensor_msgs/JointState): encoder angles, encoder rates, applied torques;
 - ``~/payload`` (sensor_msgs/JointState: ``payload_on``, ``payload_mass``, ``payload_x``: the
@@ -22,7 +22,7 @@ and for the mobile robot:
 
 and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source; and
 ``robot_description`` (std_msgs/String, transient-local, the newest only, as
-robot_state_publisher's): the plant's URDF (:func:`asrc_ros.core.urdf.robot_urdf`), at start
+robot_state_publisher's): the plant's URDF (:func:`asrc_ros.core.plants.urdf.robot_urdf`), at start
 and again when a live parameter change alters it.
 
 Topic names are relative (:mod:`asrc_ros.contract`), so a namespace moves the whole robot.
@@ -54,7 +54,7 @@ were: nothing that is not finite is ever published. Parameters are validated as 
 the core, the same way at start-up and live.
 
 When the plant steps, with which torque, what each JointState says and which lines are logged
-is decided by :class:`~asrc_ros.core.sim_session.SimulatorSession`, on times this node hands
+is decided by :class:`~asrc_ros.core.loop.simulator.SimulatorSession`, on times this node hands
 it; the node adds the ROS interfaces, the odometry and the paths around it.
 """
 
@@ -75,12 +75,12 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from .. import contract as c
-from ..core.errors import AsrcError
-from ..core.odometry import Odometry as WheelOdometry
-from ..core.plants import is_mobile
-from ..core.schema import SIMULATOR
-from ..core.sim_session import Report, Sample, SimulatorSession
-from ..core.urdf import robot_urdf
+from ..core.params.errors import AsrcError
+from ..core.plants.odometry import Odometry as WheelOdometry
+from ..core.plants.base import is_mobile
+from ..core.config.schema import SIMULATOR
+from ..core.loop.simulator import Report, Sample, SimulatorSession
+from ..core.plants.urdf import robot_urdf
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
                      merge_parameters, monitor_every, reject, schema_values, spin_node,
                      unmatched, validated)

@@ -16,8 +16,8 @@ import threading
 import time
 from typing import Callable, Sequence
 
-from ..core.errors import AsrcError
-from ..core.fastloop import LANES
+from ..core.params.errors import AsrcError
+from ..core.loop.fastloop import LANES
 from .plan import RunSpec, SweepPlan
 from .runner import DEFAULT_BOUND_RAD, run_chunk
 
@@ -64,7 +64,7 @@ def chunk_size(n_runs: int, workers: int) -> int:
     """
     Return the runs per task: about eight tasks per worker, at most 48 runs each.
 
-    Above :data:`~asrc_ros.core.fastloop.LANES` runs, a multiple of it: a chunk's runs go
+    Above :data:`~asrc_ros.core.loop.fastloop.LANES` runs, a multiple of it: a chunk's runs go
     that many side by side, and a block of fewer steps the empty lanes all the same.
     """
     size = max(1, math.ceil(n_runs / max(1, 8 * workers)))

@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..core.config import (apply_override, check_value, config_path, load_params,
-                           resolve_name, safe_load)
-from ..core.errors import ConfigError
+from ..core.config.files import (apply_override, check_value, config_path, load_params,
+                                 resolve_name, safe_load)
+from ..core.params.errors import ConfigError
 
 __all__ = ['Axis', 'Perturbation', 'Range', 'RunSpec', 'SweepPlan']
 

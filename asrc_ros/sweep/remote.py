@@ -17,7 +17,7 @@ import re
 from dataclasses import dataclass
 from urllib.parse import urlsplit
 
-from ..core.errors import AsrcError
+from ..core.params.errors import AsrcError
 
 __all__ = ['SchedulerAddress', 'parse_scheduler', 'is_loopback', 'connection_security',
            'one_line']

@@ -12,7 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core.plants import DEFAULT_PLANT
+from ..core.plants.base import DEFAULT_PLANT
 from .runner import primary_metric
 
 __all__ = ['PERCENTILES', 'label', 'pareto_front', 'summarize', 'markdown']

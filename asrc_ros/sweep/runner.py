@@ -1,7 +1,7 @@
 """
 One run of a sweep, and a chunk of them: what a worker process executes.
 
-A run is :func:`asrc_ros.core.experiment.run` with the run's parameters, the same call
+A run is :func:`asrc_ros.core.loop.experiment.run` with the run's parameters, the same call
 ``asrc_run`` makes, so a sweep's row equals ``asrc_run --json`` with the same parameters (a
 test checks it). What comes back is small: one row (the run's parameters, its draw, every
 metric, whether it stayed bounded) and, unless asked not to, two short series (the tracking
@@ -17,10 +17,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core import experiment
-from ..core.errors import AsrcError
-from ..core.fastloop import LANES
-from ..core.plants import PLANTS
+from ..core.loop import experiment
+from ..core.params.errors import AsrcError
+from ..core.loop.fastloop import LANES
+from ..core.plants.base import PLANTS
 from .plan import RunSpec, SweepPlan
 
 __all__ = ['SERIES_POINTS', 'DEFAULT_BOUND_RAD', 'run_one', 'run_many', 'run_chunk',
@@ -56,8 +56,8 @@ def run_many(plan: SweepPlan, specs: Sequence[RunSpec], series: bool = True,
     """
     Return :func:`run_one`'s row and series of each of ``specs``, the runs side by side.
 
-    Their compiled loops run :data:`~asrc_ros.core.fastloop.LANES` at a time
-    (:func:`asrc_ros.core.experiment.run_many`: the same floats as one by one), a block of
+    Their compiled loops run :data:`~asrc_ros.core.loop.fastloop.LANES` at a time
+    (:func:`asrc_ros.core.loop.experiment.run_many`: the same floats as one by one), a block of
     at most that many runs after the other: only one block's time series are held at once,
     whatever the chunk's size. ``wall_s`` is a run's share of its block's time.
     """

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import json
 
-from ..core.config import apply_override
-from ..core.errors import AsrcError
-from ..core.experiment import run
-from ..core.schema import validate
+from ..core.config.files import apply_override
+from ..core.params.errors import AsrcError
+from ..core.loop.experiment import run
+from ..core.config.schema import validate
 from . import report
 from .plan import SweepPlan
 from .store import SweepStore

@@ -26,7 +26,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..core.errors import AsrcError
+from ..core.params.errors import AsrcError
 from .plan import SweepPlan
 
 __all__ = ['SweepStore']

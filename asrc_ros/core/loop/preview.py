@@ -2,14 +2,14 @@
 What a gain would do, before it is set: the closed loop predicted from a running state.
 
 A :class:`LoopState` is a running controller after its last sample: copies of its
-:class:`~asrc_ros.core.session.ControlSession` (the law's adaptive state, the reference and
-its anchor, the last sample) and of its :class:`~asrc_ros.core.monitor.LoopMonitor` (the
+:class:`~asrc_ros.core.loop.session.ControlSession` (the law's adaptive state, the reference and
+its anchor, the last sample) and of its :class:`~asrc_ros.core.loop.monitor.LoopMonitor` (the
 poses ``E_p`` goes on from), and the command that answered the sample. :func:`run_from` runs a
 plant model from it, closed loop, for a horizon: the model starts where the last sample
 measured the joints (and, for a mobile base, where the encoders' odometry has the robot), at
 the trajectory's time, holds that sample's command for one period, then samples as the loop
 does. With ``candidate`` values the session takes them from the next sample on, as a
-``ros2 param set`` would. The compiled loop (:mod:`~asrc_ros.core.fastloop`) runs it where it
+``ros2 param set`` would. The compiled loop (:mod:`~asrc_ros.core.loop.fastloop`) runs it where it
 applies, else the Python loop; both give the same floats (a test holds them equal to 1e-9).
 
 Usage::
@@ -32,10 +32,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import AsrcError, ParameterError
-from .monitor import Figures, LoopMonitor, PreviewParams
-from .odometry import Pose
-from .plants import PLANTS, is_mobile, make_plant
+from ..params.errors import AsrcError, ParameterError
+from .monitor import Figures, LoopMonitor
+from ..plants.odometry import Pose
+from ..plants.base import PLANTS, is_mobile, make_plant
 from .session import ControllerConfig, ControlSession
 
 __all__ = ['LoopState', 'Prediction', 'run_from', 'model_values', 'chatter_hz', 'summary']
@@ -102,16 +102,17 @@ class Prediction(NamedTuple):
         return self._replace(table=None)
 
 
-def model_values(config: ControllerConfig, preview: PreviewParams | None = None) -> dict:
+def model_values(config: ControllerConfig, file_values: dict | None = None) -> dict:
     """
     Return the simulator's parameters of the plant model a preview runs.
 
     ``preview.plant`` names it ('': the package's model of the robot driven: ``pioneer3`` for
-    a differential drive, ``arm2`` for two joints), ``preview.params_file`` its parameters
-    ('': its defaults); its joints are the controller's, in the law's order.
+    a differential drive, ``arm2`` for two joints), ``file_values`` its parameters (the
+    ``asrc_simulator`` section of ``preview.params_file``, which
+    :func:`asrc_ros.core.config.files.preview_model` reads; None: its defaults); its joints are
+    the controller's, in the law's order.
     """
-    from .config import load_params
-    preview = preview or config.preview
+    preview = config.preview
     s = config.session
     kind = preview.plant or ('pioneer3' if s.diff_drive else 'arm2' if s.n == 2 else '')
     if not kind:
@@ -120,13 +121,7 @@ def model_values(config: ControllerConfig, preview: PreviewParams | None = None)
                              f'({", ".join(sorted(PLANTS))}) and its preview.params_file')
     if kind not in PLANTS:
         raise ParameterError('preview.plant', kind, f'must be one of {sorted(PLANTS)} or empty')
-    values: dict[str, Any] = {}
-    if preview.params_file:
-        try:
-            values = dict(load_params([preview.params_file]).get('asrc_simulator', {}))
-        except (OSError, AsrcError) as exc:
-            raise ParameterError('preview.params_file', preview.params_file,
-                                 f'cannot be read: {exc}') from None
+    values: dict[str, Any] = dict(file_values or {})
     values['plant'] = kind
     values[f'{kind}.joints'] = list(s.law_joints)
     return values
@@ -144,8 +139,8 @@ def chatter_hz(table: np.ndarray, names, labels, span: float) -> float:
 
 def _start(state: LoopState, simulator: dict):
     """Return the model plant started from the state, the last command held one period."""
-    from .schema import validate
-    sim = validate('asrc_simulator', simulator)
+    from .simulator import SimulatorConfig
+    sim = SimulatorConfig.from_values(simulator)
     plant = make_plant(sim.plant)
     if not hasattr(plant, 'start_at'):
         raise ParameterError('preview.plant', sim.kind, 'cannot start from a measured state '

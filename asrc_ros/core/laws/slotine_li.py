@@ -33,10 +33,9 @@ constant symmetric), ``theta = [m11, m12, m22, f_v, f_c]`` in the law's units::
     Y = [[a_1, a_2, 0,   w_1, sg_1],
          [0,   a_1, a_2, w_2, sg_2]]
 
-``arm2`` (the two-link arm of :mod:`asrc_ros.core.arm`; Spong, Hutchinson, Vidyasagar, *Robot
-Modeling and Control*, ch. 9), ``theta = [th1, th2, th3, k1, k2, f_v1, f_v2, f_c1, f_c2]``
-(``M = [[th1 + 2 th2 c2, th3 + th2 c2], [th3 + th2 c2, th3]]``, ``g = [k1 s1 + k2 s12, k2
-s12]``)::
+``arm2`` (the two-link arm of :mod:`asrc_ros.core.plants.arm2`; Spong, Hutchinson, Vidyasagar,
+*Robot Modeling and Control*, ch. 9), ``theta = [th1, th2, th3, k1, k2, f_v1, f_v2, f_c1, f_c2]``
+(``M = [[th1 + 2 th2 c2, th3 + th2 c2], [th3 + th2 c2, th3]]``, ``g = [k1 s1 + k2 s12, k2 s12]``)::
 
     Y_1 = [a_1, c2 (2 a_1 + a_2) - s2 (w_2 v_1 + (w_1 + w_2) v_2), a_2, s1, s12, w_1, 0, sg_1, 0]
     Y_2 = [0,   c2 a_1 + s2 w_1 v_1,                            a_1 + a_2, 0, s12, 0, w_2, 0, sg_2]
@@ -51,10 +50,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from .arm import Arm2
-from .checks import GainMatrix, param, validate_fields
-from .errors import InputError, ParameterError
-from .laws import Branch, _check_output, _error_norms, _LawBase, _read_errors, register
+from ..plants.arm2 import Arm2
+from ..params.checks import GainMatrix, param, validate_fields
+from ..params.errors import InputError, ParameterError
+from .base import Branch, _check_output, _error_norms, _LawBase, _read_errors, register
 
 __all__ = ['SlotineLiParams', 'SlotineLiState', 'SlotineLiLaw', 'REGRESSORS', 'regressor']
 
@@ -273,7 +272,7 @@ class SlotineLiLaw(_LawBase):
         """
         Compute the input of one sample and advance ``theta_hat`` by ``dt``.
 
-        ``e``, ``e_dot``, ``dt`` as :meth:`~asrc_ros.core.laws.AsrcLaw.step`; ``q``, ``q_dot``
+        ``e``, ``e_dot``, ``dt`` as :meth:`~asrc_ros.core.laws.base.AsrcLaw.step`; ``q``, ``q_dot``
         the measured joint state and ``qd_ddot`` the reference's acceleration, which the
         regressor needs (InputError without them). A refused sample leaves the state as it was.
         """

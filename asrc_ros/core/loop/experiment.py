@@ -2,11 +2,11 @@
 A headless closed-loop run: a controller and a simulated plant in one process, no ROS.
 
 The schedule is the real loop's: at each sample ``t_k = k T`` the encoders are read, the
-sample goes through the controller's :class:`~asrc_ros.core.session.ControlSession` (stamped
+sample goes through the controller's :class:`~asrc_ros.core.loop.session.ControlSession` (stamped
 ``k T``, as the lockstep simulator stamps it), and the plant integrates with the command held
 for ``T`` (zero-order hold). The ROS nodes run this same schedule over DDS in lockstep, through
 the same session, so the two agree sample for sample. Any plant of
-:mod:`asrc_ros.core.plants` runs through it: the record of a sample is the session's signals
+:mod:`asrc_ros.core.plants.base` runs through it: the record of a sample is the session's signals
 (the controller's, the law's, the session's) followed by the plant's, each by name.
 
 Usage::
@@ -26,10 +26,10 @@ from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from . import odometry
-from .errors import AsrcError, ParameterError
-from .laws import DEFAULT_LAW, LAWS, final_gains
-from .plants import is_mobile, make_plant
+from ..plants import odometry
+from ..params.errors import AsrcError, ParameterError
+from ..laws.base import DEFAULT_LAW, LAWS, final_gains
+from ..plants.base import is_mobile, make_plant
 from .session import SESSION_SIGNALS, Controller, ControlSession
 
 __all__ = ['Controller', 'SESSION_SIGNALS', 'ExperimentResult', 'Metrics', 'BaseMetrics',
@@ -179,7 +179,7 @@ def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
     Return the ball the law's filtered error settles into, from the controller's parameters.
 
-    The law's :attr:`~asrc_ros.core.laws.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
+    The law's :attr:`~asrc_ros.core.laws.base.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
     B_varpi, where the gains are held), ``asmc.epsilon`` (ASMC, ``||s|| < epsilon``, where K
     decays); None for a law without a band (PID) or unknown parameters.
     """
@@ -286,7 +286,7 @@ def metrics_of(signals: Mapping[str, np.ndarray], plant, band: float | None = No
 
 
 def _plant_kind(plant) -> str:
-    from .plants import PLANTS
+    from ..plants.base import PLANTS
     for kind, (p_cls, _) in PLANTS.items():
         if type(plant) is p_cls:
             return kind
@@ -316,7 +316,7 @@ def run(controller: dict[str, Any], simulator: dict[str, Any], duration: float,
         Seconds of simulated time (> 0). Its time series must fit in half the memory
         available (:func:`max_samples`): an hour at 50 Hz needs about 0.2 GB.
     compiled : bool
-        Run the wheeled robot's regular loop compiled (:mod:`~asrc_ros.core.fastloop`, the
+        Run the wheeled robot's regular loop compiled (:mod:`~asrc_ros.core.loop.fastloop`, the
         same equations and the same record) where it applies; False: always the Python loop.
 
     """
@@ -334,11 +334,11 @@ def run_many(runs: Sequence[tuple[dict[str, Any], dict[str, Any]]], duration: fl
     Run many experiments of ``duration`` seconds: each what :func:`run` returns for it.
 
     ``runs`` holds each run's ``(controller, simulator)`` parameters. The compiled loops of
-    the runs that share their sampling run side by side (:func:`~asrc_ros.core.fastloop.
+    the runs that share their sampling run side by side (:func:`~asrc_ros.core.loop.fastloop.
     run_fast_many`: the same floats as one by one, in less time); a run with a parameter
     error gives its :class:`AsrcError` in its place instead of a result. Every result holds
     its record: give it a block of runs at a time, as a sweep's chunk does (about
-    :data:`~asrc_ros.core.fastloop.LANES` runs), not thousands. ``metrics_only`` keeps of
+    :data:`~asrc_ros.core.loop.fastloop.LANES` runs), not thousands. ``metrics_only`` keeps of
     each record the signals its metrics read (:func:`metric_signals`): the same metrics, a
     third of the memory.
     """
@@ -382,9 +382,9 @@ class _Job:
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) \
                 or not math.isfinite(duration) or duration <= 0.0:
             raise ParameterError('duration', duration, 'must be a finite number of seconds > 0')
-        from .schema import validate
+        from .simulator import SimulatorConfig
         self.controller = controller
-        self.sim = sim = validate('asrc_simulator', simulator)
+        self.sim = sim = SimulatorConfig.from_values(simulator)
         self.session = session = ControlSession(controller)
         self.plant = plant = make_plant(sim.plant)
         joints = session.config.session.joints

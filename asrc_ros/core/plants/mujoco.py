@@ -1,8 +1,8 @@
 """
 The Pioneer 3-DX and the two-link arm in MuJoCo: contact physics behind the same Plant.
 
-Both are :class:`~asrc_ros.core.plants.Plant` s with the same joints, encoders
-(:mod:`~asrc_ros.core.encoders`), motor limits, drivetrain friction, disturbance ``d_s``,
+Both are :class:`~asrc_ros.core.plants.base.Plant` s with the same joints, encoders
+(:mod:`~asrc_ros.core.plants.encoders`), motor limits, drivetrain friction, disturbance ``d_s``,
 payload schedule and signals as their analytic twins (``pioneer3``, ``arm2``); only the
 dynamics are MuJoCo's. The MJCF is a string built from the parameter dataclass
 (:func:`pioneer3_mjcf`, :func:`arm2_mjcf`), so the parameters stay one source, and ``mujoco``
@@ -25,8 +25,8 @@ each integration step; the motors saturate at ``torque_limit_nm``.
 payload a point mass at the tip; without friction and ``d_s`` it is ``arm2`` to the
 integrator's accuracy (a test holds it). Both integrate with MuJoCo's RK4 at
 ``integration_rate_hz``, the command held over the control period. A step that leaves a state
-not finite (or that MuJoCo had to reset) is a :class:`~asrc_ros.core.plant.PlantFault`: the
-plant stays where the step started, its joints stopped.
+not finite (or that MuJoCo had to reset) is a :class:`~asrc_ros.core.plants.pioneer3.PlantFault`:
+the plant stays where the step started, its joints stopped.
 """
 
 from __future__ import annotations
@@ -35,12 +35,12 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Sequence
 
-from .arm import G0, Arm2Params, tip_of
-from .checks import from_values, joint_names, param, payload_schedule, validate_fields
+from .arm2 import G0, Arm2Params, tip_of
+from ..params.checks import from_values, joint_names, param, payload_schedule, validate_fields
 from .encoders import EncodedJoints, Encoders
-from .errors import InputError, ParameterError
+from ..params.errors import InputError, ParameterError
 from .odometry import Pose
-from .plant import PlantFault, PlantParams, _friction
+from .pioneer3 import PlantFault, PlantParams, _friction
 
 __all__ = ['Pioneer3MujocoParams', 'Pioneer3Mujoco', 'Arm2MujocoParams', 'Arm2Mujoco',
            'pioneer3_mjcf', 'arm2_mjcf']

@@ -9,7 +9,7 @@ in SI units by joint label (``e``, ``e_dot`` [rad, rad/s], ``tau`` [N m], ``||e|
 RMS ``||e||``, RMS and largest ``||tau||``, the share of saturated and of projected samples,
 the law's branch switches per second, and the samples skipped and refused in the window.
 
-``E_p`` is :func:`~asrc_ros.core.experiment.metrics_of`'s: the desired and the encoders'
+``E_p`` is :func:`~asrc_ros.core.loop.experiment.metrics_of`'s: the desired and the encoders'
 reference points through eq. (S), both from the pose where the wheels read 0 (the same arcs, so
 the same floats as the metrics when the monitor sees the run from its first sample). A monitor
 that joins a run later (its first record has ``t > 0``) integrates both from that record:
@@ -27,9 +27,9 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .checks import from_values, param, validate_fields
-from .errors import ParameterError
-from .odometry import Odometry, Pose
+from ..params.checks import from_values, param, validate_fields
+from ..params.errors import ParameterError
+from ..plants.odometry import Odometry, Pose
 
 __all__ = ['LoopMonitor', 'Figures', 'Geometry', 'Tracking', 'DiagnosticsParams',
            'PreviewParams']
@@ -256,7 +256,7 @@ class LoopMonitor:
         Take many records at once (one per row): what :meth:`update` does row by row.
 
         Vectorized, for a whole predicted run; the poses go on by
-        :func:`~asrc_ros.core.odometry.integrate` (the same arcs, their headings' sines from
+        :func:`~asrc_ros.core.plants.odometry.integrate` (the same arcs, their headings' sines from
         the C library: the same figures to rounding).
         """
         rows = np.asarray(records, dtype=float)
@@ -295,7 +295,7 @@ class LoopMonitor:
 
     def _e_p_many(self, rows: np.ndarray) -> np.ndarray:
         """Return ``E_p`` after each of ``rows``, the poses advanced to the last one."""
-        from .odometry import integrate
+        from ..plants.odometry import integrate
         g = self.geometry
         if g is None:
             return np.full(len(rows), math.nan)

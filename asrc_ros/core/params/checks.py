@@ -1,13 +1,13 @@
 """
 Validation of parameter values, shared by the laws, the plant, the trajectories and the session.
 
-Every check raises :class:`~asrc_ros.core.errors.ParameterError` naming the parameter, the
+Every check raises :class:`~asrc_ros.core.params.errors.ParameterError` naming the parameter, the
 offending value and the constraint.
 
 Parameters are fields of frozen dataclasses declared with :func:`param`, which puts their ROS
 type, description, physical range and flags into the field's metadata (:class:`Spec`). That is
 the one place a parameter is described: :func:`validate_fields` checks every field of an
-instance against it, and :mod:`asrc_ros.core.schema` turns the same metadata into the ROS
+instance against it, and :mod:`asrc_ros.core.config.schema` turns the same metadata into the ROS
 parameter declarations (with ``FloatingPointRange`` / ``IntegerRange`` descriptors), so the
 range ``ros2 param describe`` shows is the range the core enforces::
 

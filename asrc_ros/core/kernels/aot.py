@@ -3,7 +3,7 @@ Ahead-of-time twins of the compiled kernels, which a process loads without impor
 
 numba's on-disk cache still needs numba imported and its compiler set up, about half a
 second of every process's start. A kernel built ahead of time with numba's ``pycc`` is a plain
-extension module that loads in milliseconds. ``python -m asrc_ros.core.prebuild`` builds one
+extension module that loads in milliseconds. ``python -m asrc_ros.core.loop.prebuild`` builds one
 per kernel, for the argument types the kernel was compiled for in the set-up's warm-up
 (``scripts/venv.sh`` runs it). The file's name holds the kernel's key (its sources and
 constants) and numpy's version, so an edited kernel has no twin until the next build, and

@@ -59,7 +59,7 @@ class Kernel:
         if self._fn is None:
             fn = self.py
             if jit_enabled():
-                from . import aot
+                from ..kernels import aot
                 fn = aot.load(self, self._numba) or self._numba()
             self._fn = fn
         return self._fn

@@ -2,8 +2,8 @@
 The robot as URDF, built from a plant's parameters: what ``robot_description`` carries.
 
 One URDF per plant kind, from the values its MJCF is built from
-(:func:`~asrc_ros.core.mujoco_plants.pioneer3_mjcf`,
-:func:`~asrc_ros.core.mujoco_plants.arm2_mjcf`): each link's mass, centre of mass and inertia
+(:func:`~asrc_ros.core.plants.mujoco.pioneer3_mjcf`,
+:func:`~asrc_ros.core.plants.mujoco.arm2_mjcf`): each link's mass, centre of mass and inertia
 are the MuJoCo model's body's, the joints are the plant's ``joints``. The analytic plants get
 the URDF of their MuJoCo twin with the same values (``pioneer3``: the wheels' mass and caster
 layout at ``pioneer3_mujoco``'s defaults; a profile that split cannot take puts the whole
@@ -21,8 +21,8 @@ The frames (the live view's transforms name them):
 - the arm: ``base_link`` at the shoulder, the arm in its x-z plane, z up; ``link_1`` and
   ``link_2`` on continuous joints (revolute without limits: the plant has none) named by
   ``joints``, axis -y, so that ``q_1`` is measured from the downward vertical and ``q_2``
-  relative to link 1 (:func:`~asrc_ros.core.arm.tip_of`'s ``(x, y)`` is the tip's ``(x, z)``);
-  ``tip`` fixed at ``l2`` along link 2, where the payload is held.
+  relative to link 1 (:func:`~asrc_ros.core.plants.arm2.tip_of`'s ``(x, y)`` is the tip's ``(x,
+  z)``); ``tip`` fixed at ``l2`` along link 2, where the payload is held.
 
 ``robot_urdf(params, mujoco=True)`` adds MuJoCo's compiler hints (keep every link and visual,
 masses from the inertials alone), so ``mujoco.MjModel.from_xml_string`` builds the same bodies.
@@ -35,11 +35,11 @@ import xml.etree.ElementTree as ET
 from dataclasses import fields
 from typing import Sequence
 
-from .arm import Arm2Params
-from .errors import ParameterError
-from .mujoco_plants import (DECK_HEIGHT, Arm2MujocoParams, Pioneer3MujocoParams, _chassis,
-                            _f)
-from .plant import PlantParams
+from .arm2 import Arm2Params
+from ..params.errors import ParameterError
+from .mujoco import (DECK_HEIGHT, Arm2MujocoParams, Pioneer3MujocoParams, _chassis,
+                     _f)
+from .pioneer3 import PlantParams
 
 __all__ = ['robot_urdf', 'WHEEL_WIDTH', 'LINK_RADIUS']
 
@@ -59,7 +59,7 @@ def robot_urdf(params, mujoco: bool = False) -> str:
     Parameters
     ----------
     params
-        A plant's parameter dataclass (:data:`asrc_ros.core.plants.PLANTS`).
+        A plant's parameter dataclass (:data:`asrc_ros.core.plants.base.PLANTS`).
     mujoco
         Add MuJoCo's compiler hints (``discardvisual="false" fusestatic="false"
         inertiafromgeom="false"``), for ``mujoco.MjModel.from_xml_string``.

@@ -1,31 +1,31 @@
 """
 The headless closed loop of the wheeled robot, compiled: what ``asrc_run`` and every sweep run.
 
-The loop of :func:`asrc_ros.core.experiment.run`, sample for sample, in one numba kernel: the
-encoders (:func:`~asrc_ros.core.encoders._encoder_read`), the session's regular sample
-(:func:`~asrc_ros.core.session._joint_jump`, ``_tracking_errors``, ``_clip_torque``), the law
-(:func:`~asrc_ros.core.laws._asrc_update`, ``_asmc_update``, ``_pid_update``), the record
-(``session._record_base``, ``_record_session``, ``plant._record_signals``) and the plant's
-step (:func:`~asrc_ros.core.plant._hold`, ``_held_period``). Every one of them is the function
-the Python path calls, compiled (:mod:`asrc_ros.core.kernels`); this module only schedules
-them and packs each run's parameters into arrays (``I_*``, ``L_*``, ``plant.P_*``). What is
-not an equation is prepared in Python beforehand from the same objects: the session's sample
-times, the reference at those times (the trajectory's own ``sample``), the payload schedule
-(the plant's own ``_schedule``).
+The loop of :func:`asrc_ros.core.loop.experiment.run`, sample for sample, in one numba kernel: the
+encoders (:func:`~asrc_ros.core.plants.encoders._encoder_read`), the session's regular sample
+(:func:`~asrc_ros.core.loop.session._joint_jump`, ``_tracking_errors``, ``_clip_torque``), the law
+(:func:`~asrc_ros.core.laws.base._asrc_update`, ``_asmc_update``, ``_pid_update``), the record
+(``session._record_base``, ``_record_session``, ``plant._record_signals``) and the plant's step
+(:func:`~asrc_ros.core.plants.pioneer3._hold`, ``_held_period``). Every one of them is the function
+the Python path calls, compiled (:mod:`asrc_ros.core.kernels.kernel`); this module only schedules
+them and packs each run's parameters into arrays (``I_*``, ``L_*``, ``plant.P_*``). What is not an
+equation is prepared in Python beforehand from the same objects: the session's sample times, the
+reference at those times (the trajectory's own ``sample``), the payload schedule (the plant's own
+``_schedule``).
 
 It covers the regular run only. Whenever the session would do anything else (re-anchor on a
 joint jump, refuse a sample, a non-finite torque or plant state, encoder history beyond its
 buffer), the kernel stops and :func:`run_fast` returns None: the caller runs the Python path,
 which handles every case. A test compares both paths on both laws and several profiles.
 
-The loop is lane-shaped: one call runs several runs side by side (:func:`run_fast_many`, what
-a sweep's chunks use), each in its own lane with its own parameters, and ``asrc_run`` is one
-lane. Side by side, the plant's substeps of :data:`LANES` lanes run at once in the fast
-forms of :func:`~asrc_ros.core.plant._substep` (the friction's saturated branch as a select,
-the heading's half-turn by its series), which the compiler vectorizes; a lane where those do
-not hold in a period, or whose payload changes within it, steps that period through
-``_held_period`` as it would alone. Every lane's record is the one it records alone, bit for
-bit (a test runs eleven profiles both ways).
+The loop is lane-shaped: one call runs several runs side by side (:func:`run_fast_many`, what a
+sweep's chunks use), each in its own lane with its own parameters, and ``asrc_run`` is one lane.
+Side by side, the plant's substeps of :data:`LANES` lanes run at once in the fast forms of
+:func:`~asrc_ros.core.plants.pioneer3._substep` (the friction's saturated branch as a select, the
+heading's half-turn by its series), which the compiler vectorizes; a lane where those do not hold
+in a period, or whose payload changes within it, steps that period through ``_held_period`` as it
+would alone. Every lane's record is the one it records alone, bit for bit (a test runs eleven
+profiles both ways).
 """
 
 from __future__ import annotations
@@ -34,14 +34,15 @@ import math
 
 import numpy as np
 
-from .encoders import _encoder_read
-from .kernels import Kernel
-from .laws import (LAWS, AsmcLaw, AsrcLaw, PidLaw, _asmc_update, _asrc_update, _error_norms,
-                   _filtered_error, _pid_update)
-from .plant import (_SERIES_HALF, HELD, P_A_L, P_A_R, P_B, P_CV, P_D, P_FS, P_INV_VE,
-                    P_INV_VS, P_OM_L, P_OM_R, P_PER_RAD, P_R, P_WINDOW, S_END, S_FC, S_M11,
-                    S_M12, S_MASS, S_ON, S_PX, S_SAT, Pioneer3, _held_period, _hold,
-                    _record_signals, _saturated_friction, _substep, _half_turn_series)
+from ..plants.encoders import _encoder_read
+from ..kernels.kernel import Kernel
+from ..laws.base import (LAWS, AsmcLaw, AsrcLaw, PidLaw, _asmc_update, _asrc_update, _error_norms,
+                         _filtered_error, _pid_update)
+from ..plants.pioneer3 import (_SERIES_HALF, HELD, P_A_L, P_A_R, P_B, P_CV, P_D, P_FS, P_INV_VE,
+                               P_INV_VS, P_OM_L, P_OM_R, P_PER_RAD, P_R, P_WINDOW, S_END, S_FC,
+                               S_M11, S_M12, S_MASS, S_ON, S_PX, S_SAT, Pioneer3, _held_period,
+                               _hold, _record_signals, _saturated_friction, _substep,
+                               _half_turn_series)
 from .session import (CONTROLLER_SIGNALS, SESSION_SIGNALS, _clip_torque, _joint_jump,
                       _record_base, _record_session, _tracking_errors)
 
@@ -104,25 +105,25 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
     """
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
-    Every array has one entry per lane: its encoders' readings so far (``hist_t``, ``hist_c``,
-    as :func:`~asrc_ros.core.encoders._encoder_read` keeps them, updated in place), its state
-    at the start (``X_*``), its integers (``I_*``), its controller's parameters (``L_*``: the
-    law's state among them), its plant's (``plant.P_*``), its payload schedule from now
-    (``plant.S_*``), its reference at the sample times ``t_seq``, the columns its table
-    keeps; ``tables[lane]`` is its record. The period ``T``, the stamp gap ``gap`` [ns] and
-    the plant's ``n_sub`` substeps of ``h`` are the lanes' common ones. Each lane is the loop
-    of one run, in the order it would run alone: its encoders, its session's regular sample,
-    its law, its record, then the plant's step. ``vector`` runs the plant's substeps of up to
-    :data:`LANES` lanes at once in the fast forms of :func:`~asrc_ros.core.plant._substep`;
-    a lane where they do not hold in a period (a wheel rate near zero, a sharp turn) or
-    whose payload changes within it steps that period by ``_held_period``, as alone. Writes
-    ``status[lane]``: -1, or the sample where that lane's regular path ends (it stops there).
+    Every array has one entry per lane: its encoders' readings so far (``hist_t``, ``hist_c``, as
+    :func:`~asrc_ros.core.plants.encoders._encoder_read` keeps them, updated in place), its state
+    at the start (``X_*``), its integers (``I_*``), its controller's parameters (``L_*``: the law's
+    state among them), its plant's (``plant.P_*``), its payload schedule from now (``plant.S_*``),
+    its reference at the sample times ``t_seq``, the columns its table keeps; ``tables[lane]`` is
+    its record. The period ``T``, the stamp gap ``gap`` [ns] and the plant's ``n_sub`` substeps of
+    ``h`` are the lanes' common ones. Each lane is the loop of one run, in the order it would run
+    alone: its encoders, its session's regular sample, its law, its record, then the plant's step.
+    ``vector`` runs the plant's substeps of up to :data:`LANES` lanes at once in the fast forms of
+    :func:`~asrc_ros.core.plants.pioneer3._substep`; a lane where they do not hold in a period (a
+    wheel rate near zero, a sharp turn) or whose payload changes within it steps that period by
+    ``_held_period``, as alone. Writes ``status[lane]``: -1, or the sample where that lane's
+    regular path ends (it stops there).
 
-    A sample's columns: the controller's base signals, the law's (``I_N_LAW``), the
-    session's, the plant's, as :class:`~asrc_ros.core.session.ControlSession` and
-    :class:`~asrc_ros.core.plant.Pioneer3` name and write them; ``tables[lane]`` keeps the
-    first ``I_N_COLS`` of them that ``cols[lane]`` lists (all, or what a sweep's metrics
-    read: a third of the memory to write and read back).
+    A sample's columns: the controller's base signals, the law's (``I_N_LAW``), the session's, the
+    plant's, as :class:`~asrc_ros.core.loop.session.ControlSession` and
+    :class:`~asrc_ros.core.plants.pioneer3.Pioneer3` name and write them; ``tables[lane]`` keeps
+    the first ``I_N_COLS`` of them that ``cols[lane]`` lists (all, or what a sweep's metrics read:
+    a third of the memory to write and read back).
     """
     L = n_lanes
     hist_len = hist_t.shape[1]
@@ -353,12 +354,12 @@ def _vector_period(n_sub, h, lanes):
     """
     One period of the plant's substeps for :data:`LANES` lanes at once, in ``lanes``.
 
-    The lanes as :func:`_loop` loaded them (flat: row ``v`` of lane ``ln`` at ``v * LANES +
-    ln``, offsets the compiler knows, so that it vectorizes over the lanes) run
-    :func:`~asrc_ros.core.plant._substep` in its fast forms; the caller takes a lane's result
-    only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
-    ``lanes[_HALF]`` below ``_SERIES_HALF``). Compiled on its own, with one array in (each
-    array a call passes counts a reference).
+    The lanes as :func:`_loop` loaded them (flat: row ``v`` of lane ``ln`` at ``v * LANES + ln``,
+    offsets the compiler knows, so that it vectorizes over the lanes) run
+    :func:`~asrc_ros.core.plants.pioneer3._substep` in its fast forms; the caller takes a lane's
+    result only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
+    ``lanes[_HALF]`` below ``_SERIES_HALF``). Compiled on its own, with one array in (each array a
+    call passes counts a reference).
     """
     for _ in range(n_sub):
         for ln in range(LANES):              # vectorized: straight-line code and selects
@@ -401,7 +402,7 @@ def eligible(session, plant) -> bool:
     (a prediction's copy) goes on from its last sample on the plant's state, a change of
     trajectory pending (a re-anchor) excepted.
     """
-    from .references import Reference
+    from ..reference.references import Reference
     ref = session.controller.reference
     pending = session._pending
     fresh = session._used is None
@@ -570,7 +571,7 @@ def run_fast(session, plant, n: int) -> np.ndarray | None:
     """
     Return the table of ``n`` samples of the regular loop, or None where it does not apply.
 
-    ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.experiment.run` builds
+    ``session`` and ``plant`` are fresh (as :func:`~asrc_ros.core.loop.experiment.run` builds
     them) or a running loop's (a prediction's copies, see :func:`eligible`); the table's
     columns are ``session.signal_names + plant.SIGNALS``. The session's state does not
     advance (its pending change is applied).
@@ -610,11 +611,11 @@ def run_fast_many(runs, n: int, columns=None) -> list[np.ndarray | None]:
 
 def warm() -> bool:
     """Compile the kernels now (or load them from the cache); return whether they compiled."""
-    from .plants import make_plant
-    from .schema import defaults, validate
+    from ..plants.base import make_plant
     from .session import ControlSession
-    sim = validate('asrc_simulator', defaults('asrc_simulator'))
+    from .simulator import SimulatorConfig
+    sim = SimulatorConfig.from_values({})
     for kind in _LAW_CODE:
-        session = ControlSession({**defaults('asrc_controller'), 'controller': kind})
+        session = ControlSession({'controller': kind})
         run_fast(session, make_plant(sim.plant), 5)
     return LOOP.compiled and HELD.compiled

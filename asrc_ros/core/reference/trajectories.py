@@ -13,7 +13,7 @@ Each trajectory's :meth:`sample` returns ``(q_d, q_d_dot, q_d_ddot)`` as tuples 
 They are wheel-angle trajectories: a wheel's angle counts from wherever its encoder started,
 so a trajectory shifted by a constant angle describes the same motion (``relative = True``);
 the control session uses that to start the trajectory from the wheels' first reading and to
-re-anchor it after a fault (:mod:`asrc_ros.core.session`).
+re-anchor it after a fault (:mod:`asrc_ros.core.loop.session`).
 
 :class:`TrajectoryParams` holds the parameters of all of them (``trajectory.*``), with their
 ranges; :func:`make_trajectory` builds the one named by ``trajectory.kind``.
@@ -25,11 +25,11 @@ import math
 from dataclasses import dataclass
 from typing import Union
 
-from .checks import from_values, param, validate_fields
-from .checks import number as _num
-from .checks import vector
-from .errors import ParameterError
-from .plant import PlantParams
+from ..params.checks import from_values, param, validate_fields
+from ..params.checks import number as _num
+from ..params.checks import vector
+from ..params.errors import ParameterError
+from ..plants.pioneer3 import PlantParams
 
 __all__ = ['Circle', 'Straight', 'LawnMower', 'Sinusoid', 'Trajectory', 'TrajectoryParams',
            'make_trajectory', 'check_joints', 'WHEEL_TRAJECTORIES']

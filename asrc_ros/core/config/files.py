@@ -40,9 +40,9 @@ from typing import Any, Iterable
 
 import yaml
 
-from .errors import ConfigError
-from .laws import LAWS
-from .plants import PLANTS
+from ..params.errors import AsrcError, ConfigError, ParameterError
+from ..laws.base import LAWS
+from ..plants.base import PLANTS
 from .schema import CONTROLLER_GROUPS, NODES, SIMULATOR_GROUPS, ParamSpec
 
 #: libyaml's parser where PyYAML was built with it: the same documents, about 8x faster
@@ -68,6 +68,7 @@ def safe_dump(data: Any, **options) -> str:
 
 
 __all__ = ['config_dirs', 'config_path', 'load_params', 'apply_override', 'resolve_name',
+           'preview_model',
            'check_value', 'upgrade', 'legacy_names', 'flatten', 'unknown_name',
            'LegacyParameterWarning', 'safe_load', 'safe_dump']
 
@@ -430,3 +431,22 @@ def apply_override(params: dict[str, dict[str, Any]], text: str) -> tuple[str, s
     except ValueError as exc:
         raise ConfigError(f'--set: {exc}') from None
     return node, spec.name
+
+
+def preview_model(config) -> dict:
+    """
+    Return the simulator's parameters of the plant model ``config``'s preview runs.
+
+    ``preview.params_file``'s ``asrc_simulator`` section (read here), under the model
+    :func:`asrc_ros.core.loop.preview.model_values` names. ``config``: a ControllerConfig.
+    """
+    from ..loop.preview import model_values
+    path = config.preview.params_file
+    values = None
+    if path:
+        try:
+            values = dict(load_params([path]).get('asrc_simulator', {}))
+        except (OSError, AsrcError) as exc:
+            raise ParameterError('preview.params_file', path, f'cannot be read: {exc}') \
+                from None
+    return model_values(config, values)

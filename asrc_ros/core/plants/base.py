@@ -7,10 +7,10 @@ own signals by name, its parameters as a validated dataclass. The headless loop,
 simulator node, the recorder and the analysis use only this, so a new plant adds columns to
 the records without touching them.
 
-- ``pioneer3``: the paper's wheeled robot, :class:`asrc_ros.core.plant.Pioneer3` (C = 0).
-- ``arm2``: a planar two-link arm, :class:`asrc_ros.core.arm.Arm2` (C != 0, gravity).
+- ``pioneer3``: the paper's wheeled robot, :class:`asrc_ros.core.plants.pioneer3.Pioneer3` (C = 0).
+- ``arm2``: a planar two-link arm, :class:`asrc_ros.core.plants.arm2.Arm2` (C != 0, gravity).
 - ``pioneer3_mujoco``, ``arm2_mujoco``: the same two in MuJoCo (contact physics; the wheels in
-  frictional contact with a floor), :mod:`asrc_ros.core.mujoco_plants`; ``mujoco`` is
+  frictional contact with a floor), :mod:`asrc_ros.core.plants.mujoco`; ``mujoco`` is
   imported when one is built, not before.
 
 A plant describes itself: ``MOBILE`` (a mobile base, :class:`MobileBase`: odometry, ground
@@ -22,11 +22,11 @@ from __future__ import annotations
 
 from typing import Any, Protocol, Sequence, runtime_checkable
 
-from .arm import Arm2, Arm2Params
-from .errors import ParameterError
-from .mujoco_plants import Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco, Pioneer3MujocoParams
+from .arm2 import Arm2, Arm2Params
+from ..params.errors import ParameterError
+from .mujoco import Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco, Pioneer3MujocoParams
 from .odometry import Pose
-from .plant import Pioneer3, PlantParams
+from .pioneer3 import Pioneer3, PlantParams
 
 __all__ = ['Plant', 'MobileBase', 'PLANTS', 'plant_params', 'make_plant', 'plant_kind',
            'plant_class', 'is_mobile']

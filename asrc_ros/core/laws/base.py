@@ -29,7 +29,7 @@ sample, exactly as the law is written.
 Each law's equations are one plain function on sequences (``_asrc_update``,
 ``_asmc_update``, ``_pid_update``): the classes call it on float lists, for the 2-DOF robot
 several times faster than numpy on 2-element arrays (``bench/bench_core.py``), and the
-headless loop compiles the very same function with numba (:mod:`asrc_ros.core.fastloop`), so
+headless loop compiles the very same function with numba (:mod:`asrc_ros.core.loop.fastloop`), so
 there is one source of the equations. numpy is used only to validate matrices when a law is
 built.
 
@@ -49,8 +49,8 @@ from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from typing import Literal, Sequence
 
-from .checks import GainMatrix, number, param, validate_fields
-from .errors import InputError, ParameterError
+from ..params.checks import GainMatrix, number, param, validate_fields
+from ..params.errors import InputError, ParameterError
 
 __all__ = [
     'Branch', 'GainMatrix', 'AsrcParams', 'AsrcState', 'AsrcLaw', 'AsmcParams', 'AsmcState',
@@ -108,7 +108,7 @@ def _check_output(tau: list[float], e: list[float], e_dot: list[float]) -> None:
 
 # ---------------------------------------------------------------------------------------------
 # the equations, once: plain Python on sequences, also compiled into the headless loop
-# (asrc_ros.core.fastloop). Index loops in the order of the formulas, so both give the same
+# (asrc_ros.core.loop.fastloop). Index loops in the order of the formulas, so both give the same
 # floats; outputs go to the caller's buffers, the state is never touched here.
 
 def _filtered_error(Omega, e, e_dot, e_f):
@@ -288,7 +288,7 @@ class _LawBase:
     #: ``step`` takes the joint state and the reference's acceleration too (``q``, ``q_dot``,
     #: ``qd_ddot``: keywords), as a regressor of the dynamics needs them
     NEEDS_STATE = False
-    #: the law's branch in the compiled headless loop (:mod:`~asrc_ros.core.fastloop`), None:
+    #: the law's branch in the compiled headless loop (:mod:`~asrc_ros.core.loop.fastloop`), None:
     #: its runs take the Python loop
     COMPILED: int | None = None
     #: the group had flat parameter names in asrc_ros 0.1 (``config.upgrade`` reads them)
@@ -818,7 +818,7 @@ def law_params(kind: str, values: dict):
 
     ``values`` are the law's own field names (``varpi``, ``G`` ...); any other name is refused
     (a typo must not run with the default). A node's parameters go through
-    :class:`~asrc_ros.core.session.ControllerConfig` instead (``asrc.varpi`` ...).
+    :class:`~asrc_ros.core.loop.session.ControllerConfig` instead (``asrc.varpi`` ...).
     """
     if kind not in LAWS:
         raise ParameterError('controller', kind, f'must be one of {sorted(LAWS)}')
@@ -845,13 +845,13 @@ def make_law(kind: str, values: dict | None = None) -> Law:
 
 
 def _discover() -> None:
-    """Import every ``law_*`` module beside this one: each registers its law(s)."""
+    """Import every module of this package but this one: each registers its law(s)."""
     import importlib
     import os
     import pkgutil
     here = [os.path.dirname(os.path.abspath(__file__))]
     for info in sorted(pkgutil.iter_modules(here), key=lambda m: m.name):
-        if info.name.startswith('law_'):
+        if info.name != __name__.rsplit('.', 1)[-1]:
             importlib.import_module(f'{__package__}.{info.name}')
 
 

@@ -45,7 +45,7 @@ sample; whether the loop was really open is then decided by the stamps: in locks
 waited, the stamps are contiguous, and the run goes on exactly as if nothing had happened.
 
 Every command is clipped to ``torque_limit`` (``saturated`` counts them); the law's gains are
-bounded by its projection (:mod:`asrc_ros.core.laws`), so no sequence of samples can drive
+bounded by its projection (:mod:`asrc_ros.core.laws.base`), so no sequence of samples can drive
 them, or the torque, to infinity.
 """
 
@@ -56,16 +56,17 @@ import re
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
-from .checks import from_values, joint_names, param, validate_fields
-from .errors import AsrcError, ParameterError
-from ..contract import stamp_label, stamp_ns
-from .laws import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
-                   Law, make_law_from_params)
+from ..params.checks import from_values, joint_names, param, validate_fields
+from ..params.errors import AsrcError, ParameterError
+from ...contract import stamp_label, stamp_ns
+from ..laws.base import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
+                         Law, make_law_from_params)
 from .monitor import DiagnosticsParams, PreviewParams
-from .plant import PlantParams
-from .references import (CmdVelParams, JointTrajectoryReference, Reference,
-                         VelocityReference, quintic, wheel_rates)
-from .trajectories import WHEEL_TRAJECTORIES, TrajectoryParams, check_joints, make_trajectory
+from ..plants.pioneer3 import PlantParams
+from ..reference.references import (CmdVelParams, JointTrajectoryReference, Reference,
+                                    VelocityReference, quintic, wheel_rates)
+from ..reference.trajectories import (WHEEL_TRAJECTORIES, TrajectoryParams, check_joints,
+                                      make_trajectory)
 
 __all__ = ['SessionParams', 'ControllerConfig', 'Controller', 'ControlSession', 'Outcome',
            'JointSampler', 'Rejected', 'Reference', 'CONTROLLER_SIGNALS', 'SESSION_SIGNALS',
@@ -92,7 +93,7 @@ SESSION_SIGNALS: tuple[str, ...] = ('enabled', 'rejected_samples', 'stale', 'sat
 
 # ---------------------------------------------------------------------------------------------
 # the session's regular sample, once: plain Python on sequences, also compiled into the
-# headless loop (asrc_ros.core.fastloop); index loops, so both give the same floats
+# headless loop (asrc_ros.core.loop.fastloop); index loops, so both give the same floats
 
 def _joint_jump(gap_ns, q, q_dot, q_prev, q_dot_prev):
     """Return how far the joints moved beyond what their rates explain over ``gap_ns`` [rad]."""
@@ -327,7 +328,7 @@ class ControllerConfig:
 
     @property
     def kind(self) -> str:
-        """The law in use (a key of :data:`~asrc_ros.core.laws.LAWS`)."""
+        """The law in use (a key of :data:`~asrc_ros.core.laws.base.LAWS`)."""
         return self.session.controller
 
     @property

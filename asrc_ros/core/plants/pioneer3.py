@@ -50,10 +50,10 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .checks import from_values, joint_names, param, payload_schedule, validate_fields
+from ..params.checks import from_values, joint_names, param, payload_schedule, validate_fields
 from .encoders import Encoders
-from .errors import AsrcError, InputError, ParameterError
-from .kernels import Kernel
+from ..params.errors import AsrcError, InputError, ParameterError
+from ..kernels.kernel import Kernel
 from .odometry import _SERIES_HALF, Pose, _half_turn, _half_turn_series  # noqa: F401
 
 __all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix',
@@ -477,7 +477,7 @@ def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: flo
     return wr, wl, qr, ql, x, y, phi
 
 
-#: the plant's step, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels`)
+#: the plant's step, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels.kernel`)
 HELD = Kernel(_held_period, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
                                      _half_turn_series, _half_turn, _substep, _integrate,
                                      _accel_coupled, _integrate_coupled),
@@ -490,7 +490,7 @@ class Pioneer3:
     """
     The simulated robot: wheel dynamics, slip, payload schedule, encoders, ground-truth pose.
 
-    A :class:`~asrc_ros.core.plants.Plant`: ``kind``, ``joints``, ``labels`` (the signals'
+    A :class:`~asrc_ros.core.plants.base.Plant`: ``kind``, ``joints``, ``labels`` (the signals'
     suffixes), ``measure()``, ``step(tau, dt)``, ``SIGNALS`` and ``signals()``.
 
     Parameters
@@ -712,9 +712,9 @@ class Pioneer3:
         """
         Read the encoders: angles and rates at the current time.
 
-        See :class:`~asrc_ros.core.encoders.Encoders`: the rates are the count differences over the
-        latest ``velocity_window``, as the robot's firmware reports them; read once per 20 ms
-        period, those of the last period.
+        See :class:`~asrc_ros.core.plants.encoders.Encoders`: the rates are the count differences
+        over the latest ``velocity_window``, as the robot's firmware reports them; read once per 20
+        ms period, those of the last period.
         """
         self.encoders.window = self.params.velocity_window      # a live parameter
         return self.encoders.read(self.t, self.q)

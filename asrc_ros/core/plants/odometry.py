@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kernels import Kernel
+from ..kernels.kernel import Kernel
 
 __all__ = ['Pose', 'Odometry', 'integrate', 'ep_series', 's_matrix', 'yaw_from_quaternion']
 
@@ -150,7 +150,7 @@ def _ep_series(qd_r, qd_l, q_r, q_l, x_truth, y_truth, r: float, b: float, d: fl
     """
     Write the wheeled robot's metric series after each sample into the rows of ``out``.
 
-    In one pass, the three odometries of :func:`~asrc_ros.core.experiment.metrics_of`, each
+    In one pass, the three odometries of :func:`~asrc_ros.core.loop.experiment.metrics_of`, each
     :func:`integrate`'s (the same arcs, so the same floats): the desired pose from ``q^d``
     with the wheels at 0 at the start (rows 0-2: ``x_des, y_des, phi_des``), the encoders'
     from 0 (rows 3-5), and the desired pose by ``q^d``'s rates alone; then the distances

@@ -1,11 +1,11 @@
 """
 What the controller tracks: a trajectory, re-anchored by the session, or commands from outside.
 
-:class:`Reference` wraps a trajectory (:mod:`asrc_ros.core.trajectories`) with the session's
-anchor. A wheel-angle trajectory (``relative``) is shifted for good (its angles count from
-wherever the encoders started); an absolute one is blended back onto itself. Either way the
-mismatch of the rates at a re-anchor fades out over ``blend`` seconds on quintic polynomials,
-so the reference has no step and a bounded acceleration.
+:class:`Reference` wraps a trajectory (:mod:`asrc_ros.core.reference.trajectories`) with the
+session's anchor. A wheel-angle trajectory (``relative``) is shifted for good (its angles count
+from wherever the encoders started); an absolute one is blended back onto itself. Either way the
+mismatch of the rates at a re-anchor fades out over ``blend`` seconds on quintic polynomials, so
+the reference has no step and a bounded acceleration.
 
 The command references turn messages into a trajectory the same loop tracks:
 
@@ -28,8 +28,8 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from .checks import from_values, param, validate_fields
-from .errors import ParameterError
+from ..params.checks import from_values, param, validate_fields
+from ..params.errors import ParameterError
 
 __all__ = ['Reference', 'VelocityReference', 'JointTrajectoryReference', 'quintic',
            'wheel_rates', 'CmdVelParams']

@@ -35,10 +35,10 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from .checks import from_values, joint_names, param, payload_schedule, validate_fields
+from ..params.checks import from_values, joint_names, param, payload_schedule, validate_fields
 from .encoders import EncodedJoints, Encoders
-from .errors import InputError, ParameterError
-from .plant import PlantFault
+from ..params.errors import InputError, ParameterError
+from .pioneer3 import PlantFault
 
 __all__ = ['Arm2Params', 'Arm2', 'inertia_parameters']
 
