@@ -138,7 +138,7 @@ def serve(stdin: BinaryIO, stdout: BinaryIO) -> int:
     Each reply is ``('ok', Reply)`` or ``('error', message)``.
     """
     from .core.loop.fastloop import LOOP
-    from .core.plants.pioneer3 import HELD
+    from .core.plants.pioneer3_model import HELD
     try:
         os.nice(10)                               # the loop it predicts goes first
     except OSError:

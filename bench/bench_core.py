@@ -26,7 +26,9 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 
 from asrc_ros.core.loop.experiment import Controller, run  # noqa: E402
-from asrc_ros.core.laws.base import (AsmcLaw, AsrcLaw, AsrcParams, PidLaw)  # noqa: E402
+from asrc_ros.core.laws.asmc import AsmcLaw  # noqa: E402
+from asrc_ros.core.laws.asrc import AsrcLaw, AsrcParams  # noqa: E402
+from asrc_ros.core.laws.pid import PidLaw  # noqa: E402
 from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams  # noqa: E402
 from asrc_ros.core.config.schema import defaults  # noqa: E402
 

@@ -36,7 +36,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from asrc_ros.core.loop.experiment import run  # noqa: E402
-from asrc_ros.core.laws.base import AsmcLaw  # noqa: E402
+from asrc_ros.core.laws.asmc import AsmcLaw  # noqa: E402
 from asrc_ros.core.plants.base import DEFAULT_PLANT  # noqa: E402
 from asrc_ros.sweep.execute import Executor  # noqa: E402
 from asrc_ros.sweep.plan import Axis, SweepPlan  # noqa: E402

@@ -34,9 +34,9 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from asrc_ros.core.config.files import apply_override, load_params  # noqa: E402
 from asrc_ros.core.loop.experiment import run  # noqa: E402
-from asrc_ros.core.paper import TABLE3  # noqa: E402
-from asrc_ros.core.laws.base import AsmcLaw  # noqa: E402
-from asrc_ros.core.plants.mujoco import Pioneer3Mujoco  # noqa: E402
+from asrc_ros.core.params.paper import TABLE3  # noqa: E402
+from asrc_ros.core.laws.asmc import AsmcLaw  # noqa: E402
+from asrc_ros.core.plants.pioneer3_mujoco import Pioneer3Mujoco  # noqa: E402
 from asrc_ros.core.plants.base import DEFAULT_PLANT, make_plant, plant_params  # noqa: E402
 from paper_claims import asmc_phases  # noqa: E402
 

@@ -12,7 +12,7 @@ import pytest
 
 from asrc_ros.analysis.bag import BagError, read_run
 from asrc_ros.analysis.report import pick_roles, write_report
-from asrc_ros.core.paper import TABLE3 as PAPER_TABLE3
+from asrc_ros.core.params.paper import TABLE3 as PAPER_TABLE3
 from asrc_ros.analysis.synth import write_run_bag
 from asrc_ros.core.config.files import apply_override, load_params
 from asrc_ros.core.loop.experiment import run, settling_time

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from asrc_ros.core.plants.arm2 import G0, Arm2, Arm2Params
 from asrc_ros.core.params.errors import InputError, ParameterError
-from asrc_ros.core.plants.pioneer3 import PlantFault
+from asrc_ros.core.plants.base import PlantFault
 from asrc_ros.core.plants.base import Plant, make_plant
 
 QUIET = dict(viscous_friction=(0.0, 0.0), coulomb_friction=(0.0, 0.0),
@@ -216,8 +216,8 @@ def test_both_plants_are_plants():
         assert len(q) == len(w) == len(plant.joints)
         kind = {Pioneer3: 'pioneer3', Arm2: 'arm2'}[cls]
         assert isinstance(make_plant(kind), cls)          # a kind: its defaults
-    with pytest.raises(ParameterError, match="plant = 'arm3': must be one of"):
-        make_plant('arm3')
+    with pytest.raises(ParameterError, match="plant = 'scara': must be one of"):
+        make_plant('scara')
     with pytest.raises(TypeError, match='no plant takes float'):
         make_plant(1.0)
 

@@ -30,7 +30,9 @@ import pytest
 from asrc_ros.core.config.files import check_value, load_params
 from asrc_ros.core.params.errors import AsrcError
 from asrc_ros.core.loop.experiment import run
-from asrc_ros.core.laws.base import GAMMA_MAX, K_MAX, THETA_HAT_MAX, TORQUE_LIMIT, TORQUE_LIMIT_NM
+from asrc_ros.core.laws.asrc import GAMMA_MAX, THETA_HAT_MAX
+from asrc_ros.core.laws.asmc import K_MAX
+from asrc_ros.core.params.paper import TORQUE_LIMIT, TORQUE_LIMIT_NM
 from asrc_ros.core.plants.base import make_plant
 from asrc_ros.core.config.schema import NODES, validate
 from asrc_ros.core.loop.session import ControlSession

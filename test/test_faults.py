@@ -31,7 +31,8 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from asrc_ros.core.laws.base import GAMMA_MAX, TORQUE_LIMIT_NM
+from asrc_ros.core.laws.asrc import GAMMA_MAX
+from asrc_ros.core.params.paper import TORQUE_LIMIT_NM
 
 from rosutil import Loop, RosSession
 from test_fault_logic import BOUND, FAULT_FREE, RECOVER, WINDOW, assert_bounded, fuzz_messages

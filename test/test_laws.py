@@ -11,8 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from asrc_ros.core.params.errors import InputError, ParameterError
-from asrc_ros.core.laws.base import (GAMMA_MAX, K_MAX, THETA_HAT_MAX, AsmcLaw, AsmcParams, AsrcLaw,
-                                     AsrcParams, Branch, PidLaw, PidParams, make_law)
+from asrc_ros.core.laws.asrc import GAMMA_MAX, THETA_HAT_MAX, AsrcLaw, AsrcParams
+from asrc_ros.core.laws.asmc import K_MAX, AsmcLaw, AsmcParams
+from asrc_ros.core.laws.base import Branch, make_law
+from asrc_ros.core.laws.pid import PidLaw, PidParams
 
 DT = 0.02
 
@@ -247,7 +249,7 @@ def test_the_default_bounds_sit_below_the_sampled_loop_stability_limit():
     # profile in command units, with ||xi|| = varpi: the defaults use about half of it
     from asrc_ros.core.plants.pioneer3 import Pioneer3
     plant = Pioneer3()
-    from asrc_ros.core.laws.base import COMMAND_UNITS_PER_NM
+    from asrc_ros.core.params.paper import COMMAND_UNITS_PER_NM
     lam = (plant.k1 - abs(plant.k2)) * COMMAND_UNITS_PER_NM
     assert lam == pytest.approx(14.0, abs=0.05)
     limit = 2.0 * lam * 0.5 / DT

@@ -189,7 +189,7 @@ def test_the_frames_are_the_axles_of_the_desired_pose_and_the_ground_truth(robot
 
 
 def test_the_scene_draws_the_paths_once_a_second_and_the_payload_on_the_deck(robot_run):
-    from asrc_ros.core.plants.mujoco import DECK_HEIGHT
+    from asrc_ros.core.plants.pioneer3_mujoco import DECK_HEIGHT
     params, cols, names, deriver, outs = robot_run
     scenes = decoded(deriver, outs, '/live/scene')
     assert len(scenes) == 6                          # at 0 ... 5 s: every second of stamps

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from asrc_ros.core.loop.experiment import metrics_of, settling_time
-from asrc_ros.core.laws.base import AsrcLaw, AsrcParams, Branch
+from asrc_ros.core.laws.asrc import AsrcLaw, AsrcParams
+from asrc_ros.core.laws.base import Branch
 from asrc_ros.core.plants.pioneer3 import PlantParams
 
 R, B, D = 0.097, 0.381, 0.02

@@ -17,10 +17,11 @@ from asrc_ros.core.plants.arm2 import Arm2, Arm2Params
 from asrc_ros.core.config.files import load_params
 from asrc_ros.core.params.errors import InputError, ParameterError
 from asrc_ros.core.loop.experiment import run
-from asrc_ros.core.plants.mujoco import (Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco,
-                                         Pioneer3MujocoParams)
-from asrc_ros.core.plants.pioneer3 import (Pioneer3, PlantFault, PlantParams, mass_matrix,
-                                           mass_properties)
+from asrc_ros.core.plants.arm2_mujoco import Arm2Mujoco, Arm2MujocoParams
+from asrc_ros.core.plants.pioneer3_mujoco import Pioneer3Mujoco, Pioneer3MujocoParams
+from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams
+from asrc_ros.core.plants.base import PlantFault
+from asrc_ros.core.plants.pioneer3_model import mass_matrix, mass_properties
 from asrc_ros.core.plants.base import (PLANTS, MobileBase, Plant, is_mobile, make_plant,
                                        plant_params)
 from asrc_ros.sweep.runner import primary_metric

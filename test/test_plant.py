@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 
 from asrc_ros.core.plants import odometry
 from asrc_ros.core.params.errors import InputError, ParameterError
-from asrc_ros.core.plants.pioneer3 import (DECK_HALF_LENGTH, Pioneer3, PlantParams, mass_matrix,
-                                           mass_properties)
+from asrc_ros.core.plants.pioneer3_model import DECK_HALF_LENGTH, mass_matrix, mass_properties
+from asrc_ros.core.plants.pioneer3 import Pioneer3, PlantParams
 
 #: the plant takes N m; these tests' torques were written in the paper's command units
 K = 300.0
@@ -149,7 +149,7 @@ def test_the_accelerations_use_the_friction_bit_for_bit():
             w = float(w)
             dr, dl = 0.5 - plant.friction(w), -0.25 - plant.friction(-0.5 * w)
             expected = (m11 * dr + m12 * dl, m12 * dr + m11 * dl)
-            assert plant._accel(w, -0.5 * w, 0.5, -0.25) == expected
+            assert plant.accel(w, -0.5 * w, 0.5, -0.25) == expected
         plant._switch_payload()
 
 
@@ -211,7 +211,7 @@ def test_the_motors_saturate_at_their_torque_limit():
 
 
 def test_a_step_that_would_leave_a_non_finite_state_is_undone():
-    from asrc_ros.core.plants.pioneer3 import PlantFault
+    from asrc_ros.core.plants.base import PlantFault
     plant = Pioneer3()
     for _ in range(20):
         plant.step([80.0 / K, 60.0 / K], 0.02)
@@ -288,7 +288,8 @@ def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
     midpoint and end, the arc's chord along cos/sin(phi + dphi / 2); over 2 s of 1 kHz
     substeps with a turning robot both agree to 1e-12.
     """
-    from asrc_ros.core.plants.pioneer3 import _accel, _integrate, _wheel_friction
+    from asrc_ros.core.plants.pioneer3_model import (accel as _accel, integrate as _integrate,
+                                                     wheel_friction as _wheel_friction)
     rng = np.random.default_rng(3)
     args = dict(m11=4.0, m12=0.5, cv=0.06, fc=0.05, fs=0.02, inv_vs=10.0, inv_ve=100.0,
                 sat=0.6, gr=0.97, gl=0.99, r=0.0975, b=0.33)
@@ -334,9 +335,10 @@ def test_the_substeps_recurrences_equal_sin_and_cos_at_every_stage_time():
 
 
 def test_the_substeps_fast_forms_give_the_same_floats_where_they_hold():
-    """_saturated_friction beyond +-sat and _half_turn_series within 0.02, bit for bit."""
-    from asrc_ros.core.plants.pioneer3 import (_SERIES_HALF, _half_turn, _half_turn_series,
-                                               _saturated_friction, _wheel_friction)
+    """_saturated_friction beyond +-sat and half_turn_series within 0.02, bit for bit."""
+    from asrc_ros.core.plants.odometry import SERIES_HALF, half_turn, half_turn_series
+    from asrc_ros.core.plants.pioneer3_model import (saturated_friction as _saturated_friction,
+                                                     wheel_friction as _wheel_friction)
     robot = Pioneer3()
     c = (robot._cv, robot._coulomb, robot._fs, robot._inv_vs, robot._inv_ve, robot._w_sat)
     sat = robot._w_sat
@@ -344,5 +346,5 @@ def test_the_substeps_fast_forms_give_the_same_floats_where_they_hold():
     for w in np.append(sat + rng.exponential(2.0, 500), np.nextafter(sat, np.inf)):
         for v in (float(w), -float(w)):
             assert _saturated_friction(v, *c) == _wheel_friction(v, *c), v
-    for half in np.concatenate([rng.uniform(-_SERIES_HALF, _SERIES_HALF, 500), [0.0]]):
-        assert _half_turn_series(float(half)) == _half_turn(float(half)), half
+    for half in np.concatenate([rng.uniform(-SERIES_HALF, SERIES_HALF, 500), [0.0]]):
+        assert half_turn_series(float(half)) == half_turn(float(half)), half

@@ -335,7 +335,7 @@ def test_a_free_running_run_is_logged_in_wall_clock_time_with_its_robot_descript
     from rosbags.highlevel import AnyReader
 
     from asrc_ros.core.plants.pioneer3 import PlantParams
-    from asrc_ros.core.plants.urdf import robot_urdf
+    from asrc_ros.core.plants.base import robot_urdf
     bag = tmp_path / 'free'
     t0 = time.time_ns()
     rec = ros.launch('asrc_ros.nodes.recorder', {'asrc_recorder': {

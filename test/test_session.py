@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from asrc_ros.core.laws.base import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM, AsrcLaw, AsrcParams
+from asrc_ros.core.laws.asrc import GAMMA_MAX, THETA_HAT_MAX, AsrcLaw, AsrcParams
+from asrc_ros.core.params.paper import TORQUE_LIMIT_NM
 from asrc_ros.core.reference.references import Reference
 from asrc_ros.core.reference.references import quintic as _quintic
 from asrc_ros.core.loop.session import ControlSession, JointSampler, Rejected, SessionParams

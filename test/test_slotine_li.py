@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -12,13 +13,16 @@ from asrc_ros.core.plants.arm2 import Arm2, Arm2Params, inertia_parameters
 from asrc_ros.core.config.files import load_params
 from asrc_ros.core.params.errors import InputError, ParameterError
 from asrc_ros.core.loop.experiment import run, run_many, settling_band
-from asrc_ros.core.laws.slotine_li import REGRESSORS, SlotineLiLaw, SlotineLiParams, regressor
+from asrc_ros.core.laws.slotine_li import SlotineLiLaw, SlotineLiParams
+from asrc_ros.core.plants.arm2 import arm2_regressor
+from asrc_ros.core.plants.base import regressors
 from asrc_ros.core.laws.base import LAWS, final_gains, law_of_signals, make_law
 from asrc_ros.core.config.schema import CONTROLLER, defaults
 from asrc_ros.core.loop.session import ControllerConfig, ControlSession
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 KIND = SlotineLiLaw.kind
+ROBOT = regressors()['robot']
 
 
 def close(a, b, tol=1e-12):
@@ -28,9 +32,9 @@ def close(a, b, tol=1e-12):
 # ------------------------------------------------------------------------------ known answers
 
 def test_one_robot_step_by_hand():
-    law = SlotineLiLaw(SlotineLiParams(Lambda=2.0, K_D=[10.0, 20.0], Gamma=[1, 2, 3, 4, 5],
-                                       theta_hat0=[10.0, 1.0, 12.0, 3.0, 20.0],
-                                       coulomb_velocity=0.5))
+    law = SlotineLiLaw(regressor=ROBOT, params=SlotineLiParams(
+        Lambda=2.0, K_D=[10.0, 20.0], Gamma=[1, 2, 3, 4, 5],
+        theta_hat0=[10.0, 1.0, 12.0, 3.0, 20.0], coulomb_velocity=0.5))
     e, e_dot, dt = [0.1, -0.2], [0.3, 0.05], 0.02
     q, q_dot, qd_ddot = [1.0, 2.0], [0.5, -1.0], [0.4, -0.6]
     tau = law.step(e, e_dot, dt, q=q, q_dot=q_dot, qd_ddot=qd_ddot)
@@ -55,8 +59,8 @@ def test_one_robot_step_by_hand():
 
 
 def test_the_projection_stops_the_estimate_on_its_box():
-    law = SlotineLiLaw(SlotineLiParams(Gamma=1e5, theta_hat_min=[0, -1, 0, 0, 0],
-                                       theta_hat_max=2.0, theta_hat0=1.0))
+    law = SlotineLiLaw(regressor=ROBOT, params=SlotineLiParams(
+        Gamma=1e5, theta_hat_min=[0, -1, 0, 0, 0], theta_hat_max=2.0, theta_hat0=1.0))
     for _ in range(3):
         law.step([1.0, 1.0], [5.0, -5.0], 0.02, q=[0, 0], q_dot=[3.0, -3.0],
                  qd_ddot=[50.0, -50.0])
@@ -83,7 +87,7 @@ def test_arm_regressor_times_the_true_parameters_is_the_arms_dynamics():
     for _ in range(50):
         q, w, v, a = (rng.uniform(-3, 3, 2) for _ in range(4))
         Y = [[0.0] * 9, [0.0] * 9]
-        regressor(1, q, w, v, a, vc, Y)
+        arm2_regressor(q, w, v, a, vc, Y)
         M = np.array(arm.mass_matrix(q))
         C = np.array(arm.coriolis(q, w))
         g = np.array(arm.gravity(q))
@@ -109,8 +113,9 @@ def test_lyapunov_on_the_exact_arm_the_error_vanishes_and_the_estimate_stays_bou
     theta = np.array(_true_theta(arm.params))
     th = tuple(theta[:5])
     gamma = np.array([5.0, 5.0, 5.0, 100.0, 100.0, 0.0, 0.0, 0.0, 0.0])  # friction held at 0
-    law = make_law(KIND, {'regressor': 'arm2', 'Lambda': 10.0, 'K_D': [50.0, 5.0],
-                          'Gamma': gamma.tolist(), 'theta_hat0': 0.0})
+    law = make_law(KIND, {'regressor': 'arm2', 'n_theta': 9, 'Lambda': 10.0,
+                          'K_D': [50.0, 5.0], 'Gamma': gamma.tolist(), 'theta_hat0': 0.0},
+                   regressor=regressors()['arm2'])
     T, h = 1e-3, 5e-4
     A, om = (0.6, 0.8), (2 * math.pi * 0.2, 2 * math.pi * 0.3)
     q, w = (0.0, 0.0), (0.0, 0.0)
@@ -156,7 +161,6 @@ def test_lyapunov_on_the_exact_arm_the_error_vanishes_and_the_estimate_stays_bou
     ({'Lambda': [1.0, 2.0, 3.0]}, 'Lambda = [1.0, 2.0, 3.0]: must have 1 (scalar), 2'),
     ({'Gamma': -1.0}, 'Gamma = [-1.0, -1.0, -1.0, -1.0, -1.0]: every entry must be in [0,'),
     ({'Gamma': [1.0, 2.0]}, 'Gamma = [1.0, 2.0]: must have 1 or 5 entries, not 2'),
-    ({'regressor': 'scara'}, "regressor = 'scara': must be one of ['robot', 'arm2']"),
     ({'theta_hat0': 5.0, 'theta_hat_max': 1.0}, 'theta_hat0 = [5.0, 5.0, 5.0, 5.0, 5.0]: '
                                                 'entry 0 must be in [theta_hat_min'),
     ({'coulomb_velocity': 0.0}, 'coulomb_velocity = 0.0: must be in [1e-05, 10]'),
@@ -171,12 +175,19 @@ def test_a_node_parameter_error_names_the_group():
     values = {**defaults('asrc_controller'), 'controller': KIND, f'{KIND}.K_D': [0.0]}
     with pytest.raises(ParameterError, match=rf'^{KIND}\.K_D = \[0\.0\]: must be positive'):
         ControllerConfig.from_values(values)
-    with pytest.raises(ParameterError, match='2-joint regressor; the controller has 3'):
-        SlotineLiLaw(SlotineLiParams(n=3))
+    with pytest.raises(ParameterError, match='2-joint regressor of 5 parameters; the controller '
+                                             'has 3'):
+        SlotineLiLaw(regressor=ROBOT, params=SlotineLiParams(n=3))
+    with pytest.raises(ParameterError, match=rf"^{KIND}\.regressor = 'wheelbarrow': must be one "
+                                             rf"of {re.escape(str(sorted(regressors())))}"):
+        ControllerConfig.from_values({**values, f'{KIND}.K_D': [1.0],
+                                      f'{KIND}.regressor': 'wheelbarrow'})
+    with pytest.raises(ParameterError, match="needs the plant's regressor"):
+        SlotineLiLaw(SlotineLiParams())
 
 
 def test_non_finite_or_missing_inputs_are_refused_and_the_state_kept():
-    law = SlotineLiLaw(SlotineLiParams(theta_hat0=1.0))
+    law = SlotineLiLaw(regressor=ROBOT, params=SlotineLiParams(theta_hat0=1.0))
     law.step([0.1, 0.1], [0.0, 0.0], 0.02, q=[0, 0], q_dot=[0, 0], qd_ddot=[0, 0])
     before = repr(law.state)
     ok = dict(q=[0.0, 0.0], q_dot=[0.0, 0.0], qd_ddot=[0.0, 0.0])
@@ -201,9 +212,11 @@ def test_the_law_is_registered_and_described_by_its_class():
     names = {s.name for s in CONTROLLER}
     assert {f'{KIND}.Lambda', f'{KIND}.K_D', f'{KIND}.Gamma', f'{KIND}.regressor'} <= names
     assert {f'theta_hat_{i}' for i in range(9)} <= set(final_gains())
-    assert law_of_signals(SlotineLiLaw().signal_names()) == KIND
+    assert law_of_signals(SlotineLiLaw(regressor=ROBOT).signal_names()) == KIND
     assert settling_band({'controller': KIND}) is None
-    assert REGRESSORS['robot'][0] == 'm11' and len(REGRESSORS['arm2']) == 9
+    assert regressors()['robot'].names[0] == 'm11' and len(regressors()['arm2'].names) == 9
+    spec = next(s for s in CONTROLLER if s.name == f'{KIND}.regressor')
+    assert set(spec.choices) == set(regressors()) >= {'robot', 'arm2'}
 
 
 @pytest.fixture(scope='module')

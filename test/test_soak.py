@@ -9,7 +9,8 @@ import json
 
 import pytest
 
-from asrc_ros.core.laws.base import GAMMA_MAX, THETA_HAT_MAX, TORQUE_LIMIT_NM
+from asrc_ros.core.laws.asrc import GAMMA_MAX, THETA_HAT_MAX
+from asrc_ros.core.params.paper import TORQUE_LIMIT_NM
 
 from test_faults import BOUND
 

@@ -99,8 +99,8 @@ def test_the_carried_heading_stays_on_phi_and_the_arc_is_the_exact_one():
         odo.update(dq_r, dq_l)
     assert abs(odo.c - math.cos(odo.phi)) < 1e-12 and abs(odo.s - math.sin(odo.phi)) < 1e-12
     for dq_r, dq_l in ((0.3, 0.1), (0.01, 0.012), (0.5, -0.5), (0.2, 0.2)):
-        x, y, phi, c, s = odometry._arc_step(0.0, 0.0, 0.4, math.cos(0.4), math.sin(0.4), dq_r,
-                                             dq_l, r, b)
+        x, y, phi, c, s = odometry.arc_step(0.0, 0.0, 0.4, math.cos(0.4), math.sin(0.4), dq_r,
+                                            dq_l, r, b)
         dphi = r * (dq_r - dq_l) / b
         ds = 0.5 * r * (dq_r + dq_l)
         radius_x = (math.sin(0.4 + dphi) - math.sin(0.4)) / dphi if dphi else math.cos(0.4)

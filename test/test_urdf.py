@@ -10,18 +10,16 @@ import numpy as np
 import pytest
 
 from asrc_ros.core.plants.arm2 import Arm2Params, tip_of
-from asrc_ros.core.plants.mujoco import (Arm2MujocoParams, Pioneer3MujocoParams, arm2_mjcf,
-                                         pioneer3_mjcf)
+from asrc_ros.core.plants.arm2_mujoco import Arm2MujocoParams
+from asrc_ros.core.plants.base import PLANTS, plant_class, robot_urdf
 from asrc_ros.core.plants.pioneer3 import PlantParams
-from asrc_ros.core.plants.base import PLANTS
-from asrc_ros.core.plants.urdf import robot_urdf
+from asrc_ros.core.plants.pioneer3_mujoco import Pioneer3MujocoParams
 
 mujoco = pytest.importorskip('mujoco')
 
 #: the URDF's links by the MJCF's bodies (the MJCF's payload body of the robot has no link)
 WHEELED = {'chassis': 'base_link', 'wheel_right': 'right_wheel', 'wheel_left': 'left_wheel'}
-ARM = {'link1': 'link_1', 'link2': 'link_2', 'payload': 'tip'}
-#: a profile other than the defaults, for each parameter class
+#: a profile other than the defaults, for each parameter class (a plant with none: its defaults)
 OTHER = {PlantParams: dict(cm_offset=0.05, base_mass=12.0, base_inertia=0.4),
          Pioneer3MujocoParams: dict(cm_offset=-0.03, base_mass=11.0, wheel_mass=0.7,
                                     wheel_spin_inertia=0.003, caster_positions=(-0.22,)),
@@ -31,13 +29,18 @@ OTHER = {PlantParams: dict(cm_offset=0.05, base_mass=12.0, base_inertia=0.4),
 
 
 def mjcf_of(params) -> tuple[str, dict[str, str]]:
-    """The MJCF a plant of ``params`` is (its MuJoCo twin's for an analytic one), bodies."""
-    if isinstance(params, (PlantParams, Pioneer3MujocoParams)):
-        names = {f: getattr(params, f) for f in Pioneer3MujocoParams.__dataclass_fields__
-                 if hasattr(params, f)}
-        return pioneer3_mjcf(Pioneer3MujocoParams(**names)), WHEELED
-    return arm2_mjcf(Arm2MujocoParams(**{f: getattr(params, f)
-                                         for f in Arm2MujocoParams.__dataclass_fields__})), ARM
+    """The MJCF of a plant of ``params`` (its MuJoCo twin's, with its values, if it has none)."""
+    cls = plant_class(params)
+    text = cls.mjcf(params)
+    if not text:
+        twin_params, twin = PLANTS[f'{cls.kind}_mujoco']
+        shared = {f: getattr(params, f) for f in twin_params.__dataclass_fields__
+                  if hasattr(params, f)}
+        text = twin.mjcf(twin_params(**shared))
+    if cls.MOBILE:
+        return text, WHEELED
+    n = len(params.joints)
+    return text, {**{f'link{k}': f'link_{k}' for k in range(1, n + 1)}, 'payload': 'tip'}
 
 
 def inertia(model, body: int) -> np.ndarray:
@@ -50,7 +53,7 @@ def inertia(model, body: int) -> np.ndarray:
 
 PROFILES = [pytest.param(p_cls(**values), id=f'{kind}-{which}')
             for kind, (p_cls, _) in PLANTS.items()
-            for which, values in (('defaults', {}), ('other', OTHER[p_cls]))]
+            for which, values in (('defaults', {}), ('other', OTHER.get(p_cls, {})))]
 
 
 @pytest.mark.parametrize('params', PROFILES)

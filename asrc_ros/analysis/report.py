@@ -19,8 +19,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..core.laws.base import AsmcLaw, AsrcLaw
-from ..core.paper import TABLE3
+from ..core.laws.asmc import AsmcLaw
+from ..core.laws.asrc import AsrcLaw
+from ..core.params.paper import TABLE3
 from ..drawing import Drawing
 from . import figures
 from .bag import RecordedRun

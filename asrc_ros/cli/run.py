@@ -28,7 +28,7 @@ from ..core.config.files import apply_override, config_path, load_params
 from ..core.params.errors import AsrcError
 from ..core.laws.base import LAWS
 from ..core.loop.experiment import FINAL_GAINS, ExperimentResult, run
-from ..core.paper import TABLE3
+from ..core.params.paper import TABLE3
 from .common import add_run_arguments, fail
 
 

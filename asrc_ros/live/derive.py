@@ -48,7 +48,7 @@ from typing import Any, Callable, NamedTuple
 from .. import contract as c
 from ..core.params.errors import AsrcError
 from ..core.loop.monitor import Geometry, LoopMonitor
-from ..core.plants.mujoco import DECK_HEIGHT
+from ..core.plants.pioneer3_mujoco import DECK_HEIGHT
 from ..core.loop.session import SESSION_SIGNALS, base_signals
 from .schemas import (CHANGE, FRAMES, LAW, SCENE, TRACKING, TRACKING_JOINT, Types, law_fields,
                       law_msg, tracking_msg)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from typing import Any, Callable, Sequence
@@ -278,6 +279,11 @@ def _check_params_files(argv: Sequence[str]) -> str | None:
     return None
 
 
+# after a SIGINT/SIGTERM, the seconds a node may take to stop before it prints its stacks
+# (under launch's 5 s to SIGTERM)
+STOP_STACKS_S = 4.0
+
+
 def spin_node(name: str, factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """
     Return the Jazzy ``main()`` shape: init, spin until SIGINT/SIGTERM, clean up.
@@ -307,6 +313,8 @@ def spin_nodes(name: str, factories: Sequence[Callable[[], Node]],
     stop: list[int] = []
 
     def on_signal(signum, frame) -> None:
+        if not stop:        # a stop that hangs says where: every thread's stack on stderr
+            faulthandler.dump_traceback_later(STOP_STACKS_S, exit=False)
         stop.append(signum)
     before = {signum: signal.signal(signum, on_signal)
               for signum in (signal.SIGINT, signal.SIGTERM)}

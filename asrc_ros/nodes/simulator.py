@@ -22,7 +22,7 @@ and for the mobile robot:
 
 and ``/clock`` (rosgraph_msgs/Clock) with ``publish_clock``: the domain's time source; and
 ``robot_description`` (std_msgs/String, transient-local, the newest only, as
-robot_state_publisher's): the plant's URDF (:func:`asrc_ros.core.plants.urdf.robot_urdf`), at start
+robot_state_publisher's): the plant's URDF (:func:`asrc_ros.core.plants.base.robot_urdf`), at start
 and again when a live parameter change alters it.
 
 Topic names are relative (:mod:`asrc_ros.contract`), so a namespace moves the whole robot.
@@ -80,7 +80,7 @@ from ..core.plants.odometry import Odometry as WheelOdometry
 from ..core.plants.base import is_mobile
 from ..core.config.schema import SIMULATOR
 from ..core.loop.simulator import Report, Sample, SimulatorSession
-from ..core.plants.urdf import robot_urdf
+from ..core.plants.base import robot_urdf
 from .common import (MATCH_WAIT, QOS, WRITER_QOS, SchemaNames, accept, declare_schema,
                      merge_parameters, monitor_every, reject, schema_values, spin_node,
                      unmatched, validated)

@@ -11,7 +11,7 @@ ROS nodes (declarations and descriptors); values are validated by the dataclasse
 
 from __future__ import annotations
 
-from dataclasses import MISSING, dataclass, fields
+from dataclasses import MISSING, dataclass, fields, replace
 from typing import Any
 
 from ..laws.base import LAW_PARAMS
@@ -19,7 +19,7 @@ from ..loop.monitor import DiagnosticsParams, PreviewParams
 from ..loop.session import ControllerConfig, SessionParams
 from ..loop.simulator import SimulatorConfig, SimulatorNodeParams
 from ..params.checks import Kind, Spec
-from ..plants.base import PLANTS
+from ..plants.base import PLANTS, regressors
 from ..reference.references import CmdVelParams
 from ..reference.trajectories import GROUP as TRAJECTORY
 from ..reference.trajectories import TrajectoryParams
@@ -44,11 +44,18 @@ class ParamSpec:
 
 
 def _ros_default(value, kind: str):
+    """Return a field's default as ROS takes it: a new list for an array (not shared)."""
     if kind == 'double_array':
         return [float(value)] if isinstance(value, (int, float)) else [float(v) for v in value]
     if kind == 'double':
         return float(value)
+    if kind.endswith('_array'):
+        return list(value)
     return value
+
+
+#: the registries a parameter's choices may come from (``param(..., choices_from=)``)
+_REGISTRIES = {'regressors': regressors}
 
 
 def _specs(groups) -> tuple[ParamSpec, ...]:
@@ -64,6 +71,8 @@ def _specs(groups) -> tuple[ParamSpec, ...]:
             if spec is None or getattr(spec, 'internal', False):
                 continue
             default = f.default if f.default is not MISSING else f.default_factory()
+            if spec.choices_from:                   # a registry's names, known here
+                spec = replace(spec, choices=tuple(_REGISTRIES[spec.choices_from]()))
             out.append(ParamSpec(f'{group}.{f.name}' if group else f.name,
                                  _ros_default(default, spec.kind), spec.kind,
                                  spec.describe(), spec.read_only, spec.choices,

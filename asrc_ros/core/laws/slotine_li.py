@@ -23,24 +23,12 @@ eq. (sl proj); with the box holding the true parameters, the projection can only
 -s^T K_D s`` still holds, and the feedforward ``Y theta_hat`` stays bounded for a bounded
 state whatever the excitation or the noise.
 
-Regressors (``slotine_li.regressor``), ``a = q_ddot_r``, ``v = q_dot_r``, ``w = q_dot`` (the
-friction columns use the measured rate, as the plants' friction does), ``sg_i =
-tanh(w_i / coulomb_velocity)``:
+The regressor is the plant's (its module's ``REGRESSOR``, by name: ``slotine_li.regressor``;
+``robot``, the paper's reduced wheeled robot, ``arm2``, ``arm3`` ...); the controller finds it
+in the plants' registry and builds the law with it. ``w = q_dot`` in it: the friction columns
+use the measured rate, as the plants' friction does.
 
-``robot`` (the paper's reduced wheeled robot, eq. (sys w2): C = 0, no gravity, ``M_R``
-constant symmetric), ``theta = [m11, m12, m22, f_v, f_c]`` in the law's units::
-
-    Y = [[a_1, a_2, 0,   w_1, sg_1],
-         [0,   a_1, a_2, w_2, sg_2]]
-
-``arm2`` (the two-link arm of :mod:`asrc_ros.core.plants.arm2`; Spong, Hutchinson, Vidyasagar,
-*Robot Modeling and Control*, ch. 9), ``theta = [th1, th2, th3, k1, k2, f_v1, f_v2, f_c1, f_c2]``
-(``M = [[th1 + 2 th2 c2, th3 + th2 c2], [th3 + th2 c2, th3]]``, ``g = [k1 s1 + k2 s12, k2 s12]``)::
-
-    Y_1 = [a_1, c2 (2 a_1 + a_2) - s2 (w_2 v_1 + (w_1 + w_2) v_2), a_2, s1, s12, w_1, 0, sg_1, 0]
-    Y_2 = [0,   c2 a_1 + s2 w_1 v_1,                            a_1 + a_2, 0, s12, 0, w_2, 0, sg_2]
-
-The equations are one plain function (:func:`_slotine_li_update`) as the other laws'; the
+The equations are one plain function (:func:`slotine_li_update`) as the other laws'; the
 compiled headless loop does not run it (``COMPILED = None``): its runs take the Python loop.
 """
 
@@ -50,52 +38,23 @@ import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from ..plants.arm2 import Arm2
 from ..params.checks import GainMatrix, param, validate_fields
 from ..params.errors import InputError, ParameterError
-from .base import Branch, _check_output, _error_norms, _LawBase, _read_errors, register
+from .base import Branch, Law, check_output, error_norms, read_errors, register
 
-__all__ = ['SlotineLiParams', 'SlotineLiState', 'SlotineLiLaw', 'REGRESSORS', 'regressor']
+__all__ = ['SlotineLiParams', 'SlotineLiState', 'SlotineLiLaw', 'slotine_li_update']
 
-#: regressor name -> the names of its parameters theta, in order
-REGRESSORS: dict[str, tuple[str, ...]] = {
-    'robot': ('m11', 'm12', 'm22', 'f_v', 'f_c'),
-    Arm2.kind: ('th1', 'th2', 'th3', 'k1', 'k2', 'f_v1', 'f_v2', 'f_c1', 'f_c2'),
-}
-_CODE = {name: i for i, name in enumerate(REGRESSORS)}
-#: the most parameters a regressor has (the signals' and the final gains' names)
-_P_MAX = max(map(len, REGRESSORS.values()))
-#: the default box of the projection, eq. (sl proj), wide enough for either plant in its units
+#: the most parameters a regressor may have (the signals' and the final gains' names)
+P_MAX = 32
+#: the default box of the projection, eq. (sl proj), wide enough for the plants in their units
 THETA_BOUND = 1e3
 
 
 # ---------------------------------------------------------------------------------------------
-# the equations, once (plain Python on sequences, as laws._asrc_update)
+# the equations, once (plain Python on sequences, as asrc.asrc_update)
 
-def regressor(code, q, w, v, a, v_c, Y):
-    """Write the regressor ``Y(q, q_dot, q_dot_r, q_ddot_r)`` (rows of ``Y``), see above."""
-    sg1 = math.tanh(w[0] / v_c)
-    sg2 = math.tanh(w[1] / v_c)
-    if code == 0:                                                       # robot
-        Y[0][0], Y[0][1], Y[0][2], Y[0][3], Y[0][4] = a[0], a[1], 0.0, w[0], sg1
-        Y[1][0], Y[1][1], Y[1][2], Y[1][3], Y[1][4] = 0.0, a[0], a[1], w[1], sg2
-        return
-    c2, s2 = math.cos(q[1]), math.sin(q[1])                             # arm2
-    s1, s12 = math.sin(q[0]), math.sin(q[0] + q[1])
-    row = Y[0]
-    row[0] = a[0]
-    row[1] = c2 * (2.0 * a[0] + a[1]) - s2 * (w[1] * v[0] + (w[0] + w[1]) * v[1])
-    row[2], row[3], row[4] = a[1], s1, s12
-    row[5], row[6], row[7], row[8] = w[0], 0.0, sg1, 0.0
-    row = Y[1]
-    row[0] = 0.0
-    row[1] = c2 * a[0] + s2 * w[0] * v[0]
-    row[2], row[3], row[4] = a[0] + a[1], 0.0, s12
-    row[5], row[6], row[7], row[8] = 0.0, w[1], 0.0, sg2
-
-
-def _slotine_li_update(e, e_dot, dt, q, q_dot, qd_ddot, theta_hat, Lambda, K_D, Gamma,
-                       theta_min, theta_max, code, v_c, tau, s, theta_new):
+def slotine_li_update(e, e_dot, dt, q, q_dot, qd_ddot, theta_hat, Lambda, K_D, Gamma,
+                      theta_min, theta_max, regressor, v_c, tau, s, theta_new):
     """
     One Slotine-Li sample: writes ``tau``, ``s`` and the updated, projected ``theta_new``.
 
@@ -115,7 +74,7 @@ def _slotine_li_update(e, e_dot, dt, q, q_dot, qd_ddot, theta_hat, Lambda, K_D, 
         v[i] = q_dot[i] - s[i]                                          # eq. (sl ref)
         a[i] = qd_ddot[i] - acc_d
     Y = [[0.0] * p for _ in range(n)]
-    regressor(code, q, q_dot, v, a, v_c, Y)
+    regressor(q, q_dot, v, a, v_c, Y)                                   # the plant's
     ss = 0.0
     for i in range(n):
         ff = 0.0
@@ -137,7 +96,7 @@ def _slotine_li_update(e, e_dot, dt, q, q_dot, qd_ddot, theta_hat, Lambda, K_D, 
         elif t > theta_max[k]:
             t, clipped = theta_max[k], True
         theta_new[k] = t
-    norm_e, norm_xi = _error_norms(e, e_dot)
+    norm_e, norm_xi = error_norms(e, e_dot)
     return norm_e, norm_xi, math.sqrt(ss), clipped
 
 
@@ -150,11 +109,10 @@ class SlotineLiParams:
 
     Parameters
     ----------
-    regressor : {'robot', 'arm2'}
-        The dynamics' structure ``Y``: the reduced wheeled robot (5 parameters) or the
-        two-link arm (9); see the module docstring.
-    n : int
-        Degrees of freedom (2 for both regressors; set by the controller's joints).
+    regressor : str
+        The dynamics' structure ``Y``: a plant's regressor by name (``robot`` ...).
+    n, n_theta : int
+        Degrees of freedom and the regressor's parameters (set by the controller).
     Lambda, K_D : scalar, diagonal or full matrix
         Positive definite gains of eqs. (sl s) and (sl input).
     Gamma : float or sequence
@@ -166,11 +124,11 @@ class SlotineLiParams:
 
     """
 
-    regressor: str = param('robot', 'string', 'Slotine-Li regressor Y: robot (the reduced '
-                           'wheeled robot, theta = [m11, m12, m22, f_v, f_c]) or arm2 (the '
-                           'two-link arm, theta = [th1, th2, th3, k1, k2, f_v1, f_v2, f_c1, '
-                           'f_c2]).', choices=tuple(REGRESSORS), read_only=True)
+    regressor: str = param('robot', 'string', "Slotine-Li regressor Y: a plant's, by name "
+                           '(robot: the reduced wheeled robot, theta = [m11, m12, m22, f_v, '
+                           'f_c]).', read_only=True, choices_from='regressors')
     n: int = 2
+    n_theta: int = 5
     Lambda: GainMatrix = param(2.0, 'double_array', 'Slotine-Li Lambda of s = e_dot + Lambda '
                                'e, eq. (sl s).', lo=1e-3, hi=1e4, gain_matrix=True, size='n')
     K_D: GainMatrix = param(60.0, 'double_array', 'Slotine-Li K_D of tau = Y theta_hat - K_D '
@@ -193,9 +151,8 @@ class SlotineLiParams:
                                     'columns of Y.', lo=1e-5, hi=10.0, unit='rad/s')
 
     def __post_init__(self) -> None:
-        if self.regressor not in REGRESSORS:
-            raise ParameterError('regressor', self.regressor,
-                                 f'must be one of {list(REGRESSORS)}')
+        if not 1 <= self.n_theta <= P_MAX:
+            raise ParameterError('n_theta', self.n_theta, f'must be in [1, {P_MAX}]')
         validate_fields(self)
         for i, (lo, t0, hi) in enumerate(zip(self.theta_hat_min, self.theta_hat0,
                                              self.theta_hat_max)):
@@ -203,11 +160,6 @@ class SlotineLiParams:
                 raise ParameterError('theta_hat0', list(self.theta_hat0),
                                      f'entry {i} must be in [theta_hat_min, theta_hat_max] = '
                                      f'[{lo:g}, {hi:g}]')
-
-    @property
-    def n_theta(self) -> int:
-        """Number of parameters of the regressor: 5 (robot) or 9 (arm2)."""
-        return len(REGRESSORS[self.regressor])
 
 
 @dataclass
@@ -227,22 +179,28 @@ class SlotineLiState:
 
 
 @register
-class SlotineLiLaw(_LawBase):
+class SlotineLiLaw(Law):
     """Slotine-Li adaptive control, eqs. (sl s) - (sl adapt), projected (sl proj)."""
 
     kind = 'slotine_li'
-    _params_type = SlotineLiParams
-    FIXED = ('n', 'regressor')
-    FINAL_GAINS = tuple(f'theta_hat_{i}' for i in range(_P_MAX))
+    params_type = SlotineLiParams
+    FIXED = ('n', 'n_theta', 'regressor')
+    FINAL_GAINS = tuple(f'theta_hat_{i}' for i in range(P_MAX))
     NEEDS_STATE = True
+    NEEDS_REGRESSOR = True
     SIGNATURE = ('norm_tau_ff',)
     params: SlotineLiParams
 
-    def __init__(self, params: SlotineLiParams | None = None) -> None:
+    def __init__(self, params: SlotineLiParams | None = None, regressor=None) -> None:
         p = params if params is not None else SlotineLiParams()
-        if p.n != 2:
+        if regressor is None:
+            raise ParameterError('slotine_li.regressor', p.regressor, "needs the plant's "
+                                 'regressor (make_law finds it by name)')
+        if (regressor.n, len(regressor.names)) != (p.n, p.n_theta):
             raise ParameterError('slotine_li.regressor', p.regressor,
-                                 f'is a 2-joint regressor; the controller has {p.n} joints')
+                                 f'is a {regressor.n}-joint regressor of {len(regressor.names)} '
+                                 f'parameters; the controller has {p.n} joints')
+        self.regressor = regressor
         super().__init__(p)
 
     def reset(self) -> None:
@@ -272,13 +230,13 @@ class SlotineLiLaw(_LawBase):
         """
         Compute the input of one sample and advance ``theta_hat`` by ``dt``.
 
-        ``e``, ``e_dot``, ``dt`` as :meth:`~asrc_ros.core.laws.base.AsrcLaw.step`; ``q``, ``q_dot``
+        ``e``, ``e_dot``, ``dt`` as :meth:`~asrc_ros.core.laws.asrc.AsrcLaw.step`; ``q``, ``q_dot``
         the measured joint state and ``qd_ddot`` the reference's acceleration, which the
         regressor needs (InputError without them). A refused sample leaves the state as it was.
         """
         p = self.params
         st = self.state
-        e, e_dot = _read_errors(e, e_dot, dt, p.n)
+        e, e_dot = read_errors(e, e_dot, dt, p.n)
         if q is None or q_dot is None or qd_ddot is None:
             raise InputError('slotine_li needs q, q_dot and qd_ddot beside e, e_dot')
         q, q_dot, qd_ddot = ([float(x) for x in v] for v in (q, q_dot, qd_ddot))
@@ -289,11 +247,11 @@ class SlotineLiLaw(_LawBase):
             raise InputError(f'q = {q}, q_dot = {q_dot}, qd_ddot = {qd_ddot}: every entry '
                              'must be finite')
         tau, s, theta = [0.0] * p.n, [0.0] * p.n, [0.0] * p.n_theta
-        norm_e, norm_xi, norm_ff, clipped = _slotine_li_update(
+        norm_e, norm_xi, norm_ff, clipped = slotine_li_update(
             e, e_dot, dt, q, q_dot, qd_ddot, st.theta_hat, p.Lambda, p.K_D, p.Gamma,
-            p.theta_hat_min, p.theta_hat_max, _CODE[p.regressor], p.coulomb_velocity, tau, s,
+            p.theta_hat_min, p.theta_hat_max, self.regressor.fn, p.coulomb_velocity, tau, s,
             theta)
-        _check_output(tau, e, e_dot)
+        check_output(tau, e, e_dot)
         if not all(map(math.isfinite, theta)):
             raise InputError(f'e = {e}, e_dot = {e_dot}: too large, the estimate is not finite')
         st.theta_hat_used, st.theta_hat = st.theta_hat, theta

@@ -179,7 +179,7 @@ def settling_band(controller: dict[str, Any] | None) -> float | None:
     """
     Return the ball the law's filtered error settles into, from the controller's parameters.
 
-    The law's :attr:`~asrc_ros.core.laws.base.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
+    The law's :attr:`~asrc_ros.core.laws.asrc.AsrcLaw.BAND` parameter: ``asrc.varpi`` (ASRC,
     B_varpi, where the gains are held), ``asmc.epsilon`` (ASMC, ``||s|| < epsilon``, where K
     decays); None for a law without a band (PID) or unknown parameters.
     """

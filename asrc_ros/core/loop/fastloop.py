@@ -2,16 +2,16 @@
 The headless closed loop of the wheeled robot, compiled: what ``asrc_run`` and every sweep run.
 
 The loop of :func:`asrc_ros.core.loop.experiment.run`, sample for sample, in one numba kernel: the
-encoders (:func:`~asrc_ros.core.plants.encoders._encoder_read`), the session's regular sample
+encoders (:func:`~asrc_ros.core.plants.encoders.encoder_read`), the session's regular sample
 (:func:`~asrc_ros.core.loop.session._joint_jump`, ``_tracking_errors``, ``_clip_torque``), the law
-(:func:`~asrc_ros.core.laws.base._asrc_update`, ``_asmc_update``, ``_pid_update``), the record
+(:func:`~asrc_ros.core.laws.asrc.asrc_update`, ``asmc_update``, ``pid_update``), the record
 (``session._record_base``, ``_record_session``, ``plant._record_signals``) and the plant's step
-(:func:`~asrc_ros.core.plants.pioneer3._hold`, ``_held_period``). Every one of them is the function
-the Python path calls, compiled (:mod:`asrc_ros.core.kernels.kernel`); this module only schedules
-them and packs each run's parameters into arrays (``I_*``, ``L_*``, ``plant.P_*``). What is not an
-equation is prepared in Python beforehand from the same objects: the session's sample times, the
-reference at those times (the trajectory's own ``sample``), the payload schedule (the plant's own
-``_schedule``).
+(:func:`~asrc_ros.core.plants.pioneer3_model.hold`, ``held_period``). Every one of them is the
+function the Python path calls, compiled (:mod:`asrc_ros.core.kernels.kernel`); this module only
+schedules them and packs each run's parameters into arrays (``I_*``, ``L_*``, ``plant.P_*``). What
+is not an equation is prepared in Python beforehand from the same objects: the session's sample
+times, the reference at those times (the trajectory's own ``sample``), the payload schedule (the
+plant's own ``_schedule``).
 
 It covers the regular run only. Whenever the session would do anything else (re-anchor on a
 joint jump, refuse a sample, a non-finite torque or plant state, encoder history beyond its
@@ -21,10 +21,10 @@ which handles every case. A test compares both paths on both laws and several pr
 The loop is lane-shaped: one call runs several runs side by side (:func:`run_fast_many`, what a
 sweep's chunks use), each in its own lane with its own parameters, and ``asrc_run`` is one lane.
 Side by side, the plant's substeps of :data:`LANES` lanes run at once in the fast forms of
-:func:`~asrc_ros.core.plants.pioneer3._substep` (the friction's saturated branch as a select, the
-heading's half-turn by its series), which the compiler vectorizes; a lane where those do not hold
-in a period, or whose payload changes within it, steps that period through ``_held_period`` as it
-would alone. Every lane's record is the one it records alone, bit for bit (a test runs eleven
+:func:`~asrc_ros.core.plants.pioneer3_model.substep` (the friction's saturated branch as a select,
+the heading's half-turn by its series), which the compiler vectorizes; a lane where those do not
+hold in a period, or whose payload changes within it, steps that period through ``held_period`` as
+it would alone. Every lane's record is the one it records alone, bit for bit (a test runs eleven
 profiles both ways).
 """
 
@@ -34,15 +34,20 @@ import math
 
 import numpy as np
 
-from ..plants.encoders import _encoder_read
+from ..plants.encoders import encoder_read
 from ..kernels.kernel import Kernel
-from ..laws.base import (LAWS, AsmcLaw, AsrcLaw, PidLaw, _asmc_update, _asrc_update, _error_norms,
-                         _filtered_error, _pid_update)
-from ..plants.pioneer3 import (_SERIES_HALF, HELD, P_A_L, P_A_R, P_B, P_CV, P_D, P_FS, P_INV_VE,
-                               P_INV_VS, P_OM_L, P_OM_R, P_PER_RAD, P_R, P_WINDOW, S_END, S_FC,
-                               S_M11, S_M12, S_MASS, S_ON, S_PX, S_SAT, Pioneer3, _held_period,
-                               _hold, _record_signals, _saturated_friction, _substep,
-                               _half_turn_series)
+from ..laws.base import LAWS, error_norms, filtered_error
+from ..laws.asmc import AsmcLaw, asmc_update
+from ..laws.asrc import AsrcLaw, asrc_update
+from ..laws.pid import PidLaw, pid_update
+from ..plants.odometry import SERIES_HALF, half_turn_series
+from ..plants.pioneer3_model import (HELD, P_A_L, P_A_R, P_B, P_CV, P_D, P_FS, P_INV_VE, P_INV_VS,
+                                     P_OM_L, P_OM_R, P_PER_RAD, P_R, P_WINDOW, S_END, S_FC, S_M11,
+                                     S_M12, S_MASS, S_ON, S_PX, S_SAT, held_period,
+                                     hold, record_signals,
+                                     saturated_friction,
+                                     substep)
+from ..plants.pioneer3 import Pioneer3
 from .session import (CONTROLLER_SIGNALS, SESSION_SIGNALS, _clip_torque, _joint_jump,
                       _record_base, _record_session, _tracking_errors)
 
@@ -56,7 +61,7 @@ _LAW_CODE = {kind: cls.COMPILED for kind, cls in LAWS.items() if cls.COMPILED is
 #: runs at once through the plant's vector path (a compile-time constant, so that LLVM can
 #: prove the lanes' rows apart and vectorize the substeps over them; AVX2 takes 4 a step)
 LANES = 8
-#: the rows of the vector path's lane state: the substep's state (_substep's st), its
+#: the rows of the vector path's lane state: the substep's state (substep's st), its
 #: per-lane parameters (prm without h), the period's slowest stage and largest half-turn
 _ST, _PRM, _SLOW, _HALF, _ROWS = 0, 15, 35, 36, 37
 
@@ -106,7 +111,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
     Run ``n`` samples of ``n_lanes`` runs side by side into ``tables``.
 
     Every array has one entry per lane: its encoders' readings so far (``hist_t``, ``hist_c``, as
-    :func:`~asrc_ros.core.plants.encoders._encoder_read` keeps them, updated in place), its state
+    :func:`~asrc_ros.core.plants.encoders.encoder_read` keeps them, updated in place), its state
     at the start (``X_*``), its integers (``I_*``), its controller's parameters (``L_*``: the law's
     state among them), its plant's (``plant.P_*``), its payload schedule from now (``plant.S_*``),
     its reference at the sample times ``t_seq``, the columns its table keeps; ``tables[lane]`` is
@@ -114,10 +119,10 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
     ``h`` are the lanes' common ones. Each lane is the loop of one run, in the order it would run
     alone: its encoders, its session's regular sample, its law, its record, then the plant's step.
     ``vector`` runs the plant's substeps of up to :data:`LANES` lanes at once in the fast forms of
-    :func:`~asrc_ros.core.plants.pioneer3._substep`; a lane where they do not hold in a period (a
-    wheel rate near zero, a sharp turn) or whose payload changes within it steps that period by
-    ``_held_period``, as alone. Writes ``status[lane]``: -1, or the sample where that lane's
-    regular path ends (it stops there).
+    :func:`~asrc_ros.core.plants.pioneer3_model.substep`; a lane where they do not hold in a period
+    (a wheel rate near zero, a sharp turn) or whose payload changes within it steps that period by
+    ``held_period``, as alone. Writes ``status[lane]``: -1, or the sample where that lane's regular
+    path ends (it stops there).
 
     A sample's columns: the controller's base signals, the law's (``I_N_LAW``), the session's, the
     plant's, as :class:`~asrc_ros.core.loop.session.ControlSession` and
@@ -190,7 +195,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
             for i in range(hist_len):
                 hist_t_1[i] = hist_t[ln, i]
                 hist_c_1[2 * i], hist_c_1[2 * i + 1] = hist_c[ln, 2 * i], hist_c[ln, 2 * i + 1]
-            start[ln], count[ln], full = _encoder_read(
+            start[ln], count[ln], full = encoder_read(
                 tp[ln], (q_true[ln, 0], q_true[ln, 1]), prm[ln, P_PER_RAD], prm[ln, P_WINDOW],
                 hist_t_1, hist_c_1, start[ln], count[ln], rates_1, q_1)
             if full:
@@ -202,10 +207,10 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
             rates[ln, 0], rates[ln, 1] = rates_1[0], rates_1[1]
             q_meas[ln, 0], q_meas[ln, 1] = q_1[0], q_1[1]
             c_phi[ln], s_phi[ln] = math.cos(phi[ln]), math.sin(phi[ln])  # the period's too
-            _record_signals(row, c_plant, q_true[ln, 0], q_true[ln, 1], wr[ln], wl[ln], x[ln],
-                            y[ln], phi[ln], prm[ln, P_D], c_phi[ln], s_phi[ln],
-                            sched[ln, S_ON, jj], sched[ln, S_PX, jj], sched[ln, S_MASS, jj],
-                            slip_r[ln], slip_l[ln])
+            record_signals(row, c_plant, q_true[ln, 0], q_true[ln, 1], wr[ln], wl[ln], x[ln],
+                           y[ln], phi[ln], prm[ln, P_D], c_phi[ln], s_phi[ln],
+                           sched[ln, S_ON, jj], sched[ln, S_PX, jj], sched[ln, S_MASS, jj],
+                           slip_r[ln], slip_l[ln])
             # -- the session's regular sample: a joint jump re-anchors (not here)
             q = (q_meas[ln, 0], q_meas[ln, 1])
             q_dot = (rates[ln, 0], rates[ln, 1])
@@ -224,18 +229,18 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
             law = ints[ln, I_LAW]
             if law == 0:
                 gamma_new, rho_hat, norm_e, norm_e_f, norm_xi, e_dot_e, branch, t_e, t_th, \
-                    t_g, clipped = _asrc_update(
+                    t_g, clipped = asrc_update(
                         e, e_dot, T, (theta[ln, 0], theta[ln, 1], theta[ln, 2]), gamma[ln],
                         _matrix2(ctrl, ln, L_G), Om, ctrl[ln, L_VARPI],
                         _triple(ctrl, ln, L_ALPHA), ctrl[ln, L_ALPHA3], ctrl[ln, L_VARSIGMA],
                         ctrl[ln, L_BETA], _triple(ctrl, ln, L_THETA_MAX), ctrl[ln, L_GAMMA_MAX],
                         ints[ln, I_N_THETA], ints[ln, I_XI_POWER], tau_1, e_f_1, theta_1)
             elif law == 1:
-                K_new, norm_s, norm_e, norm_xi, branch, clipped = _asmc_update(
+                K_new, norm_s, norm_e, norm_xi, branch, clipped = asmc_update(
                     e, e_dot, T, K[ln], Om, ctrl[ln, L_K_BAR], ctrl[ln, L_K_MAX],
                     ctrl[ln, L_EPSILON], ctrl[ln, L_BETA], tau_1, e_f_1)
             else:
-                norm_e, norm_xi, clipped = _pid_update(
+                norm_e, norm_xi, clipped = pid_update(
                     e, e_dot, T, (integral[ln, 0], integral[ln, 1]), _pair(ctrl, ln, L_KP),
                     _pair(ctrl, ln, L_KI), _pair(ctrl, ln, L_KD), _pair(ctrl, ln, L_I_CLAMP),
                     ctrl[ln, L_PID_LIMIT], tau_1, integral_1, e_f_1)
@@ -280,7 +285,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
             for i in range(ints[ln, I_N_COLS]):      # the columns the lane's table keeps
                 tables[ln, k, i] = row[cols[ln, i]]
             # -- the plant's step (Pioneer3.step): the command held for one period, in N m
-            u_r[ln], u_l[ln], _, slip_r[ln], slip_l[ln] = _hold(
+            u_r[ln], u_l[ln], _, slip_r[ln], slip_l[ln] = hold(
                 tau_1[0] / ctrl[ln, L_KAPPA], tau_1[1] / ctrl[ln, L_KAPPA], prm, ln)
             gr[ln], gl[ln] = 1.0 - slip_r[ln], 1.0 - slip_l[ln]
         if vector:
@@ -327,7 +332,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
             t0 = tp[ln]
             jj = j[ln]
             if vector and ln < LANES and rows[_SLOW, ln] > sched[ln, S_SAT, jj] \
-                    and rows[_HALF, ln] < _SERIES_HALF \
+                    and rows[_HALF, ln] < SERIES_HALF \
                     and t0 + (n_sub - 1) * h < sched[ln, S_END, jj] - 1e-9:
                 wr[ln], wl[ln] = rows[_ST + 0, ln], rows[_ST + 1, ln]
                 qr, ql = rows[_ST + 2, ln], rows[_ST + 3, ln]
@@ -336,7 +341,7 @@ def _loop(n, n_lanes, vector, T, gap, t_seq, n_sub, h, hist_t, hist_c, init, int
                 while t0 + T >= sched[ln, S_END, jj] - 1e-9:    # a change due at its end
                     jj += 1
             else:
-                wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], jj = _held_period(
+                wr[ln], wl[ln], qr, ql, x[ln], y[ln], phi[ln], jj = held_period(
                     t0, T, n_sub, h, wr[ln], wl[ln], q_true[ln, 0], q_true[ln, 1], x[ln],
                     y[ln], phi[ln], u_r[ln], u_l[ln], gr[ln], gl[ln], prm, sched, ln, jj,
                     False)
@@ -356,9 +361,9 @@ def _vector_period(n_sub, h, lanes):
 
     The lanes as :func:`_loop` loaded them (flat: row ``v`` of lane ``ln`` at ``v * LANES + ln``,
     offsets the compiler knows, so that it vectorizes over the lanes) run
-    :func:`~asrc_ros.core.plants.pioneer3._substep` in its fast forms; the caller takes a lane's
-    result only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
-    ``lanes[_HALF]`` below ``_SERIES_HALF``). Compiled on its own, with one array in (each array a
+    :func:`~asrc_ros.core.plants.pioneer3_model.substep` in its fast forms; the caller takes a
+    lane's result only where those held throughout (``lanes[_SLOW]`` above the saturation speed,
+    ``lanes[_HALF]`` below ``SERIES_HALF``). Compiled on its own, with one array in (each array a
     call passes counts a reference).
     """
     for _ in range(n_sub):
@@ -375,7 +380,7 @@ def _vector_period(n_sub, h, lanes):
                    lanes[27 * LANES + ln], lanes[28 * LANES + ln], lanes[29 * LANES + ln],
                    lanes[30 * LANES + ln], lanes[31 * LANES + ln], lanes[32 * LANES + ln],
                    lanes[33 * LANES + ln], lanes[34 * LANES + ln])
-            st, slowest, half = _substep(st, prm, _saturated_friction, _half_turn_series)
+            st, slowest, half = substep(st, prm, saturated_friction, half_turn_series)
             (lanes[0 * LANES + ln], lanes[1 * LANES + ln], lanes[2 * LANES + ln],
              lanes[3 * LANES + ln], lanes[4 * LANES + ln], lanes[5 * LANES + ln],
              lanes[6 * LANES + ln], lanes[7 * LANES + ln], lanes[8 * LANES + ln],
@@ -386,9 +391,9 @@ def _vector_period(n_sub, h, lanes):
 
 
 #: the compiled loop (plain Python without numba: correct, slow; the caller does not use it)
-LOOP = Kernel(_loop, helpers=(*HELD.helpers, _held_period, _hold, _record_signals,
-                              _encoder_read, _filtered_error, _error_norms, _asrc_update,
-                              _asmc_update, _pid_update, _joint_jump, _tracking_errors,
+LOOP = Kernel(_loop, helpers=(*HELD.helpers, held_period, hold, record_signals,
+                              encoder_read, filtered_error, error_norms, asrc_update,
+                              asmc_update, pid_update, _joint_jump, _tracking_errors,
                               _clip_torque, _record_base, _record_session, _pair, _triple,
                               _matrix2, _vector_period),
               outline=(*HELD.outline, _vector_period))     # 31 arguments; vectorized

@@ -59,10 +59,10 @@ from typing import NamedTuple, Sequence
 from ..params.checks import from_values, joint_names, param, validate_fields
 from ..params.errors import AsrcError, ParameterError
 from ...contract import stamp_label, stamp_ns
-from ..laws.base import (COMMAND_UNITS_PER_NM, DEFAULT_LAW, LAW_PARAMS, LAWS, TORQUE_LIMIT_NM,
-                         Law, make_law_from_params)
+from ..params.paper import COMMAND_UNITS_PER_NM, TORQUE_LIMIT_NM
+from ..laws.base import DEFAULT_LAW, LAW_PARAMS, LAWS, Law, make_law_from_params
 from .monitor import DiagnosticsParams, PreviewParams
-from ..plants.pioneer3 import PlantParams
+from ..params.paper import CM_OFFSET, TRACK_WIDTH, WHEEL_JOINTS, WHEEL_RADIUS
 from ..reference.references import (CmdVelParams, JointTrajectoryReference, Reference,
                                     VelocityReference, quintic, wheel_rates)
 from ..reference.trajectories import (WHEEL_TRAJECTORIES, TrajectoryParams, check_joints,
@@ -178,13 +178,13 @@ class SessionParams:
         'all, or one per joint in joints order); beyond it the command is clipped and '
         'counted.', lo=1e-3,
         hi=1e4, unit='N m')
-    wheel_radius: float = param(PlantParams.wheel_radius, 'double', 'Wheel radius (cmd_vel to '
+    wheel_radius: float = param(WHEEL_RADIUS, 'double', 'Wheel radius (cmd_vel to '
                                 "wheel rates, the lawn mower's turns; diff_drive_controller's "
                                 "name).", lo=0.01, hi=1.0, unit='m', read_only=True)
-    wheel_separation: float = param(PlantParams.track_width, 'double', 'Distance between the '
+    wheel_separation: float = param(TRACK_WIDTH, 'double', 'Distance between the '
                                     "wheels (the paper's b).", lo=0.05, hi=5.0, unit='m',
                                     read_only=True)
-    cm_offset: float = param(PlantParams.cm_offset, 'double', "The reference point (x_c, y_c) "
+    cm_offset: float = param(CM_OFFSET, 'double', "The reference point (x_c, y_c) "
                              "ahead of the axle where E_p is measured (the paper's d; the "
                              "plant's cm_offset).", lo=-1.0, hi=1.0, unit='m', read_only=True)
     sensor_timeout: float = param(0.1, 'double', 'No valid JointState for this long -> zero '
@@ -196,16 +196,16 @@ class SessionParams:
     max_joint_jump: float = param(0.5, 'double', 'A joint angle that moves this much more than '
                                   'its rates explain is a restarted source: re-anchor.',
                                   lo=1e-3, hi=1e3, unit='rad')
-    joints: tuple[str, ...] = param(PlantParams.joints, 'string_array',
+    joints: tuple[str, ...] = param(WHEEL_JOINTS, 'string_array',
                                     'The controlled joints, read from JointState by name, in '
                                     "the order of the command's entries (an effort "
                                     "controller's joints).", read_only=True)
     right_wheel_names: tuple[str, ...] = param(
-        PlantParams.joints[:1], 'string_array', "Differential drive: the right wheel's joint "
+        WHEEL_JOINTS[:1], 'string_array', "Differential drive: the right wheel's joint "
         "(diff_drive_controller's name). When joints are the two wheels, in either order, the "
         'sides decide cmd_vel, the wheel trajectories and the signals r, l.', read_only=True)
     left_wheel_names: tuple[str, ...] = param(
-        PlantParams.joints[1:], 'string_array', "Differential drive: the left wheel's joint.",
+        WHEEL_JOINTS[1:], 'string_array', "Differential drive: the left wheel's joint.",
         read_only=True)
     joint_labels: tuple[str, ...] = param(('r', 'l'), 'string_array', 'The suffixes of their '
                                           'signals in ~/state (q_r, tau_l ...): right, left '
@@ -289,6 +289,27 @@ class SessionParams:
         return tuple(self.torque_limit[self.joints.index(j)] for j in self.law_joints)
 
 
+def _regressor_size(kind: str, p_cls: type, values: dict) -> dict:
+    """Return the parameters a law built with a plant's regressor gets: its size, checked."""
+    if not LAWS[kind].NEEDS_REGRESSOR:
+        return {}
+    from ..plants.base import regressors
+    name = values.get(f'{kind}.regressor', p_cls.regressor)
+    known = regressors()
+    if name not in known:
+        raise ParameterError(f'{kind}.regressor', name, f'must be one of {sorted(known)}')
+    return {'n_theta': len(known[name].names)}
+
+
+def _law(config: 'ControllerConfig') -> Law:
+    """Return the law in use of ``config``, with its plant's regressor if it takes one."""
+    cls = LAWS[config.kind]
+    if cls.NEEDS_REGRESSOR:
+        from ..plants.base import regressors
+        return cls(config.law_params, regressor=regressors()[config.law_params.regressor])
+    return make_law_from_params(config.kind, config.law_params)
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     """
@@ -318,7 +339,8 @@ class ControllerConfig:
         limit = min(session.limits) * session.command_units_per_nm
         laws = {kind: from_values(p_cls, values, kind, n=n,
                                   **({'torque_limit': limit}
-                                     if LAWS[kind].NEEDS_TORQUE_LIMIT else {}))
+                                     if LAWS[kind].NEEDS_TORQUE_LIMIT else {}),
+                                  **_regressor_size(kind, p_cls, values))
                 for kind, p_cls in LAW_PARAMS.items()}
         config = cls(session, trajectory, CmdVelParams.from_values(values), laws,
                      DiagnosticsParams.from_values(values), PreviewParams.from_values(values))
@@ -357,7 +379,7 @@ class Controller:
         self.config = config
         self.period = config.session.period
         self._scale(config)
-        self.law: Law = make_law_from_params(config.kind, config.law_params)
+        self.law: Law = _law(config)
         self.reference = Reference(self._trajectory(config))
         self.saturated = False
         base = base_signals(config.session.joint_labels)

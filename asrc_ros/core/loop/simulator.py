@@ -48,7 +48,7 @@ from ...contract import WAITING_SAID
 from ..params.checks import from_values, param, validate_fields
 from ..params.errors import ParameterError
 from ..plants.base import DEFAULT_PLANT, PLANTS, Plant, make_plant
-from ..plants.pioneer3 import PlantFault
+from ..plants.base import PlantFault
 
 __all__ = ['SimulatorSession', 'SimulatorConfig', 'SimulatorNodeParams', 'Report', 'Event',
            'Sample', 'Stamp', 'LOCKSTEP_RESEND', 'WAITING_SAID']

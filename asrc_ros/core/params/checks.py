@@ -179,6 +179,9 @@ class Spec:
     gain_matrix: bool = False
     #: the ROS parameter is declared but the field is not (n is set by the node's joints)
     internal: bool = False
+    #: a registry whose names are the choices (``'regressors'``: the plants'), known only
+    #: where the parameter table is made (its law cannot import the plants)
+    choices_from: str = ''
 
     def describe(self) -> str:
         """Describe the parameter with its unit and constraint (``ros2 param describe``)."""

@@ -36,11 +36,12 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from ..params.checks import from_values, joint_names, param, payload_schedule, validate_fields
-from .encoders import EncodedJoints, Encoders
 from ..params.errors import InputError, ParameterError
-from .pioneer3 import PlantFault
+from .base import Plant, PlantFault, Regressor, register
+from .encoders import EncodedJoints, Encoders
+from .urdf import document, planar_arm
 
-__all__ = ['Arm2Params', 'Arm2', 'inertia_parameters']
+__all__ = ['Arm2Params', 'Arm2', 'inertia_parameters', 'tip_of', 'arm2_regressor', 'REGRESSOR']
 
 G0 = 9.81
 
@@ -141,14 +142,48 @@ def tip_of(link_lengths: Sequence[float], q: Sequence[float]) -> tuple[float, fl
             -l1 * math.cos(q1) - l2 * math.cos(q1 + q2))
 
 
-class Arm2(EncodedJoints):
+def arm2_regressor(q, w, v, a, v_c, Y):
+    """
+    Write the arm's regressor ``Y`` (rows of ``Y``): its dynamics linear in ``theta``.
+
+    ``theta = [th1, th2, th3, k1, k2, f_v1, f_v2, f_c1, f_c2]`` (:func:`inertia_parameters`'
+    and the friction's; Spong, Hutchinson, Vidyasagar, *Robot Modeling and Control*, ch. 9),
+    ``sg_i = tanh(w_i / v_c)``::
+
+        Y_1 = [a_1, c2 (2 a_1 + a_2) - s2 (w_2 v_1 + (w_1 + w_2) v_2), a_2, s1, s12, w_1, 0,
+               sg_1, 0]
+        Y_2 = [0, c2 a_1 + s2 w_1 v_1, a_1 + a_2, 0, s12, 0, w_2, 0, sg_2]
+    """
+    sg1 = math.tanh(w[0] / v_c)
+    sg2 = math.tanh(w[1] / v_c)
+    c2, s2 = math.cos(q[1]), math.sin(q[1])
+    s1, s12 = math.sin(q[0]), math.sin(q[0] + q[1])
+    row = Y[0]
+    row[0] = a[0]
+    row[1] = c2 * (2.0 * a[0] + a[1]) - s2 * (w[1] * v[0] + (w[0] + w[1]) * v[1])
+    row[2], row[3], row[4] = a[1], s1, s12
+    row[5], row[6], row[7], row[8] = w[0], 0.0, sg1, 0.0
+    row = Y[1]
+    row[0] = 0.0
+    row[1] = c2 * a[0] + s2 * w[0] * v[0]
+    row[2], row[3], row[4] = a[0] + a[1], 0.0, s12
+    row[5], row[6], row[7], row[8] = 0.0, w[1], 0.0, sg2
+
+
+#: the arm's regressor (``slotine_li.regressor: arm2``)
+REGRESSOR = Regressor('arm2', ('th1', 'th2', 'th3', 'k1', 'k2', 'f_v1', 'f_v2', 'f_c1', 'f_c2'),
+                      2, arm2_regressor)
+
+
+@register
+class Arm2(EncodedJoints, Plant):
     """The simulated arm: dynamics, payload schedule, encoders, motor limits (see above)."""
 
     kind = 'arm2'
-    MOBILE = False
+    params_type = Arm2Params
     LEGACY_NAMES = False             # no flat names of asrc_ros 0.1
-    METRIC = 'rms_e_rad'             # the joint-error norm ||e||
     labels = ('1', '2')
+    REGRESSOR = REGRESSOR
     #: the plant's own signals, recorded beside the controller's
     SIGNALS = ('q_true_1', 'q_true_2', 'q_dot_true_1', 'q_dot_true_2', 'x_tip', 'y_tip',
                'payload_on', 'payload_mass')
@@ -156,6 +191,13 @@ class Arm2(EncodedJoints):
     def __init__(self, params: Arm2Params | None = None) -> None:
         self.params = params if params is not None else Arm2Params()
         self.reset()
+
+    @classmethod
+    def urdf(cls, params: Arm2Params, mujoco: bool = False) -> str:
+        """Return the arm's URDF: ``link_1``, ``link_2``, ``tip`` (:func:`arm2_mjcf`'s)."""
+        return document(planar_arm(cls.kind, params.joints, params.link_lengths,
+                                   params.link_masses, params.com_distances,
+                                   params.link_inertias), mujoco)
 
     @property
     def joints(self) -> tuple[str, ...]:

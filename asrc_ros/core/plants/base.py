@@ -1,92 +1,169 @@
 """
-The plants: what every simulated Euler-Lagrange system offers the loop, and where they are.
+The plants' family: the public base :class:`Plant`, the registry, what a plant supplies.
 
-A :class:`Plant` is as small as python-control's systems: degrees of freedom and joint names,
-``measure()`` (what its encoders read), ``step(tau, dt)`` (the command held for ``dt``), its
-own signals by name, its parameters as a validated dataclass. The headless loop, the
-simulator node, the recorder and the analysis use only this, so a new plant adds columns to
-the records without touching them.
+A plant is one module of this package (``pioneer3.py``, ``arm2.py``, ``arm3.py``,
+``pioneer3_mujoco.py`` ...): a frozen parameter dataclass (fields declared with
+:func:`asrc_ros.core.params.checks.param`, its group the plant's ``kind``) and a subclass of
+:class:`Plant` decorated with :func:`register`. Every module of this package is imported with
+the registry, so a new plant is its module alone: the simulator's ``plant`` choices, its
+parameter groups, the headless loop, the recorder, the analysis and the sweeps ask the plant
+(:data:`PLANTS`), never its name.
 
-- ``pioneer3``: the paper's wheeled robot, :class:`asrc_ros.core.plants.pioneer3.Pioneer3` (C = 0).
-- ``arm2``: a planar two-link arm, :class:`asrc_ros.core.plants.arm2.Arm2` (C != 0, gravity).
-- ``pioneer3_mujoco``, ``arm2_mujoco``: the same two in MuJoCo (contact physics; the wheels in
-  frictional contact with a floor), :mod:`asrc_ros.core.plants.mujoco`; ``mujoco`` is
-  imported when one is built, not before.
+The contract of a :class:`Plant`, which no other module reaches past, as python-control's
+systems are small:
 
-A plant describes itself: ``MOBILE`` (a mobile base, :class:`MobileBase`: odometry, ground
-truth and the paper's E_p) and ``METRIC`` (the tracking metric of its runs), so the nodes,
-the analysis and the sweeps ask the plant, never its name or type.
+- ``kind``, ``params_type``: its name (the simulator's ``plant`` value and the parameter
+  group) and its parameters' dataclass; ``joints`` (from its parameters), ``labels`` (the
+  suffixes of its per-joint signals);
+- ``measure()``: what its encoders read, ``(q, q_dot)``; ``step(tau, dt)``: the command [N m]
+  held for ``dt`` (:class:`~asrc_ros.core.params.errors.InputError` for a bad one, nothing
+  changed; :class:`PlantFault` for a state that would not be finite, the plant recovered);
+  ``t``, ``saturated``, ``tau_applied``; ``reset()``, ``set_params(params)``, ``payload()``;
+  ``start_at(t, q, w, ...)``: restart as a model of the plant measured at ``t`` (what a
+  prediction runs);
+- ``SIGNALS`` and ``signals()``: its own signals by name, recorded beside the controller's;
+- ``MOBILE`` (:class:`MobileBase`: odometry, ground truth and the paper's ``E_p``) and
+  ``METRIC``, the tracking metric of its runs;
+- ``REGRESSOR``: its dynamics as linear in its parameters (:class:`Regressor`; None: none),
+  which an adaptive law such as Slotine-Li's is built with;
+- ``SIGNATURE``: signals only it records (a record without parameters names it by them);
+- ``urdf(params)``: its URDF (the simulator's ``robot_description``); ``mjcf(params)``: its
+  MJCF, where it has one (a MuJoCo plant's, or an analytic plant's twin's).
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, NamedTuple, Sequence
 
-from .arm2 import Arm2, Arm2Params
-from ..params.errors import ParameterError
-from .mujoco import Arm2Mujoco, Arm2MujocoParams, Pioneer3Mujoco, Pioneer3MujocoParams
+from ..params.errors import AsrcError, ParameterError
 from .odometry import Pose
-from .pioneer3 import Pioneer3, PlantParams
 
-__all__ = ['Plant', 'MobileBase', 'PLANTS', 'plant_params', 'make_plant', 'plant_kind',
-           'plant_class', 'is_mobile']
+__all__ = ['Plant', 'MobileBase', 'PlantFault', 'Regressor', 'PLANTS', 'DEFAULT_PLANT',
+           'register', 'plant_params', 'make_plant', 'plant_kind', 'plant_class', 'is_mobile',
+           'regressors', 'plant_of_signals', 'robot_urdf']
 
 
-@runtime_checkable
-class Plant(Protocol):
-    """A simulated plant, as the loop drives it."""
+class PlantFault(AsrcError):
+    """
+    A step left the plant in a state that is not finite.
 
-    kind: str
-    MOBILE: bool                     # a mobile base (MobileBase): odometry, truth, E_p
-    METRIC: str                      # the tracking metric of its runs ('rms_ep_m' ...)
-    labels: tuple[str, ...]          # the suffixes of its per-joint signals ('r', 'l')
-    SIGNALS: tuple[str, ...]         # the names of signals()
+    The plant has already recovered when this is raised: it is back at its state before the
+    step with its joints stopped, and its ``faults`` counts the event.
+    """
+
+
+class Regressor(NamedTuple):
+    """
+    A plant's dynamics as linear in its parameters: ``Y(q, q_dot, v, a) theta``.
+
+    ``fn(q, w, v, a, v_c, Y)`` writes the ``n`` rows of ``Y`` (``w = q_dot``, the friction
+    columns' rate, ``tanh(w / v_c)`` their Coulomb terms) with ``Y theta = M(q) a + C(q, w) v +
+    g(q) + f``; ``names`` are the parameters ``theta``, in order; a plain function of floats, as
+    the laws' equations (an adaptive law such as Slotine-Li's is built with it).
+    """
+
+    name: str
+    names: tuple[str, ...]
+    n: int
+    fn: Callable
+
+
+class Plant:
+    """A simulated plant, as the loop drives it (see the module docstring)."""
+
+    kind = ''
+    params_type: type = object
+    MOBILE = False
+    METRIC = 'rms_e_rad'
+    labels: tuple[str, ...] = ()
+    SIGNALS: tuple[str, ...] = ()
+    REGRESSOR: Regressor | None = None
+    SIGNATURE: tuple[str, ...] = ()
     params: Any
     t: float
-    saturated: bool                  # the last step's command was beyond the motors' limit
-    tau_applied: list[float]         # the torques the last step applied [N m]
+    saturated: bool
+    tau_applied: list[float]
 
     @property
-    def joints(self) -> tuple[str, ...]: ...
+    def joints(self) -> tuple[str, ...]:
+        """The JointState names of its joints."""
+        return tuple(self.params.joints)
 
-    def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]: ...
+    def measure(self) -> tuple[tuple[float, ...], tuple[float, ...]]:  # pragma: no cover
+        raise NotImplementedError
 
-    def step(self, tau: Sequence[float], dt: float) -> None: ...
+    def step(self, tau: Sequence[float], dt: float) -> None:  # pragma: no cover
+        raise NotImplementedError
 
-    def signals(self) -> list[float]: ...
+    def signals(self) -> list[float]:  # pragma: no cover
+        raise NotImplementedError
 
-    def payload(self) -> tuple[bool, float, float]: ...
+    def payload(self) -> tuple[bool, float, float]:  # pragma: no cover
+        raise NotImplementedError
 
-    def reset(self) -> None: ...
+    def reset(self) -> None:  # pragma: no cover
+        raise NotImplementedError
 
-    def set_params(self, params) -> None: ...
+    def set_params(self, params) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    @classmethod
+    def urdf(cls, params, mujoco: bool = False) -> str:
+        """Return the plant's URDF for ``params`` ('' : none; ``mujoco``: MuJoCo's hints)."""
+        return ''
+
+    @classmethod
+    def mjcf(cls, params) -> str:
+        """Return the plant's MJCF for ``params`` ('' : none, its MuJoCo twin has one)."""
+        return ''
 
 
-@runtime_checkable
-class MobileBase(Plant, Protocol):
+class MobileBase(Plant):
     """
     A differential-drive base (``MOBILE``): what odometry, ground truth and E_p read.
 
     Its parameters have ``wheel_radius``, ``track_width`` and ``cm_offset`` too (the metrics
-    read them from the parameters alone, as a recorded run has no plant).
+    read them from the parameters alone, as a recorded run has no plant); ``pose`` is the
+    ground truth of the reference point ``cm_offset`` ahead of the axle, ``w`` the true wheel
+    rates.
     """
 
-    wheel_radius: float              # r_w [m]
-    track_width: float               # b [m]
-    cm_offset: float                 # d [m], the reference point ahead of the axle
-    w: list[float]                   # true wheel rates [rad/s]
+    MOBILE = True
+    METRIC = 'rms_ep_m'
+    w: list[float]
+
+    wheel_radius = property(lambda self: self.params.wheel_radius, doc='r_w [m].')
+    track_width = property(lambda self: self.params.track_width, doc='b [m].')
+    cm_offset = property(lambda self: self.params.cm_offset, doc='d [m], bare robot.')
 
     @property
-    def pose(self) -> Pose: ...      # ground truth of the reference point
+    def pose(self) -> Pose:  # pragma: no cover
+        raise NotImplementedError
 
 
-#: kind -> (its parameter dataclass, its class)
-PLANTS: dict[str, tuple[type, type]] = {
-    cls.kind: (p_cls, cls) for p_cls, cls in ((PlantParams, Pioneer3), (Arm2Params, Arm2),
-                                              (Pioneer3MujocoParams, Pioneer3Mujoco),
-                                              (Arm2MujocoParams, Arm2Mujoco))}
+#: kind -> (its parameter dataclass, its class): the default first, then by module
+PLANTS: dict[str, tuple[type, type]] = {}
 #: the plant a simulator without a ``plant`` parameter simulates: the paper's robot
-DEFAULT_PLANT = Pioneer3.kind
+DEFAULT_PLANT = 'pioneer3'
+
+
+def register(cls: type) -> type:
+    """Add the plant class ``cls`` to :data:`PLANTS` under its ``kind`` (a class decorator).
+
+    The kind is its parameter group: a lower-case name of letters, digits and _.
+    """
+    import re
+    if not re.fullmatch(r'[a-z][a-z0-9_]*', cls.kind) or \
+            (cls.kind in PLANTS and PLANTS[cls.kind][1] is not cls):
+        raise ValueError(f'plant {cls.__name__}: kind {cls.kind!r} is not a group name or '
+                         'taken')
+    PLANTS[cls.kind] = (cls.params_type, cls)
+    # one order whatever imports first: the default, then by module and kind
+    order = sorted(PLANTS.items(), key=lambda kv: (kv[0] != DEFAULT_PLANT,
+                                                   kv[1][1].__module__, kv[0]))
+    PLANTS.clear()
+    PLANTS.update(order)
+    return cls
 
 
 def plant_kind(values: dict) -> str:
@@ -122,3 +199,29 @@ def is_mobile(params) -> bool:
     """Whether the plant of parameters ``params`` is a mobile base (``MOBILE``; None: no)."""
     cls = next((cls for p_cls, cls in PLANTS.values() if type(params) is p_cls), None)
     return cls is not None and cls.MOBILE
+
+
+def robot_urdf(params, mujoco: bool = False) -> str:
+    """Return the URDF of the plant of validated parameters ``params`` (its class's ``urdf``).
+
+    ``mujoco``: with MuJoCo's compiler hints, for ``mujoco.MjModel.from_xml_string``.
+    """
+    return plant_class(params).urdf(params, mujoco)
+
+
+def regressors() -> dict[str, Regressor]:
+    """Return every plant's regressor by its name (a plant's class ``REGRESSOR``)."""
+    out: dict[str, Regressor] = {}
+    for _, cls in PLANTS.values():
+        if cls.REGRESSOR is not None:
+            out.setdefault(cls.REGRESSOR.name, cls.REGRESSOR)
+    return out
+
+
+def plant_of_signals(names) -> str:
+    """Return the plant whose :attr:`Plant.SIGNATURE` ``names`` hold ('' : none)."""
+    have = set(names)
+    for kind, (_, cls) in PLANTS.items():
+        if cls.SIGNATURE and have.issuperset(cls.SIGNATURE):
+            return kind
+    return ''

@@ -17,7 +17,7 @@ from typing import Sequence
 __all__ = ['Encoders', 'EncodedJoints']
 
 
-def _encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_out):
+def encoder_read(t, q, per_rad, window, hist_t, hist_c, start, count, rates, q_out):
     """
     One reading at ``t`` of true angles ``q``: writes the angles ``q_out`` and ``rates``.
 
@@ -95,7 +95,7 @@ class Encoders:
         """Report the encoders' angles and rates at time ``t`` for the true angles ``q``."""
         out = [0.0] * self.n
         while True:
-            self._start, self._count, full = _encoder_read(
+            self._start, self._count, full = encoder_read(
                 t, q, self.per_rad, self.window, self._hist_t, self._hist_c, self._start,
                 self._count, self._rates, out)
             if not full:

@@ -14,7 +14,7 @@ The ``d`` terms integrate in closed form (``-d phi_dot sin phi = d/dt (d cos phi
 point is the axle midpoint plus ``d (cos phi, sin phi)``; the midpoint moves on an arc for each
 wheel increment, its heading's ``(cos, sin)`` turned along by the half-turn (no sine or
 cosine a sample). The online (:class:`Odometry`) and the batch (:func:`integrate`) forms are
-one exact-arc update, ``_arc_step``.
+one exact-arc update, ``arc_step``.
 """
 
 from __future__ import annotations
@@ -41,20 +41,20 @@ class Pose(NamedTuple):
 _S1, _S2, _S3 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0
 _C1, _C2, _C3 = 0.5, 1.0 / 24.0, 1.0 / 720.0
 #: the half-turns within which the series hold (to 1e-18)
-_SERIES_HALF = 0.02
+SERIES_HALF = 0.02
 
 
-def _half_turn_series(half: float) -> tuple[float, float, float]:
+def half_turn_series(half: float) -> tuple[float, float, float]:
     """Return ``(cos, sin, sin(x) / x)`` of ``half`` by their series (1e-18 within 0.02)."""
     hh = half * half
     sinc = 1.0 - hh * (_S1 - hh * (_S2 - hh * _S3))
     return 1.0 - hh * (_C1 - hh * (_C2 - hh * _C3)), half * sinc, sinc
 
 
-def _half_turn(half: float) -> tuple[float, float, float]:
+def half_turn(half: float) -> tuple[float, float, float]:
     """Return ``(cos, sin, sin(x) / x)`` of ``half``: the series within 0.02, libm's beyond."""
-    if -_SERIES_HALF < half < _SERIES_HALF:
-        return _half_turn_series(half)
+    if -SERIES_HALF < half < SERIES_HALF:
+        return half_turn_series(half)
     c_half, s_half = math.cos(half), math.sin(half)
     return c_half, s_half, s_half / half
 
@@ -97,7 +97,7 @@ class Odometry:
 
     def update(self, dq_r: float, dq_l: float) -> Pose:
         """Advance by wheel increments ``dq_r``, ``dq_l`` [rad]; return the new pose."""
-        self.x, self.y, self.phi, self.c, self.s = _arc_step(
+        self.x, self.y, self.phi, self.c, self.s = arc_step(
             self.x, self.y, self.phi, self.c, self.s, dq_r, dq_l, self.r, self.b)
         return self.pose
 
@@ -107,20 +107,20 @@ class Odometry:
         return Pose(self.x + self.d * self.c, self.y + self.d * self.s, self.phi)
 
 
-def _arc_step(x: float, y: float, phi: float, c: float, s: float, dq_r: float, dq_l: float,
-              r: float, b: float) -> tuple[float, float, float, float, float]:
+def arc_step(x: float, y: float, phi: float, c: float, s: float, dq_r: float, dq_l: float,
+             r: float, b: float) -> tuple[float, float, float, float, float]:
     """
     Return the axle midpoint's pose after wheel increments ``dq_r, dq_l``: an exact arc.
 
     ``(c, s)`` is the heading's ``(cos phi, sin phi)``, carried along: turned by the half-turn
     to the arc's middle (the chord's direction) and again to its end, by the half-turn's
-    series within :data:`_SERIES_HALF` (exact to 1e-18) and the C library's beyond, as the
+    series within :data:`SERIES_HALF` (exact to 1e-18) and the C library's beyond, as the
     plant's ground truth turns it. Returns ``(x, y, phi, c, s)``; the heading ``phi`` is the
     sum of the turns, and ``(c, s)`` stays on it to rounding (1.7e-13 after 200,000 steps).
     """
     ds = 0.5 * r * (dq_r + dq_l)
     dphi = r * (dq_r - dq_l) / b                              # eq. (S): phi_dot
-    c_half, s_half, sinc = _half_turn(0.5 * dphi)
+    c_half, s_half, sinc = half_turn(0.5 * dphi)
     chord = ds * sinc
     c_mid, s_mid = c * c_half - s * s_half, s * c_half + c * s_half
     return x + chord * c_mid, y + chord * s_mid, phi + dphi, \
@@ -133,7 +133,7 @@ def _poses(q_r, q_l, start_r: float, start_l: float, r: float, b: float, d: floa
     prev_r, prev_l = start_r, start_l
     c, s = math.cos(phi), math.sin(phi)
     for k in range(len(q_r)):
-        x, y, phi, c, s = _arc_step(x, y, phi, c, s, q_r[k] - prev_r, q_l[k] - prev_l, r, b)
+        x, y, phi, c, s = arc_step(x, y, phi, c, s, q_r[k] - prev_r, q_l[k] - prev_l, r, b)
         prev_r, prev_l = q_r[k], q_l[k]
         out[k, 0] = x + d * c
         out[k, 1] = y + d * s
@@ -141,7 +141,7 @@ def _poses(q_r, q_l, start_r: float, start_l: float, r: float, b: float, d: floa
 
 
 #: the poses along a run, compiled with numba when it is there
-POSES = Kernel(_poses, helpers=(_half_turn_series, _half_turn, _arc_step),
+POSES = Kernel(_poses, helpers=(half_turn_series, half_turn, arc_step),
                warm=(np.zeros(1), np.zeros(1)) + (1.0,) * 8 + (np.zeros((1, 3)),))
 
 
@@ -163,12 +163,12 @@ def _ep_series(qd_r, qd_l, q_r, q_l, x_truth, y_truth, r: float, b: float, d: fl
     des_r, des_l, enc_r, enc_l = 0.0, 0.0, 0.0, 0.0       # the wheels at 0 at the start
     rate_r, rate_l = qd_r[0], qd_l[0]       # the rates' pose: from q^d(t0), no move at k = 0
     for k in range(len(q_r)):
-        xd, yd, pd, cd, sd = _arc_step(xd, yd, pd, cd, sd, qd_r[k] - des_r, qd_l[k] - des_l,
-                                       r, b)
-        xr, yr, pr, cr, sr = _arc_step(xr, yr, pr, cr, sr, qd_r[k] - rate_r,
-                                       qd_l[k] - rate_l, r, b)
-        xe, ye, pe, ce, se = _arc_step(xe, ye, pe, ce, se, q_r[k] - enc_r, q_l[k] - enc_l, r,
-                                       b)
+        xd, yd, pd, cd, sd = arc_step(xd, yd, pd, cd, sd, qd_r[k] - des_r, qd_l[k] - des_l,
+                                      r, b)
+        xr, yr, pr, cr, sr = arc_step(xr, yr, pr, cr, sr, qd_r[k] - rate_r,
+                                      qd_l[k] - rate_l, r, b)
+        xe, ye, pe, ce, se = arc_step(xe, ye, pe, ce, se, q_r[k] - enc_r, q_l[k] - enc_l, r,
+                                      b)
         des_r = rate_r = qd_r[k]
         des_l = rate_l = qd_l[k]
         enc_r, enc_l = q_r[k], q_l[k]
@@ -184,7 +184,7 @@ def _ep_series(qd_r, qd_l, q_r, q_l, x_truth, y_truth, r: float, b: float, d: fl
 #: the metrics' series of a run in one compiled pass (three odometries and their distances:
 #: 0.6 ms a 60 s run as three :func:`integrate` calls and numpy; 0.4 ms with the heading's
 #: sin and cos from the C library each sample)
-EP_SERIES = Kernel(_ep_series, helpers=(_half_turn_series, _half_turn, _arc_step),
+EP_SERIES = Kernel(_ep_series, helpers=(half_turn_series, half_turn, arc_step),
                    warm=(np.zeros(1),) * 6 + (1.0,) * 3 + (np.zeros((9, 1)),))
 
 

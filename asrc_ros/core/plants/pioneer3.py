@@ -46,123 +46,48 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from ..params.checks import from_values, joint_names, param, payload_schedule, validate_fields
+from ..params.checks import from_values, param
 from .encoders import Encoders
-from ..params.errors import AsrcError, InputError, ParameterError
-from ..kernels.kernel import Kernel
-from .odometry import _SERIES_HALF, Pose, _half_turn, _half_turn_series  # noqa: F401
+from ..params.errors import InputError, ParameterError
+from .base import MobileBase, PlantFault, Regressor, register
+from .odometry import Pose
+from .pioneer3_body import Pioneer3Body, body_urdf
+from .pioneer3_model import (HELD, N_PLANT, N_SCHED, P_A_L, P_A_R, P_B, P_CV,
+                             P_D, P_FS, P_INV_VE, P_INV_VS, P_LIM, P_OM_L, P_OM_R, P_PER_RAD, P_R,
+                             P_SLIP_MAX, P_SLIP_PER_NM, P_SLIP_RATIO, P_WINDOW, S_CRB, S_END, S_FC,
+                             S_M11, S_M12, S_MASS, S_ON, S_PX, S_SAT, accel, coupling, friction,
+                             hold, mass_matrix, mass_properties, record_signals, wheel_friction)
 
-__all__ = ['PlantParams', 'Pioneer3', 'MassProperties', 'mass_properties', 'mass_matrix',
-           'coupling', 'PlantFault']
-
-#: a payload further than this from the axle midpoint is off the Pioneer's deck [m]
-DECK_HALF_LENGTH = 0.3
-
-
-class PlantFault(AsrcError):
-    """
-    A step left the plant in a state that is not finite.
-
-    The plant has already recovered when this is raised: it is back at its state before the
-    step with the wheels stopped, and ``Pioneer3.faults`` counts the event.
-    """
+__all__ = ['PlantParams', 'Pioneer3Body', 'Pioneer3', 'robot_regressor', 'REGRESSOR']
 
 
 @dataclass(frozen=True)
-class PlantParams:
+class PlantParams(Pioneer3Body):
     """
-    The simulated Pioneer 3; the defaults are the default profile, ``config/pioneer3.yaml``.
+    The paper's reduced model of the Pioneer 3 (eq. (sys w2)): its body and its slip law.
 
-    Every field is documented, with its reasoning, in that file; the ranges are what the
-    simulator accepts (physically meaningful, finite).
+    ``velocity_coupling`` makes it the exact reduced dynamics of a CM off the axle.
     """
 
-    joints: tuple[str, ...] = param(('right_wheel_joint', 'left_wheel_joint'), 'string_array',
-                                    'JointState names of the wheels (right, left).',
-                                    read_only=True)
-    wheel_radius: float = param(0.097, 'double', 'Wheel radius r_w (manufacturer: 0.097).',
-                                lo=0.01, hi=1.0, unit='m', read_only=True)
-    track_width: float = param(0.381, 'double', 'Robot width b between the wheels '
-                               '(manufacturer: 0.381).', lo=0.05, hi=5.0, unit='m',
-                               read_only=True)
-    cm_offset: float = param(0.02, 'double', 'd: CM ahead of the axle midpoint, bare robot '
-                             '(manufacturer: 0.02).', lo=-0.3, hi=0.3, unit='m')
-    base_mass: float = param(9.0, 'double', 'Mass of the bare robot.', lo=0.1, hi=1000.0,
-                             unit='kg')
-    base_inertia: float = param(0.264, 'double', 'Yaw inertia of the bare robot about its CM.',
-                                lo=1e-4, hi=1000.0, unit='kg m^2')
-    wheel_inertia: float = param(0.012, 'double', 'I_w: wheel plus reflected motor inertia.',
-                                 lo=1e-5, hi=10.0, unit='kg m^2')
-    torque_limit_nm: float = param(3.0, 'double', 'Motor saturation: the largest wheel torque '
-                                   'the drive delivers (P3-DX: 25 % grade with its 17 kg '
-                                   'payload).', lo=1e-3, hi=1e4, unit='N m')
-    viscous_friction: float = param(0.02, 'double', 'Viscous friction per wheel.', lo=0.0,
-                                    hi=100.0, unit='N m s/rad')
-    coulomb_friction: float = param(0.1, 'double', 'Coulomb (rolling) friction per wheel, bare '
-                                    'robot.', lo=0.0, hi=100.0, unit='N m')
-    stribeck_friction: float = param(0.007, 'double', 'Extra static friction at rest '
-                                     '(Stribeck).', lo=0.0, hi=100.0, unit='N m')
-    stribeck_velocity: float = param(0.1, 'double', 'Stribeck velocity.', lo=1e-4, hi=100.0,
-                                     unit='rad/s')
-    friction_smoothing_velocity: float = param(0.01, 'double', 'tanh width of Coulomb '
-                                               'friction through zero.', lo=1e-5, hi=100.0,
-                                               unit='rad/s')
     slip_ratio: float = param(0.005, 'double', 'Slip ratio at zero torque (<= slip_max).',
                               lo=0.0, hi=0.9)
     slip_per_nm: float = param(0.02, 'double', 'Slip ratio per N m of wheel torque.', lo=0.0,
                                hi=10.0, unit='1/(N m)')
     slip_max: float = param(0.2, 'double', 'Largest slip ratio.', lo=0.0, hi=0.9)
-    disturbance_amplitude: tuple[float, float] = param(
-        (0.007, 0.007), 'double_array', 'Amplitudes of d_s (right, left).', lo=-100.0,
-        hi=100.0, size=2, unit='N m')
-    disturbance_frequency: tuple[float, float] = param(
-        (0.5, 0.3), 'double_array', 'Frequencies of d_s (right, left).', lo=0.0, hi=1000.0,
-        size=2, unit='Hz')
-    payload_mass: float = param(3.5, 'double', 'Periodic payload (paper: 3.5).', lo=0.0,
-                                hi=1000.0, unit='kg')
-    payload_inertia: float = param(0.03, 'double', 'Payload yaw inertia about its own CM.',
-                                   lo=0.0, hi=1000.0, unit='kg m^2')
-    payload_first_on: float = param(5.0, 'double', 'Time the payload is first put on.',
-                                    lo=0.0, hi=1e6, unit='s')
-    payload_on_time: float = param(5.0, 'double', 'Time the payload stays on (paper: 5).',
-                                   lo=0.0, hi=1e6, unit='s')
-    payload_off_time: float = param(5.0, 'double', 'Time the payload stays off (paper: 5).',
-                                    lo=0.0, hi=1e6, unit='s')
-    payload_positions: tuple[float, ...] = param(
-        (0.10, -0.12, 0.0, 0.15, -0.05), 'double_array', 'Deck positions ahead of the axle, '
-        'used in turn.', lo=-DECK_HALF_LENGTH, hi=DECK_HALF_LENGTH, unit='m')
-    velocity_window: float = param(0.02, 'double', 'Encoder rates are count differences over '
-                                   'the latest interval at least this long (one 20 ms period '
-                                   'at 50 Hz).', lo=1e-4, hi=1.0, unit='s')
-    encoder_ppr: int = param(500, 'integer', 'Encoder lines per motor revolution (paper: 500).',
-                             lo=1, hi=1_000_000, read_only=True)
-    encoder_quadrature: int = param(4, 'integer', 'Counted edges per line (quadrature: 4).',
-                                    lo=1, hi=4, read_only=True)
-    gear_ratio: float = param(38.3, 'double', 'Motor to wheel gear ratio.', lo=1e-3, hi=1e4,
-                              read_only=True)
-    integration_rate_hz: float = param(1000.0, 'double', 'Fixed integration rate, >= 1000.',
-                                       lo=1000.0, hi=1e6, unit='Hz', read_only=True)
     velocity_coupling: bool = param(False, 'bool', 'The exact reduced dynamics: C_R(q_dot) '
                                     'q_dot, the terms in m d phi_dot of a CM off the axle '
                                     '(Fierro and Lewis), instead of the paper\'s C_R = 0 '
                                     '(the Python loop).', read_only=True)
 
     def __post_init__(self) -> None:
-        validate_fields(self)
-        joint_names('joints', self.joints, 2)
+        super().__post_init__()
         if self.slip_ratio > self.slip_max:
             raise ParameterError('slip_ratio', self.slip_ratio,
                                  f'must be <= slip_max = {self.slip_max:g}')
-        payload_schedule(self.payload_mass, self.payload_on_time, self.payload_off_time)
-
-    @property
-    def counts_per_rev(self) -> float:
-        """Encoder counts per wheel revolution."""
-        return self.encoder_ppr * self.encoder_quadrature * self.gear_ratio
 
     @classmethod
     def from_values(cls, values: dict) -> 'PlantParams':
@@ -170,328 +95,30 @@ class PlantParams:
         return from_values(cls, values, 'pioneer3')
 
 
-class MassProperties(NamedTuple):
-    """Rigid-body properties of the robot with or without the payload."""
-
-    m: float        #: total mass [kg]
-    I_bar: float    #: the paper's I_bar [kg m^2]
-    d: float        #: CM ahead of the axle midpoint [m]
-
-
-def mass_properties(p: PlantParams, payload_x: float | None) -> MassProperties:
+def robot_regressor(q, w, v, a, v_c, Y):
     """
-    ``(m, I_bar, d)`` of the robot, with the payload at ``payload_x`` (None: no payload).
+    Write the reduced robot's regressor ``Y`` (rows of ``Y``): eq. (sys w2) linear in theta.
 
-    ``I_bar`` is the value for which eq. (new m) equals the rigid body's kinetic energy:
-    ``S^T M S`` of eq. (sys w1) puts ``I_bar - m d^2`` on ``phi_dot^2`` while the body's yaw
-    inertia about the axle midpoint is ``J = I_cm + m d^2``, so ``I_bar = J + m d^2``.
+    C = 0, no gravity, ``M_R`` constant symmetric: ``theta = [m11, m12, m22, f_v, f_c]`` (the
+    law's units), ``Y = [[a_1, a_2, 0, w_1, sg_1], [0, a_1, a_2, w_2, sg_2]]``, ``sg_i =
+    tanh(w_i / v_c)`` (a :class:`~asrc_ros.core.plants.base.Regressor`).
     """
-    m, d = p.base_mass, p.cm_offset
-    j_axle = p.base_inertia + m * d * d
-    if payload_x is not None and p.payload_mass > 0.0:
-        mp = p.payload_mass
-        d = (m * d + mp * payload_x) / (m + mp)
-        j_axle += p.payload_inertia + mp * payload_x * payload_x
-        m += mp
-    return MassProperties(m=m, I_bar=j_axle + m * d * d, d=d)
+    sg1 = math.tanh(w[0] / v_c)
+    sg2 = math.tanh(w[1] / v_c)
+    Y[0][0], Y[0][1], Y[0][2], Y[0][3], Y[0][4] = a[0], a[1], 0.0, w[0], sg1
+    Y[1][0], Y[1][1], Y[1][2], Y[1][3], Y[1][4] = 0.0, a[0], a[1], w[1], sg2
 
 
-def mass_matrix(m: float, I_bar: float, I_w: float, r: float, b: float,
-                d: float) -> tuple[float, float]:
-    """``(k1, k2)`` of ``M_R = [[k1, k2], [k2, k1]]``, eq. (new m)."""
-    rb2 = r * r / (b * b)
-    k1 = I_w + (I_bar + m * (b * b / 4 - d * d)) * rb2                 # eq. (new m)
-    k2 = (m * (b * b / 4 + d * d) - I_bar) * rb2                       # eq. (new m)
-    return k1, k2
+#: the robot's regressor (``slotine_li.regressor: robot``)
+REGRESSOR = Regressor('robot', ('m11', 'm12', 'm22', 'f_v', 'f_c'), 2, robot_regressor)
 
 
-def coupling(m: float, r: float, b: float, d: float) -> float:
-    """``m d r^2 / b``: ``C_R(q_dot) = that phi_dot [[0, 1], [-1, 0]]`` (Fierro and Lewis)."""
-    return m * d * r * r / b
-
-
-def _friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
-              inv_ve: float) -> float:
-    """``f(w) = c_v w + (F_c + F_s exp(-(w / v_s)^2)) tanh(w / v_eps)`` [N m]."""
-    coulomb = fc + fs * math.exp(-(w * inv_vs) ** 2)
-    return cv * w + coulomb * math.tanh(w * inv_ve)
-
-
-def _saturated_friction(w: float, cv: float, fc: float, fs: float, inv_vs: float,
-                        inv_ve: float, sat: float) -> float:
-    """Return ``c_v w +- F_c``: :func:`_wheel_friction` wherever ``|w| > sat``, by a select."""
-    return cv * w + (fc if w > 0.0 else -fc)
-
-
-def _wheel_friction(w: float, cv: float, fc: float, fs: float, inv_vs: float, inv_ve: float,
-                    sat: float) -> float:
-    """Return :func:`_friction` bit for bit, by :func:`_saturated_friction` beyond ``+-sat``."""
-    if w > sat or w < -sat:
-        return _saturated_friction(w, cv, fc, fs, inv_vs, inv_ve, sat)
-    return _friction(w, cv, fc, fs, inv_vs, inv_ve)
-
-
-def _accel(wr: float, wl: float, pr: float, pl: float, m11: float, m12: float, cv: float,
-           fc: float, fs: float, inv_vs: float, inv_ve: float, sat: float,
-           friction) -> tuple[float, float]:
-    """
-    Return ``w_dot = M_R^-1 (u - d_s - f(w))``, eq. (sys w2); see :meth:`Pioneer3._accel`.
-
-    ``friction`` is :func:`_wheel_friction`, or :func:`_saturated_friction` where that holds.
-    """
-    fr = friction(wr, cv, fc, fs, inv_vs, inv_ve, sat)
-    fl = friction(wl, cv, fc, fs, inv_vs, inv_ve, sat)
-    dr, dl = pr - fr, pl - fl
-    return m11 * dr + m12 * dl, m12 * dr + m11 * dl
-
-
-def _substep(st, prm, friction, half_turn):
-    """
-    One substep of :func:`_integrate`: RK4 on the wheel rates, the ground truth's arc.
-
-    ``st`` is ``(w_r, w_l, q_r, q_l, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi,
-    s_phi)``: the state, ``u - d_s`` at the substep's start, the disturbance's ``(sin, cos)``
-    and the heading's ``(cos, sin)``; ``prm`` is ``(h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l,
-    dc_l, m11, m12, c_v, F_c, F_s, 1 / v_s, 1 / v_eps, sat, 1 - slip_r, 1 - slip_l, r,
-    r / b)``. ``friction`` and ``half_turn`` are :func:`_wheel_friction` and
-    :func:`_half_turn`, or their fast forms :func:`_saturated_friction` and
-    :func:`_half_turn_series`, which give the same floats wherever the stages' smallest
-    ``|w|`` is above ``sat`` and ``|half|`` below ``_SERIES_HALF``: it returns the new ``st``
-    and those two.
-    """
-    wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi = st
-    h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l, dc_l, m11, m12, cv, fc, fs, inv_vs, inv_ve, \
-        sat, gr, gl, r, r_b = prm
-    h2, h6 = 0.5 * h, h / 6.0
-    # d_s at the substep's midpoint and end: (sin, cos) turned by om h / 2 twice
-    s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r            # t + h / 2
-    s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
-    pr2, pl2 = u_r - a_r * s_r, u_l - a_l * c_l
-    s_r, c_r = s_r * dc_r + c_r * ds_r, c_r * dc_r - s_r * ds_r            # t + h
-    s_l, c_l = s_l * dc_l + c_l * ds_l, c_l * dc_l - s_l * ds_l
-    pr4, pl4 = u_r - a_r * s_r, u_l - a_l * c_l
-    # classical RK4 on the wheel rates, eq. (sys w2)
-    ar1, al1 = _accel(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
-    wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-    ar2, al2 = _accel(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
-    wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-    ar3, al3 = _accel(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
-    wr4, wl4 = wr + h * ar3, wl + h * al3
-    ar4, al4 = _accel(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, friction)
-    dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
-    dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
-    slowest = min(min(min(abs(wr), abs(wl)), min(abs(wr2), abs(wl2))),
-                  min(min(abs(wr3), abs(wl3)), min(abs(wr4), abs(wl4))))
-    wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
-    wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
-    # ground truth: the contact moves (1 - slip) of the wheel's turn, on an exact arc
-    gqr, gql = gr * dqr, gl * dql
-    dphi = r_b * (gqr - gql)
-    half = 0.5 * dphi
-    c_half, s_half, sinc = half_turn(half)
-    chord = 0.5 * r * (gqr + gql) * sinc
-    c_mid = c_phi * c_half - s_phi * s_half                 # cos(phi + half)
-    s_mid = s_phi * c_half + c_phi * s_half                 # sin(phi + half)
-    x += chord * c_mid
-    y += chord * s_mid
-    c_phi = c_mid * c_half - s_mid * s_half
-    s_phi = s_mid * c_half + c_mid * s_half
-    return (wr, wl, qr + dqr, ql + dql, x, y, phi + dphi, pr4, pl4, s_r, c_r, s_l, c_l, c_phi,
-            s_phi), slowest, abs(half)
-
-
-def _integrate(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
-               ql: float, x: float, y: float, phi: float, pr1: float, pl1: float, u_r: float,
-               u_l: float, a_r: float, a_l: float, om_r: float, om_l: float, m11: float,
-               m12: float, cv: float, fc: float, fs: float, inv_vs: float, inv_ve: float,
-               sat: float, gr: float, gl: float, r: float, b: float):
-    """
-    Integrate substeps ``i0 .. i1 - 1`` of a step (``t = t0 + i h``), the mass unchanged.
-
-    Classical RK4 on the wheel rates, eq. (sys w2), ``d_s`` at the stage times; the ground
-    truth on exact arcs, the contact moving ``(1 - slip)`` of the wheel's turn
-    (:func:`_substep`). ``pr1, pl1`` is ``u - d_s`` at the first substep's start; returns the
-    state and it at the end. The plant's hot loop: compiled within :data:`HELD` (one
-    source, see ``kernels``).
-    """
-    # d_s at the substeps' midpoints and ends, a_r sin(om_r t) and a_l cos(om_l t): (sin, cos)
-    # of om t computed at the first substep's start and turned by om h / 2 for each half
-    # substep (the angle-sum identities; within a few ulp of math.sin over a control period)
-    h2 = 0.5 * h
-    t1 = t0 + i0 * h
-    s_r, c_r = math.sin(om_r * t1), math.cos(om_r * t1)
-    s_l, c_l = math.sin(om_l * t1), math.cos(om_l * t1)
-    ds_r, dc_r = math.sin(om_r * h2), math.cos(om_r * h2)
-    ds_l, dc_l = math.sin(om_l * h2), math.cos(om_l * h2)
-    # the heading's (cos, sin), turned with it along each arc
-    c_phi, s_phi = math.cos(phi), math.sin(phi)
-    prm = (h, u_r, u_l, a_r, a_l, ds_r, dc_r, ds_l, dc_l, m11, m12, cv, fc, fs, inv_vs, inv_ve,
-           sat, gr, gl, r, r / b)
-    for _ in range(i0, i1):
-        (wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi), _, _ = \
-            _substep((wr, wl, qr, ql, x, y, phi, pr1, pl1, s_r, c_r, s_l, c_l, c_phi, s_phi),
-                     prm, _wheel_friction, _half_turn)
-    return wr, wl, qr, ql, x, y, phi, pr1, pl1
-
-
-#: the entries of a plant's packed parameters (:meth:`Pioneer3.packed`, a row per plant)
-(P_A_R, P_A_L, P_OM_R, P_OM_L, P_CV, P_FS, P_INV_VS, P_INV_VE, P_R, P_B, P_D, P_LIM,
- P_SLIP_RATIO, P_SLIP_PER_NM, P_SLIP_MAX, P_PER_RAD, P_WINDOW, N_PLANT) = range(18)
-#: the rows of a payload schedule (:meth:`Pioneer3._schedule`, ``[plant, row, state]``): the
-#: time the state ends (the next change; inf for the last), its ``M_R^-1``, Coulomb friction,
-#: friction's saturation speed, ``C_R``'s factor, mass, whether the payload is on, where
-(S_END, S_M11, S_M12, S_FC, S_SAT, S_CRB, S_MASS, S_ON, S_PX, N_SCHED) = range(10)
-
-
-def _record_signals(row, c, qr, ql, wr, wl, x, y, phi, d, c_phi, s_phi, on, px, mass, slip_r,
-                    slip_l):
-    """Write :attr:`Pioneer3.SIGNALS` into ``row`` from column ``c`` on, in their order."""
-    row[c] = qr
-    row[c + 1] = ql
-    row[c + 2] = wr
-    row[c + 3] = wl
-    row[c + 4] = x + d * c_phi                      # the point cm_offset ahead of the axle
-    row[c + 5] = y + d * s_phi
-    row[c + 6] = phi
-    row[c + 7] = on
-    row[c + 8] = px
-    row[c + 9] = mass
-    row[c + 10] = slip_r
-    row[c + 11] = slip_l
-
-
-def _hold(tau_r, tau_l, prm, ln):
-    """
-    Return the wheel torques the motors hold, ``(u_r, u_l, saturated, slip_r, slip_l)``.
-
-    A torque beyond ``torque_limit_nm`` is clipped to it; the slip ratio is the held
-    torque's. ``prm[ln]`` is the plant's packed parameters.
-    """
-    lim = prm[ln, P_LIM]
-    saturated = abs(tau_r) > lim or abs(tau_l) > lim
-    u_r, u_l = tau_r, tau_l
-    if saturated:                                   # the motors saturate
-        u_r, u_l = min(max(u_r, -lim), lim), min(max(u_l, -lim), lim)
-    slip_r = min(prm[ln, P_SLIP_RATIO] + prm[ln, P_SLIP_PER_NM] * abs(u_r), prm[ln, P_SLIP_MAX])
-    slip_l = min(prm[ln, P_SLIP_RATIO] + prm[ln, P_SLIP_PER_NM] * abs(u_l), prm[ln, P_SLIP_MAX])
-    return u_r, u_l, saturated, slip_r, slip_l
-
-
-def _held_period(t0, dt, n_sub, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, gr, gl, prm, sched, ln,
-                 jj, coupled):
-    """
-    Integrate one step of ``dt`` = ``n_sub`` substeps of ``h`` with ``u`` held from ``t0``.
-
-    The payload's state is ``sched[ln, :, jj]``; a change due at a substep's start applies
-    to that substep, one due at the step's end from then on. Returns the state and the
-    payload state's index at the end (:meth:`Pioneer3.step`, and the compiled loop's).
-    """
-    a_r, a_l = prm[ln, P_A_R], prm[ln, P_A_L]
-    om_r, om_l = prm[ln, P_OM_R], prm[ln, P_OM_L]
-    cv, fs, inv_vs, inv_ve = prm[ln, P_CV], prm[ln, P_FS], prm[ln, P_INV_VS], prm[ln, P_INV_VE]
-    r, b = prm[ln, P_R], prm[ln, P_B]
-    # drive minus disturbance, u - d_s(t), at the step's start (then carried on)
-    pr1, pl1 = u_r - a_r * math.sin(om_r * t0), u_l - a_l * math.cos(om_l * t0)
-    i = 0
-    while i < n_sub:
-        # the substeps before the next payload change
-        k = n_sub
-        if t0 + (n_sub - 1) * h >= sched[ln, S_END, jj] - 1e-9:
-            k = i
-            while t0 + k * h < sched[ln, S_END, jj] - 1e-9:
-                k += 1
-        m11, m12 = sched[ln, S_M11, jj], sched[ln, S_M12, jj]
-        fc, sat = sched[ln, S_FC, jj], sched[ln, S_SAT, jj]
-        if k > i and coupled:                       # the exact reduced model
-            wr, wl, qr, ql, x, y, phi = _integrate_coupled(
-                i, k, t0, h, wr, wl, qr, ql, x, y, phi, u_r, u_l, a_r, a_l, om_r, om_l, m11,
-                m12, cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, b, sched[ln, S_CRB, jj])
-        elif k > i:
-            wr, wl, qr, ql, x, y, phi, pr1, pl1 = _integrate(
-                i, k, t0, h, wr, wl, qr, ql, x, y, phi, pr1, pl1, u_r, u_l, a_r, a_l, om_r,
-                om_l, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, gr, gl, r, b)
-        if k < n_sub:
-            while t0 + k * h >= sched[ln, S_END, jj] - 1e-9:
-                jj += 1
-        i = k
-    t = t0 + dt
-    while t >= sched[ln, S_END, jj] - 1e-9:         # a change due now shows from now on
-        jj += 1
-    return wr, wl, qr, ql, x, y, phi, jj
-
-
-def _accel_coupled(wr, wl, pr, pl, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat, c_rb, r_b):
-    """``w_dot = M_R^-1 (u - d_s - f(w) - C_R(w) w)``: eq. (sys w2) with eq. (sys w4)'s C_R."""
-    dphi = r_b * (wr - wl)                                 # phi_dot, eq. (S)
-    # C_R(q_dot) q_dot = m d r^2 / b phi_dot [w_l, -w_r] (Fierro and Lewis; C_R = 0 at d = 0)
-    return _accel(wr, wl, pr - c_rb * dphi * wl, pl + c_rb * dphi * wr, m11, m12, cv, fc, fs,
-                  inv_vs, inv_ve, sat, _wheel_friction)
-
-
-def _integrate_coupled(i0: int, i1: int, t0: float, h: float, wr: float, wl: float, qr: float,
-                       ql: float, x: float, y: float, phi: float, u_r: float, u_l: float,
-                       a_r: float, a_l: float, om_r: float, om_l: float, m11: float,
-                       m12: float, cv: float, fc: float, fs: float, inv_vs: float,
-                       inv_ve: float, sat: float, gr: float, gl: float, r: float, b: float,
-                       c_rb: float):
-    """
-    :func:`_integrate` with the exact reduced dynamics (``velocity_coupling``).
-
-    Classical RK4 on the wheel rates with ``C_R(q_dot) q_dot`` (:func:`_accel_coupled`), ``d_s``
-    at the stage times; the ground truth on exact arcs as :func:`_integrate`'s.
-    """
-    r_b = r / b
-    c_phi, s_phi = math.cos(phi), math.sin(phi)
-    h2, h6 = 0.5 * h, h / 6.0
-    for i in range(i0, i1):
-        t = t0 + i * h
-        pr1, pl1 = u_r - a_r * math.sin(om_r * t), u_l - a_l * math.cos(om_l * t)
-        pr2, pl2 = u_r - a_r * math.sin(om_r * (t + h2)), u_l - a_l * math.cos(om_l * (t + h2))
-        pr4, pl4 = u_r - a_r * math.sin(om_r * (t + h)), u_l - a_l * math.cos(om_l * (t + h))
-        ar1, al1 = _accel_coupled(wr, wl, pr1, pl1, m11, m12, cv, fc, fs, inv_vs, inv_ve, sat,
-                                  c_rb, r_b)
-        wr2, wl2 = wr + h2 * ar1, wl + h2 * al1
-        ar2, al2 = _accel_coupled(wr2, wl2, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve,
-                                  sat, c_rb, r_b)
-        wr3, wl3 = wr + h2 * ar2, wl + h2 * al2
-        ar3, al3 = _accel_coupled(wr3, wl3, pr2, pl2, m11, m12, cv, fc, fs, inv_vs, inv_ve,
-                                  sat, c_rb, r_b)
-        wr4, wl4 = wr + h * ar3, wl + h * al3
-        ar4, al4 = _accel_coupled(wr4, wl4, pr4, pl4, m11, m12, cv, fc, fs, inv_vs, inv_ve,
-                                  sat, c_rb, r_b)
-        dqr = h6 * (wr + 2.0 * (wr2 + wr3) + wr4)
-        dql = h6 * (wl + 2.0 * (wl2 + wl3) + wl4)
-        wr += h6 * (ar1 + 2.0 * (ar2 + ar3) + ar4)
-        wl += h6 * (al1 + 2.0 * (al2 + al3) + al4)
-        gqr, gql = gr * dqr, gl * dql                      # the contact: (1 - slip) of it
-        dphi = r_b * (gqr - gql)
-        c_half, s_half, sinc = _half_turn(0.5 * dphi)
-        chord = 0.5 * r * (gqr + gql) * sinc
-        c_mid = c_phi * c_half - s_phi * s_half
-        s_mid = s_phi * c_half + c_phi * s_half
-        x += chord * c_mid
-        y += chord * s_mid
-        c_phi = c_mid * c_half - s_mid * s_half
-        s_phi = s_mid * c_half + c_mid * s_half
-        qr, ql, phi = qr + dqr, ql + dql, phi + dphi
-    return wr, wl, qr, ql, x, y, phi
-
-
-#: the plant's step, compiled with numba when it is there (see :mod:`asrc_ros.core.kernels.kernel`)
-HELD = Kernel(_held_period, helpers=(_friction, _saturated_friction, _wheel_friction, _accel,
-                                     _half_turn_series, _half_turn, _substep, _integrate,
-                                     _accel_coupled, _integrate_coupled),
-              outline=(_integrate, _integrate_coupled),     # 31 arguments
-              warm=(0.0, 0.02, 20, 0.001, *(0.0,) * 9, 1.0, 1.0, np.zeros((1, N_PLANT)),
-                    np.full((1, N_SCHED, 1), math.inf), 0, 0, False))
-
-
-class Pioneer3:
+@register
+class Pioneer3(MobileBase):
     """
     The simulated robot: wheel dynamics, slip, payload schedule, encoders, ground-truth pose.
 
-    A :class:`~asrc_ros.core.plants.base.Plant`: ``kind``, ``joints``, ``labels`` (the signals'
-    suffixes), ``measure()``, ``step(tau, dt)``, ``SIGNALS`` and ``signals()``.
+    A :class:`~asrc_ros.core.plants.base.MobileBase`.
 
     Parameters
     ----------
@@ -503,13 +130,18 @@ class Pioneer3:
     """
 
     kind = 'pioneer3'
-    MOBILE = True                    # a mobile base (plants.MobileBase)
+    params_type = PlantParams
     LEGACY_NAMES = True              # asrc_ros 0.1's flat names (payload_mass ...) are read
-    METRIC = 'rms_ep_m'              # the paper's E_p
     labels = ('r', 'l')
+    REGRESSOR = REGRESSOR
     #: the plant's own signals, recorded beside the controller's
     SIGNALS = ('q_true_r', 'q_true_l', 'q_dot_true_r', 'q_dot_true_l', 'x_truth', 'y_truth',
                'phi_truth', 'payload_on', 'payload_x', 'mass', 'slip_r', 'slip_l')
+
+    @classmethod
+    def urdf(cls, params: PlantParams, mujoco: bool = False) -> str:
+        """Return the robot's URDF: its body split as the P3-DX's (chassis, wheels)."""
+        return body_urdf(cls.kind, params, mujoco=mujoco)
 
     def __init__(self, params: PlantParams | None = None,
                  pose0: Pose = Pose(0.0, 0.0, 0.0)) -> None:
@@ -518,23 +150,14 @@ class Pioneer3:
         self._held = HELD.ready()               # compiled (or loaded) now, not mid-run
         self.reset()
 
-    @property
-    def joints(self) -> tuple[str, ...]:
-        """The JointState names of the wheels."""
-        return self.params.joints
-
-    wheel_radius = property(lambda self: self.params.wheel_radius, doc='r_w [m].')
-    track_width = property(lambda self: self.params.track_width, doc='b [m].')
-    cm_offset = property(lambda self: self.params.cm_offset, doc='d [m], bare robot.')
-
     def signals(self) -> list[float]:
         """Return the values of :data:`SIGNALS` now (the slip: of the last step)."""
         px = self.payload_x
         row = [0.0] * len(self.SIGNALS)
-        _record_signals(row, 0, self.q[0], self.q[1], self.w[0], self.w[1], self.x, self.y,
-                        self.phi, self.params.cm_offset, math.cos(self.phi), math.sin(self.phi),
-                        float(self.payload_on), px if px is not None else math.nan,
-                        self.mass.m, self.slip[0], self.slip[1])
+        record_signals(row, 0, self.q[0], self.q[1], self.w[0], self.w[1], self.x, self.y,
+                       self.phi, self.params.cm_offset, math.cos(self.phi), math.sin(self.phi),
+                       float(self.payload_on), px if px is not None else math.nan,
+                       self.mass.m, self.slip[0], self.slip[1])
         return row
 
     def payload(self) -> tuple[bool, float, float]:
@@ -660,7 +283,7 @@ class Pioneer3:
         """
         Switch the payload through every change due by ``until``; return the states passed.
 
-        The schedule of :func:`_held_period` (one plant, rows ``S_*``): the state now, then
+        The schedule of :func:`held_period` (one plant, rows ``S_*``): the state now, then
         each state a change starts, the last one lasting for ever.
         """
         states = [self._payload_state()]
@@ -726,9 +349,9 @@ class Pioneer3:
         ``f(w) = c_v w + (F_c + F_s exp(-(w / v_s)^2)) tanh(w / v_eps)``, the Coulomb part
         ``F_c`` scaled by the robot's weight.
         """
-        return _friction(w, self._cv, self._coulomb, self._fs, self._inv_vs, self._inv_ve)
+        return friction(w, self._cv, self._coulomb, self._fs, self._inv_vs, self._inv_ve)
 
-    def _accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
+    def accel(self, wr: float, wl: float, pr: float, pl: float) -> tuple[float, float]:
         """Return the wheels' accelerations ``w_dot = M_R^-1 (u - d_s - f(w))``.
 
         Eq. (sys w2), with ``pr, pl`` the drive minus the disturbance, ``u - d_s``. ``f`` is
@@ -736,8 +359,8 @@ class Pioneer3:
         it is exactly ``c_v w +- F_c`` in IEEE doubles (see :meth:`_set_mass`), so the
         exponential and the tanh are skipped there (the plant's hot path: 80 calls a period).
         """
-        return _accel(wr, wl, pr, pl, *self._minv, self._cv, self._coulomb, self._fs,
-                      self._inv_vs, self._inv_ve, self._w_sat, _wheel_friction)
+        return accel(wr, wl, pr, pl, *self._minv, self._cv, self._coulomb, self._fs,
+                     self._inv_vs, self._inv_ve, self._w_sat, wheel_friction)
 
     def disturbance(self, t: float) -> tuple[float, float]:
         """``d_s(t)`` [N m]."""
@@ -778,7 +401,7 @@ class Pioneer3:
             raise InputError(f'dt = {dt!r}: must be a finite number > 0')
         p = self.params
         n_sub = max(1, math.ceil(dt / self._step - 1e-9))
-        u_r, u_l, saturated, slip_r, slip_l = _hold(tau_r, tau_l, self._packed, 0)
+        u_r, u_l, saturated, slip_r, slip_l = hold(tau_r, tau_l, self._packed, 0)
         self.saturated = bool(saturated)
         if self.saturated:
             self.saturated_steps += 1

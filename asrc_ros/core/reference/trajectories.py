@@ -29,7 +29,7 @@ from ..params.checks import from_values, param, validate_fields
 from ..params.checks import number as _num
 from ..params.checks import vector
 from ..params.errors import ParameterError
-from ..plants.pioneer3 import PlantParams
+from ..params.paper import TRACK_WIDTH, WHEEL_RADIUS
 
 __all__ = ['Circle', 'Straight', 'LawnMower', 'Sinusoid', 'Trajectory', 'TrajectoryParams',
            'make_trajectory', 'check_joints', 'WHEEL_TRAJECTORIES']
@@ -110,8 +110,8 @@ class LawnMower:
     leg_time: float = 6.0
     turn_time: float = 3.0
     ramp_time: float = 0.5
-    wheel_radius: float = PlantParams.wheel_radius
-    track_width: float = PlantParams.track_width
+    wheel_radius: float = WHEEL_RADIUS
+    track_width: float = TRACK_WIDTH
     offset: tuple[float, float] = (math.pi / 10, math.pi / 10)
     relative = True
 
@@ -257,8 +257,8 @@ def check_joints(p: TrajectoryParams, n: int) -> None:
 
 
 def make_trajectory(params: TrajectoryParams | dict, *, n: int = 2,
-                    wheel_radius: float = PlantParams.wheel_radius,
-                    track_width: float = PlantParams.track_width) -> Trajectory:
+                    wheel_radius: float = WHEEL_RADIUS,
+                    track_width: float = TRACK_WIDTH) -> Trajectory:
     """Build the trajectory named by ``params.kind`` (or a node's parameters') for ``n`` joints.
 
     The wheels' trajectories need ``n = 2``.
